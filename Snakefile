@@ -1,0 +1,19 @@
+# Density difference-driven segregation in a dense granular flow (Tripathi & Khakhar 2013):
+# a LAMMPS campaign swept from config.yaml.  This file is the table of contents.
+#
+#   snakemake --cores 2                          # the default scene (quick)
+#   snakemake --cores 2 --config scene=medium    # another scene of config.yaml
+
+configfile: "config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/base_packing.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/continuum.smk"
+
+
+rule all:
+    input:
+        all_targets(),
+    default_target: True

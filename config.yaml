@@ -1,0 +1,162 @@
+# Campaign configuration (validated against workflow/schemas/config.schema.yaml).
+# Units: mass m_L, length d, time (d/g)^0.5.  Pick a scene with
+#   snakemake --cores 2 --config scene=medium
+scene: quick
+
+scenes:
+  # ---------------------------------------------------------------------------------
+  quick:
+    description: >
+      Small box, short runs: every rule of the pipeline in a few minutes on 2 cores.
+      Qualitative only (the mixture is far from its ~3000 (d/g)^0.5 steady state).
+    box: {length_x: 8.0, length_z: 8.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: &paper_contact
+      normal_stiffness: 200000.0
+      restitution: 0.88
+      friction: 0.5
+      tangential_stiffness_ratio: 0.2857142857142857
+      timestep_fraction: 0.02
+    protocol:
+      spinup_time: 5.0
+      segment_time: 2.0
+      steady_window: 6
+      min_equilibration_time: 12.0
+      max_equilibration_time: 30.0
+      production_time: 15.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 1.5
+      msd_fit_start: 0.5
+      msd_origin_interval: 0.5
+    studies:
+      base:
+        height: 10.0
+        sweeps:
+          - {theta_deg: [24.0, 26.0]}
+      mixture:
+        height: 12.0
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+      tracer:
+        runs: 3
+        sweeps:
+          - {theta_deg: [24.0], mass_ratio: [5.0], tracer_height: [5.0]}
+    continuum: {b: 0.041, c: 3.0}
+
+  # ---------------------------------------------------------------------------------
+  medium:
+    description: >
+      10d x 10d box at the paper's heights, run lengths for a quantitative comparison and a
+      reduced sweep with at least three points for every trend. Hours on 2 cores.
+    box: {length_x: 10.0, length_z: 10.0}
+    bin_width: 1.0
+    seed: 2013
+    mpi_ranks: 2
+    contact: *paper_contact
+    protocol:
+      spinup_time: 50.0
+      segment_time: 25.0
+      steady_window: 8
+      min_equilibration_time: 200.0
+      max_equilibration_time: 4000.0
+      production_time: 200.0
+      n_blocks: 8
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [23.0, 25.0, 27.0]}
+          - {theta_deg: [25.0], friction: [1.0, 2.0]}
+      mixture:
+        height: 25.0
+        sweeps:
+          - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25, 0.5, 0.75]}
+      tracer:
+        runs: 16
+        sweeps:
+          - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [2.0, 5.0, 10.0], tracer_height: [10.0, 14.0]}
+    continuum: {b: 0.041, c: 3.0}
+
+  # ---------------------------------------------------------------------------------
+  paper:
+    description: The paper's full set-up (20d x 20d, H = 20/25) and sweep. Days on 2 cores.
+    box: {length_x: 20.0, length_z: 20.0}
+    bin_width: 1.0
+    seed: 2013
+    mpi_ranks: 2
+    contact: *paper_contact
+    protocol:
+      spinup_time: 50.0
+      segment_time: 25.0
+      steady_window: 8
+      min_equilibration_time: 200.0
+      max_equilibration_time: 5000.0
+      production_time: 1000.0
+      n_blocks: 10
+      sample_interval: 0.1
+      msd_max_lag: 5.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0]}
+          - {theta_deg: [25.0], friction: [1.0, 2.0]}
+      mixture:
+        height: 25.0
+        sweeps:
+          - {theta_deg: [22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25, 0.5, 0.75]}
+      tracer:
+        runs: 4
+        sweeps:
+          - {theta_deg: [22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0], mass_ratio: [2.0, 5.0, 10.0, 20.0], tracer_height: [6.0, 10.0, 14.0, 18.0]}
+    continuum: {b: 0.041, c: 3.0}
+
+  # ---------------------------------------------------------------------------------
+  test:
+    description: Tiny scene for CI and the end-to-end test; exercises every rule in ~1 minute.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 7
+    contact: *paper_contact
+    protocol:
+      spinup_time: 2.0
+      segment_time: 1.0
+      steady_window: 4
+      min_equilibration_time: 4.0
+      max_equilibration_time: 6.0
+      production_time: 4.0
+      n_blocks: 2
+      sample_interval: 0.1
+      msd_max_lag: 1.0
+      msd_fit_start: 0.3
+      msd_origin_interval: 0.5
+    studies:
+      base:
+        height: 6.0
+        sweeps:
+          - {theta_deg: [25.0]}
+      mixture:
+        height: 8.0
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+      tracer:
+        runs: 2
+        per_run: 1
+        discard_time: 0.5
+        record_time: 0.5
+        separation_time: 0.5
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0]}
+    continuum: {b: 0.041, c: 3.0}

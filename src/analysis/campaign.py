@@ -1,0 +1,208 @@
+"""Scenes and cases of the campaign: from ``config.yaml`` to the list of DEM cases.
+
+A *scene* (``config["scenes"][name]``) fixes the box, contact model, protocol and the sweeps
+of up to three studies (§2):
+
+* ``base``    light particles only, layer height ``height``; sweeps over θ and μp.
+* ``mixture`` heavy (m_H) on top of light, number fraction f_T; sweeps over θ, m_H, f_T.
+* ``tracer``  from the steady base flow at θ: tracers of mass m_H at height y0.
+
+Each study has ``sweeps``: a list of blocks, each the Cartesian product of its lists; the
+cases of a study are the union of its blocks (the paper's sweep is three one-parameter
+sweeps through θ = 25°, m_H = 3, f_T = 0.5).  Case names encode the parameters, e.g.
+``theta25_mu0.5``, ``theta25_mH3_fT0.5``, ``theta25_mH5_y10``.
+
+:func:`validate_scene` checks everything a JSON schema cannot (ranges that depend on each
+other, tracer heights inside the layer, tracer cases having their base flow) and reports
+every problem at once.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+STUDIES = ("base", "mixture", "tracer")
+#: Inclinations a dense flow on this base can sustain (the rheology's μs and μm, table 2).
+FLOWING_RANGE_DEG = (20.16, 37.65)
+#: Paper's tracer density: 16 tracers in a 20 d × 20 d slab.
+PAPER_TRACERS_PER_AREA = 16.0 / 400.0
+
+
+class SceneError(ValueError):
+    """The configuration asks for something the campaign cannot run."""
+
+    def __init__(self, problems):
+        self.problems = list(problems)
+        super().__init__("invalid configuration:\n  - " + "\n  - ".join(self.problems))
+
+
+def fmt(value: float) -> str:
+    """Compact number for case names: 25.0 -> '25', 0.5 -> '0.5'."""
+    return f"{float(value):g}"
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    study: str
+    theta_deg: float
+    friction: float
+    mass_ratio: float = 1.0
+    heavy_fraction: float = 0.0
+    tracer_height: float | None = None
+
+    @property
+    def name(self) -> str:
+        if self.study == "base":
+            return f"theta{fmt(self.theta_deg)}_mu{fmt(self.friction)}"
+        if self.study == "mixture":
+            return (f"theta{fmt(self.theta_deg)}_mH{fmt(self.mass_ratio)}"
+                    f"_fT{fmt(self.heavy_fraction)}")
+        return (f"theta{fmt(self.theta_deg)}_mH{fmt(self.mass_ratio)}"
+                f"_y{fmt(self.tracer_height)}")
+
+    @property
+    def base_case(self) -> str:
+        """Name of the base case a tracer case starts from."""
+        return f"theta{fmt(self.theta_deg)}_mu{fmt(self.friction)}"
+
+
+def get_scene(config: dict, name: str | None = None) -> tuple[str, dict]:
+    name = name if name is not None else config.get("scene", "quick")
+    scenes = config.get("scenes", {})
+    if name not in scenes:
+        raise SceneError([f"scene: unknown scene '{name}'; defined scenes are "
+                          f"{', '.join(sorted(scenes)) or '(none)'}"])
+    return name, scenes[name]
+
+
+def _sweep_points(study: str, block: dict, keys: tuple[str, ...]):
+    lists = [block.get(k) for k in keys]
+    return list(itertools.product(*lists))
+
+
+def scene_cases(scene: dict) -> dict[str, list[CaseSpec]]:
+    """Cases of every study of the scene (each list sorted, without duplicates)."""
+    friction_default = scene["contact"]["friction"]
+    studies = scene.get("studies", {})
+    cases: dict[str, list[CaseSpec]] = {}
+    if "base" in studies:
+        found = {}
+        for block in studies["base"]["sweeps"]:
+            for theta, mu in _sweep_points("base", {"friction": [friction_default], **block},
+                                           ("theta_deg", "friction")):
+                spec = CaseSpec("base", float(theta), float(mu))
+                found[spec.name] = spec
+        cases["base"] = sorted(found.values(), key=lambda c: (c.friction, c.theta_deg))
+    if "mixture" in studies:
+        found = {}
+        for block in studies["mixture"]["sweeps"]:
+            for theta, m, f in _sweep_points("mixture", block,
+                                             ("theta_deg", "mass_ratio", "heavy_fraction")):
+                spec = CaseSpec("mixture", float(theta), friction_default, float(m), float(f))
+                found[spec.name] = spec
+        cases["mixture"] = sorted(found.values(), key=lambda c: (c.theta_deg, c.mass_ratio,
+                                                                  c.heavy_fraction))
+    if "tracer" in studies:
+        found = {}
+        for block in studies["tracer"]["sweeps"]:
+            for theta, m, y0 in _sweep_points("tracer", block,
+                                              ("theta_deg", "mass_ratio", "tracer_height")):
+                spec = CaseSpec("tracer", float(theta), friction_default, float(m),
+                                tracer_height=float(y0))
+                found[spec.name] = spec
+        cases["tracer"] = sorted(found.values(), key=lambda c: (c.theta_deg, c.mass_ratio,
+                                                                 c.tracer_height))
+    return cases
+
+
+def tracers_per_run(scene: dict) -> int:
+    """Tracers per run: as dilute as the paper's 16 per 20 d × 20 d unless configured."""
+    configured = scene["studies"]["tracer"].get("per_run")
+    if configured:
+        return int(configured)
+    area = scene["box"]["length_x"] * scene["box"]["length_z"]
+    return max(1, int(round(PAPER_TRACERS_PER_AREA * area)))
+
+
+def validate_scene(name: str, scene: dict) -> list[str]:
+    """Every problem of a scene that the JSON schema cannot express (empty if fine)."""
+    problems = []
+    where = f"scenes.{name}"
+    studies = scene.get("studies") or {}
+    if not studies:
+        problems.append(f"{where}.studies: the scene runs no study; give at least one of "
+                        f"{', '.join(STUDIES)}")
+    lo, hi = FLOWING_RANGE_DEG
+    for study, spec in studies.items():
+        for i, block in enumerate(spec.get("sweeps", [])):
+            for key, values in block.items():
+                if len(values) != len(set(values)):
+                    problems.append(f"{where}.studies.{study}.sweeps[{i}].{key}: duplicate "
+                                    f"values {values}; each case must be listed once")
+            for theta in block.get("theta_deg", []):
+                if not lo < theta < hi:
+                    problems.append(
+                        f"{where}.studies.{study}.sweeps[{i}].theta_deg: {theta} is outside "
+                        f"the flowing range ({lo}°, {hi}°) of this base (tan θ must lie "
+                        f"between μs and μm of table 2)")
+            for m in block.get("mass_ratio", []):
+                if m <= 0:
+                    problems.append(f"{where}.studies.{study}.sweeps[{i}].mass_ratio: {m} must "
+                                    f"be > 0 (mass of a heavy particle in units of m_L)")
+                elif m < 1:
+                    problems.append(
+                        f"{where}.studies.{study}.sweeps[{i}].mass_ratio: {m} < 1; the 'heavy' "
+                        f"species must be the heavier one (m_H >= 1): swap the species and use "
+                        f"m_H = {1 / m:g} with f_T -> 1 - f_T")
+            for f in block.get("heavy_fraction", []):
+                if not 0 <= f <= 1:
+                    problems.append(f"{where}.studies.{study}.sweeps[{i}].heavy_fraction: {f} "
+                                    f"must lie in [0, 1] (number fraction of heavy particles)")
+    protocol = scene.get("protocol", {})
+    if protocol:
+        if protocol.get("min_equilibration_time", 0) > protocol.get("max_equilibration_time", math.inf):
+            problems.append(f"{where}.protocol.min_equilibration_time: "
+                            f"{protocol['min_equilibration_time']} exceeds max_equilibration_time "
+                            f"{protocol['max_equilibration_time']}")
+        block_time = protocol.get("production_time", math.inf) / max(protocol.get("n_blocks", 1), 1)
+        if protocol.get("sample_interval", 0) > block_time:
+            problems.append(f"{where}.protocol.sample_interval: {protocol['sample_interval']} is "
+                            f"longer than one averaging block ({block_time:g} (d/g)^0.5)")
+        if protocol.get("msd_fit_start", 0) >= protocol.get("msd_max_lag", math.inf):
+            problems.append(f"{where}.protocol.msd_fit_start: {protocol['msd_fit_start']} must be "
+                            f"below msd_max_lag {protocol['msd_max_lag']}")
+        if protocol.get("msd_max_lag", 0) > block_time:
+            problems.append(f"{where}.protocol.msd_max_lag: {protocol['msd_max_lag']} is longer "
+                            f"than one averaging block ({block_time:g} (d/g)^0.5)")
+    if "tracer" in studies:
+        tracer = studies["tracer"]
+        height = studies.get("base", {}).get("height")
+        for i, block in enumerate(tracer.get("sweeps", [])):
+            for y0 in block.get("tracer_height", []):
+                if height is not None and not 1.0 <= y0 <= height - 1.0:
+                    problems.append(f"{where}.studies.tracer.sweeps[{i}].tracer_height: {y0} "
+                                    f"is outside the layer; it must lie in [1, {height - 1:g}] d "
+                                    f"(base height {height:g} d)")
+        if "base" not in studies:
+            problems.append(f"{where}.studies.tracer: tracer cases start from the steady base "
+                            f"flow; add a 'base' study with the same inclinations")
+        else:
+            try:
+                cases = scene_cases(scene)
+                base_names = {c.name for c in cases["base"]}
+                for case in cases["tracer"]:
+                    if case.base_case not in base_names:
+                        problems.append(
+                            f"{where}.studies.tracer: θ = {fmt(case.theta_deg)}° needs the base "
+                            f"case {case.base_case} (μp = {fmt(case.friction)}); add θ = "
+                            f"{fmt(case.theta_deg)} to the base sweeps")
+            except (KeyError, TypeError):
+                pass
+        if tracer.get("per_run") is None and "box" in scene:
+            area = scene["box"]["length_x"] * scene["box"]["length_z"]
+            if PAPER_TRACERS_PER_AREA * area < 0.5:
+                problems.append(f"{where}.box: {area:g} d² holds less than half a tracer at the "
+                                f"paper's dilution; set studies.tracer.per_run explicitly")
+    return problems

@@ -1,0 +1,618 @@
+"""One chute-flow case of the campaign (§2), run in LAMMPS through its Python module.
+
+Protocol (Tripathi & Khakhar 2013, §2):
+
+1. Box L_x × L_z periodic in x and z on top of the frozen rough base (:mod:`.base`).
+   ``study == "base"/"mixture"``: flowing particles start on a cubic lattice of side 1.1 d
+   with random velocities; their number is N = φ_nominal L_x L_z H / V_p.  In a mixture the
+   round(f_T N) highest lattice sites hold heavy particles (mass m_H): heavy on top.
+   ``study == "tracer"``: the steady state of the base flow at the same θ is read from its
+   restart file.
+2. Spin-up at θ = 30° (``spinup_time``), then gravity is turned to θ.
+3. Equilibration in segments until :func:`analysis.steady_state.assess` finds the kinetic
+   energy and the heavy-fraction profile steady (or the flow jammed / accelerating / not
+   converged within ``max_equilibration_time``; the verdict is stored with the fields).
+4. Production: ``n_blocks`` blocks; LAMMPS' fix ave/chunk gives block means of number
+   densities, velocities and stresses per bin; Python samples per-atom arrays every
+   ``sample_interval`` for the y mean square displacement by starting bin, the granular
+   temperature and the normal/tangential split of contact forces.  Tracer cases select,
+   in each block, well-separated light particles in a slab of thickness d at height y0,
+   give them mass m_H, discard ``discard_time`` and record ``record_time``.
+
+The time step is ``timestep_fraction`` × t_c of the lightest pair (never typed in).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .. import steady_state
+from ..contact import PARTICLE_VOLUME, ContactModel
+from ..fields import (ContactForceAccumulator, FluctuationAccumulator, build_fields,
+                      trim_empty_bins)
+from ..msd import MSDByStartingBin
+from .lammps_loader import mpi_communicator, new_lammps
+from .scripts import render
+
+LOG = logging.getLogger(__name__)
+LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL = 0, 2
+LMP_TYPE_SCALAR, LMP_TYPE_ARRAY = 0, 2
+LATTICE_SPACING = 1.1
+SPINUP_STATUS_KEYS = ("energy_change", "energy_noise", "profile_change", "profile_noise")
+
+
+@dataclass
+class Protocol:
+    """Run-length and averaging settings (times in (d/g)^½)."""
+
+    spinup_theta_deg: float = 30.0
+    spinup_time: float = 20.0
+    segment_time: float = 5.0
+    steady_window: int = 6
+    min_equilibration_time: float = 30.0
+    max_equilibration_time: float = 300.0
+    energy_tolerance: float = 0.03
+    profile_tolerance: float = 0.03
+    jam_energy: float = 1.0e-3
+    production_time: float = 100.0
+    n_blocks: int = 5
+    sample_interval: float = 0.1
+    average_every_steps: int = 50
+    msd_max_lag: float = 3.0
+    msd_fit_start: float = 0.5
+    msd_origin_interval: float = 1.0
+    nominal_packing_fraction: float = 0.58
+    progress_seconds: float = 30.0
+
+
+@dataclass
+class TracerSetup:
+    """Tracer study (§2, §4.1): per block, ``per_run`` tracers at height y0 get mass m_H."""
+
+    height: float = 10.0
+    per_run: int = 16
+    discard_time: float = 2.0
+    record_time: float = 2.0
+    separation_time: float = 2.0
+    min_separation: float = 3.0
+    sample_steps: int = 20
+
+
+@dataclass
+class ChuteCase:
+    name: str
+    study: str
+    theta_deg: float
+    height: float
+    length_x: float
+    length_z: float
+    mass_ratio: float = 1.0
+    heavy_fraction: float = 0.0
+    seed: int = 1
+    bin_width: float = 1.0
+    contact: ContactModel = field(default_factory=ContactModel)
+    protocol: Protocol = field(default_factory=Protocol)
+    tracer: TracerSetup | None = None
+    #: mixtures: "heavy_on_top" (the paper's start, §2) or "mixed" (heavy sites at random)
+    initial_arrangement: str = "heavy_on_top"
+
+    @property
+    def masses(self):
+        if self.study == "mixture" and self.heavy_fraction > 0:
+            return (1.0, self.mass_ratio)
+        return (1.0,)
+
+    @property
+    def timestep(self) -> float:
+        return self.contact.timestep(self.masses)
+
+    def attributes(self) -> dict:
+        attrs = {
+            "case": self.name, "study": self.study, "theta_deg": self.theta_deg,
+            "mass_ratio": self.mass_ratio, "heavy_fraction_total": self.heavy_fraction,
+            "layer_height_nominal": self.height, "length_x": self.length_x,
+            "length_z": self.length_z, "seed": self.seed, "bin_width": self.bin_width,
+            "normal_stiffness": self.contact.normal_stiffness,
+            "tangential_stiffness": self.contact.tangential_stiffness,
+            "restitution_normal": self.contact.restitution, "restitution_tangential": 1.0,
+            "friction": self.contact.friction,
+            "collision_time_lightest_pair": self.contact.lightest_pair_collision_time(self.masses),
+            "timestep": self.timestep, "timestep_over_collision_time": self.contact.timestep_fraction,
+            "initial_arrangement": self.initial_arrangement if self.study == "mixture" else "",
+        }
+        attrs.update({f"protocol_{k}": v for k, v in asdict(self.protocol).items()})
+        if self.tracer is not None:
+            attrs.update({f"tracer_{k}": v for k, v in asdict(self.tracer).items()})
+        return attrs
+
+
+class ProgressReporter:
+    """Logs step, simulated time, % done and ETA at most every ``interval`` wall seconds."""
+
+    def __init__(self, label: str, total_steps: int, timestep: float, interval: float):
+        self.label, self.total, self.timestep, self.interval = label, total_steps, timestep, interval
+        self.start = self.last = time.perf_counter()
+        self.done = 0
+
+    def advance(self, steps: int, force: bool = False):
+        self.done += steps
+        now = time.perf_counter()
+        if force or now - self.last >= self.interval:
+            self.last = now
+            fraction = self.done / max(self.total, 1)
+            elapsed = now - self.start
+            eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
+            LOG.info("%s: step %d/%d  t = %.2f (d/g)^0.5  %.1f %%  elapsed %.0f s  ETA %.0f s",
+                     self.label, self.done, self.total, self.done * self.timestep,
+                     100 * fraction, elapsed, eta)
+
+
+def lattice_sites(length_x: float, length_z: float, n_atoms: int, y_first: float,
+                  rng: np.random.Generator) -> np.ndarray:
+    """n_atoms centres on a cubic lattice of side 1.1 d, filled from the bottom up."""
+    nx = int(length_x // LATTICE_SPACING)
+    nz = int(length_z // LATTICE_SPACING)
+    if nx < 1 or nz < 1:
+        raise ValueError(f"box {length_x} x {length_z} is too small for a lattice of 1.1 d")
+    per_layer = nx * nz
+    n_layers = int(math.ceil(n_atoms / per_layer))
+    ix, iz = np.meshgrid(np.arange(nx), np.arange(nz), indexing="ij")
+    sites = []
+    for layer in range(n_layers):
+        layer_sites = np.column_stack([
+            (ix.ravel() + 0.5) * length_x / nx,
+            np.full(per_layer, y_first + layer * LATTICE_SPACING),
+            (iz.ravel() + 0.5) * length_z / nz,
+        ])
+        sites.append(layer_sites)
+    sites = np.concatenate(sites)
+    last_layer = sites[(n_layers - 1) * per_layer:]
+    keep_last = n_atoms - (n_layers - 1) * per_layer
+    chosen = rng.choice(per_layer, size=keep_last, replace=False)
+    return np.concatenate([sites[: (n_layers - 1) * per_layer], last_layer[np.sort(chosen)]])
+
+
+class ChuteSimulation:
+    """Drives one case; every MPI rank runs the same Python, rank 0 writes files."""
+
+    def __init__(self, case: ChuteCase, base_positions: np.ndarray | None = None,
+                 restart_file: str | None = None, lammps_log: str | None = None):
+        if (base_positions is None) == (restart_file is None):
+            raise ValueError("give either base_positions (new layer) or restart_file (tracer)")
+        self.case = case
+        self.rng = np.random.default_rng(case.seed)
+        self.comm = mpi_communicator()
+        self.rank = 0 if self.comm is None else self.comm.Get_rank()
+        self.lmp = new_lammps(log_file=lammps_log, comm=self.comm)
+        self.timestep = case.timestep
+        self.steps_done = 0
+        self.wall_start = time.perf_counter()
+        self.restarted = restart_file is not None
+        if restart_file is None:
+            self._build_new_layer(np.asarray(base_positions, dtype=float))
+        else:
+            self._read_restart(restart_file)
+        self._define_protocol()
+
+    # ----------------------------------------------------------------- set-up
+    def _box_top(self) -> float:
+        return max(2.5 * self.case.height, self.lattice_top + 3.0)
+
+    def _build_new_layer(self, base_positions):
+        case = self.case
+        n_flow = int(round(case.protocol.nominal_packing_fraction * case.length_x
+                           * case.length_z * case.height / PARTICLE_VOLUME))
+        if n_flow < 1:
+            raise ValueError(f"case {case.name}: the layer holds no particles")
+        sites = lattice_sites(case.length_x, case.length_z, n_flow, 1.1, self.rng)
+        self.lattice_top = float(sites[:, 1].max())
+        n_heavy = int(round(case.heavy_fraction * n_flow)) if case.study == "mixture" else 0
+        if case.initial_arrangement == "heavy_on_top":
+            order = np.lexsort((self.rng.random(n_flow), sites[:, 1]))  # by height, ties random
+        elif case.initial_arrangement == "mixed":
+            order = self.rng.permutation(n_flow)
+        else:
+            raise ValueError(f"initial_arrangement must be 'heavy_on_top' or 'mixed', got "
+                             f"{case.initial_arrangement!r}")
+        types = np.ones(n_flow, dtype=int)
+        if n_heavy:
+            types[order[n_flow - n_heavy:]] = 2
+        y_low = float(base_positions[:, 1].min()) - 0.6
+        self.y_high = self._box_top()
+        self.lmp.commands_string(render("chute_box", length_x=float(case.length_x),
+                                        length_z=float(case.length_z), y_low=y_low,
+                                        y_high=self.y_high))
+        n_base = len(base_positions)
+        all_x = np.concatenate([base_positions, sites])
+        all_types = np.concatenate([np.full(n_base, 3), types])
+        velocities = np.zeros_like(all_x)
+        velocities[n_base:] = self.rng.uniform(-0.5, 0.5, size=(n_flow, 3))
+        ids = np.arange(1, len(all_x) + 1)
+        self.lmp.create_atoms(len(all_x), ids.tolist(), all_types.tolist(),
+                              all_x.ravel().tolist(), velocities.ravel().tolist())
+        if self.lmp.get_natoms() != len(all_x):
+            raise RuntimeError(f"LAMMPS created {self.lmp.get_natoms()} of {len(all_x)} atoms: "
+                               "some positions lie outside the box")
+        self.lmp.command("set group all diameter 1.0")
+        self.lmp.command("set type 1 mass 1.0")
+        self.lmp.command(f"set type 2 mass {case.mass_ratio!r}")
+        self.lmp.command("set type 3 mass 1.0")
+        self.n_base, self.n_flow, self.n_heavy = n_base, n_flow, n_heavy
+
+    def _read_restart(self, restart_file):
+        self.lmp.command("processors * 1 *")  # chute-aware decomposition, as in chute_box.lmp
+        self.lmp.command(f"read_restart {restart_file}")
+        types = self._gather("type", integer=True)
+        self.n_base = int(np.count_nonzero(types == 3))
+        self.n_flow = int(np.count_nonzero(types != 3))
+        self.n_heavy = int(np.count_nonzero(types == 2))
+        self.y_high = float(self.lmp.extract_box()[1][1])
+        self.lattice_top = float("nan")
+
+    def _define_protocol(self):
+        case = self.case
+        # also after read_restart: the restored pair style came back without its
+        # communication cutoff (no ghost atoms were made); re-specifying it restarts the
+        # tangential histories, which rebuild within one collision time (~5e-3 (d/g)^0.5)
+        self.lmp.commands_string(render("contact_model", **case.contact.lammps_variables()))
+        self.lmp.commands_string(render("chute_protocol", skin=0.2, timestep=self.timestep,
+                                        thermo_every=10000))
+        self.lmp.commands_string(render("contact_forces"))
+        self.flow_ids = np.arange(self.n_base + 1, self.n_base + self.n_flow + 1)
+
+    def set_inclination(self, theta_deg: float):
+        theta = math.radians(theta_deg)
+        if self._has_fix("gravity"):
+            self.lmp.command("unfix gravity")
+        self.lmp.command(f"fix gravity flow gravity 1.0 vector {math.sin(theta)!r} "
+                         f"{-math.cos(theta)!r} 0.0")
+        self.lmp.command("run 0 post no")
+
+    def _has_fix(self, fix_id: str) -> bool:
+        return any(f == fix_id for f in self.lmp.available_ids("fix"))
+
+    # ----------------------------------------------------------------- data access
+    def _gather(self, name: str, integer: bool = False, count: int = 1) -> np.ndarray:
+        data = self.lmp.gather_atoms(name, 0 if integer else 1, count)
+        array = np.ctypeslib.as_array(data)
+        return array.reshape(-1, count) if count > 1 else array.copy()
+
+    def kinetic_energy_per_particle(self) -> float:
+        return float(self.lmp.extract_compute("kinetic", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)) / self.n_flow
+
+    def _chunk_array(self, fix_id: str, n_rows: int, n_cols: int) -> np.ndarray:
+        out = np.empty((n_rows, n_cols))
+        for i in range(n_rows):
+            for j in range(n_cols):
+                out[i, j] = self.lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, i, j)
+        return out
+
+    def contact_force_split(self):
+        """Per-atom (by ID) y contact force: normal and tangential parts, all ranks."""
+        forces = self.lmp.numpy.extract_compute("pair_forces", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        atoms = self.lmp.numpy.extract_compute("pair_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        forces = np.zeros((0, 6)) if forces is None else np.atleast_2d(np.asarray(forces))
+        atoms = np.zeros((0, 2)) if atoms is None else np.atleast_2d(np.asarray(atoms))
+        if self.comm is not None:
+            forces = np.concatenate(self.comm.allgather(forces))
+            atoms = np.concatenate(self.comm.allgather(atoms))
+        n_total = self.n_base + self.n_flow
+        normal = np.zeros(n_total + 1)
+        tangential = np.zeros(n_total + 1)
+        if len(atoms):
+            ids = atoms.astype(np.int64)
+            key = np.minimum(ids[:, 0], ids[:, 1]) * (n_total + 1) + np.maximum(ids[:, 0], ids[:, 1])
+            _, unique_rows = np.unique(key, return_index=True)  # newton off: ghost pairs twice
+            ids, forces = ids[unique_rows], forces[unique_rows]
+            np.add.at(normal, ids[:, 0], forces[:, 1])
+            np.add.at(normal, ids[:, 1], -forces[:, 1])
+            np.add.at(tangential, ids[:, 0], forces[:, 4])
+            np.add.at(tangential, ids[:, 1], -forces[:, 4])
+        return normal[1:], tangential[1:]
+
+    # ----------------------------------------------------------------- running
+    def run(self, n_steps: int, pre: bool = True):
+        if n_steps < 0:
+            raise ValueError(f"cannot run {n_steps} steps")
+        self.lmp.command(f"run {int(n_steps)}" + ("" if pre else " pre no post no"))
+        self.steps_done += int(n_steps)
+
+    def spin_up(self):
+        p = self.case.protocol
+        self.set_inclination(p.spinup_theta_deg)
+        steps = int(round(p.spinup_time / self.timestep))
+        LOG.info("%s: spin-up at %.1f deg for %d steps", self.case.name, p.spinup_theta_deg, steps)
+        reporter = ProgressReporter(f"{self.case.name} spin-up", steps, self.timestep,
+                                    p.progress_seconds)
+        chunk = max(1, steps // 20)
+        done = 0
+        while done < steps:
+            n = min(chunk, steps - done)
+            self.run(n)
+            done += n
+            reporter.advance(n)
+        self.set_inclination(self.case.theta_deg)
+
+    def equilibrate(self) -> dict:
+        """Run segments until steady (or flagged); return the verdict and its history."""
+        case, p = self.case, self.case.protocol
+        seg_steps = max(1, int(round(p.segment_time / self.timestep)))
+        every = max(1, min(p.average_every_steps, seg_steps))
+        seg_steps = every * max(1, seg_steps // every)
+        edges = self.bin_edges()
+        self.lmp.command("reset_timestep 0")
+        self.lmp.command(f"compute seg_bins flow chunk/atom bin/1d y 0.0 {case.bin_width!r} "
+                         f"units box bound y 0.0 {float(edges[-1])!r} discard yes")
+        self.lmp.command(f"fix seg_ke flow ave/time {every} {seg_steps // every} {seg_steps} c_kinetic")
+        mixture = self.n_heavy > 0 and self.n_heavy < self.n_flow
+        if mixture:
+            self.lmp.command(f"fix seg_heavy heavy ave/chunk {every} {seg_steps // every} "
+                             f"{seg_steps} seg_bins density/number")
+            self.lmp.command(f"fix seg_all flow ave/chunk {every} {seg_steps // every} "
+                             f"{seg_steps} seg_bins density/number")
+        max_segments = max(p.steady_window, int(math.ceil(p.max_equilibration_time / p.segment_time)))
+        min_segments = int(math.ceil(p.min_equilibration_time / p.segment_time))
+        energies, profiles = [], []
+        reporter = ProgressReporter(f"{case.name} equilibration (max)", max_segments * seg_steps,
+                                    self.timestep, p.progress_seconds)
+        verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
+        start_step = self.steps_done
+        n_bins = len(edges) - 1
+        for segment in range(max_segments):
+            # align to the fixes' output step
+            self.run(seg_steps)
+            reporter.advance(seg_steps)
+            energies.append(float(self.lmp.extract_fix("seg_ke", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, 0, 0))
+                            / self.n_flow)
+            if mixture:
+                heavy = self._chunk_array("seg_heavy", n_bins, 3)[:, 2]
+                total = self._chunk_array("seg_all", n_bins, 3)[:, 2]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    profiles.append(np.where(total > 0, heavy / total, np.nan))
+            final = segment == max_segments - 1
+            if segment + 1 >= min_segments or final:
+                verdict = steady_state.assess(
+                    energies, profiles if mixture else None, window=p.steady_window,
+                    energy_tolerance=p.energy_tolerance, profile_tolerance=p.profile_tolerance,
+                    jam_energy=p.jam_energy, final=final)
+                if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
+                    break
+        for fix_id in ("seg_ke", "seg_heavy", "seg_all"):
+            if self._has_fix(fix_id):
+                self.lmp.command(f"unfix {fix_id}")
+        self.lmp.command("uncompute seg_bins")
+        equilibration_time = (self.steps_done - start_step) * self.timestep
+        LOG.info("%s: equilibration ended '%s' after %.1f (d/g)^0.5 (KE/N = %.4g)", case.name,
+                 verdict.status, equilibration_time, energies[-1])
+        return {
+            "steady_state_status": verdict.status,
+            "steady_state_time": equilibration_time if verdict.status == steady_state.STEADY else float("nan"),
+            "equilibration_time": equilibration_time,
+            "equilibration_segment_time": seg_steps * self.timestep,
+            "equilibration_kinetic_energy": np.asarray(energies),
+            **{f"steady_state_{k}": getattr(verdict, k) for k in SPINUP_STATUS_KEYS},
+        }
+
+    def _current_step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def bin_edges(self) -> np.ndarray:
+        w = self.case.bin_width
+        top = max(1.6 * self.case.height, 3 * w)
+        n_bins = int(math.ceil(top / w))
+        return np.arange(n_bins + 1) * w
+
+    def produce(self) -> dict:
+        """Production window: block means from LAMMPS, per-atom samples in Python."""
+        case, p = self.case, self.case.protocol
+        tracer = case.tracer
+        edges = self.bin_edges()
+        n_bins = len(edges) - 1
+        every = max(1, p.average_every_steps)
+        sample_steps = every * max(1, int(round(p.sample_interval / self.timestep / every)))
+        if tracer is not None:
+            block_time = tracer.separation_time + tracer.discard_time + tracer.record_time
+            n_blocks = p.n_blocks
+        else:
+            block_time = p.production_time / p.n_blocks
+            n_blocks = p.n_blocks
+        samples_per_block = max(1, int(round(block_time / (sample_steps * self.timestep))))
+        block_steps = samples_per_block * sample_steps
+        self.lmp.command("reset_timestep 0")
+        profile_bins = max(1, int(round((self.y_high - float(self.lmp.extract_box()[0][1]))
+                                        / case.bin_width)))
+        self.lmp.commands_string(render(
+            "chute_averaging", bin_width=case.bin_width, y_bins_top=float(edges[-1]),
+            profile_bins=profile_bins, every=every, repeat=block_steps // every,
+            block_steps=block_steps))
+        self.run(0)
+        max_lag = max(2, int(round(p.msd_max_lag / (sample_steps * self.timestep))))
+        origin_every = max(1, int(round(p.msd_origin_interval / (sample_steps * self.timestep))))
+        types = self._gather("type", integer=True)
+        flow_mask = types != 3
+        species = (types[flow_mask] == 2).astype(int)
+        msd = MSDByStartingBin(edges, max_lag, origin_every, n_blocks,
+                               groups=species if tracer is None else np.zeros_like(species),
+                               n_groups=2)
+        fluct = FluctuationAccumulator(edges, n_blocks)
+        forces = ContactForceAccumulator(edges, n_blocks)
+        block_data = {k: np.zeros((n_blocks, n_bins)) for k in (
+            "number_density", "number_density_heavy", "number_density_light", "velocity_x",
+            "velocity_x_heavy", "velocity_x_light")}
+        block_data["stress_sum"] = np.zeros((n_blocks, 4, n_bins))
+        tracer_records = []
+        reporter = ProgressReporter(f"{case.name} production", n_blocks * block_steps,
+                                    self.timestep, p.progress_seconds)
+        for block in range(n_blocks):
+            if tracer is None:
+                for _ in range(samples_per_block):
+                    self.run(sample_steps, pre=False)
+                    reporter.advance(sample_steps)
+                    self._sample(msd, fluct, forces, flow_mask, species, block)
+            else:
+                tracer_records.append(self._tracer_block(
+                    block, sample_steps, samples_per_block, msd, fluct, forces, flow_mask,
+                    species, reporter))
+            self._read_block(block, block_data, n_bins)
+        # flush the MSD origins that started in the last block (their lags run past it)
+        for _ in range(max_lag):
+            self.run(sample_steps, pre=False)
+            x = self._gather("x", count=3)
+            msd.add_sample(x[flow_mask, 1], block=None)
+        fluct_sq, _ = fluct.mean_square_fluctuation()
+        normal, tangential = forces.block_means()
+        block_data["fluctuation_sq"] = fluct_sq
+        block_data["msd"] = msd.msd()
+        block_data["contact_force_y_normal"] = normal
+        block_data["contact_force_y_tangential"] = tangential
+        lag_times = np.arange(max_lag + 1) * sample_steps * self.timestep
+        return {"blocks": block_data, "edges": edges, "lag_times": lag_times,
+                "block_duration": block_steps * self.timestep, "n_blocks": n_blocks,
+                "production_steps": n_blocks * block_steps, "tracers": tracer_records,
+                "sample_interval": sample_steps * self.timestep}
+
+    def _sample(self, msd, fluct, forces, flow_mask, species, block, positions=None):
+        x = self._gather("x", count=3) if positions is None else positions
+        v = self._gather("v", count=3)
+        y = x[flow_mask, 1]
+        msd.add_sample(y, block)
+        fluct.add_sample(y, v[flow_mask], species, block)
+        normal, tangential = self.contact_force_split()
+        forces.add_sample(y, normal[flow_mask], tangential[flow_mask], block)
+        return x
+
+    def _read_block(self, block, block_data, n_bins):
+        n_cols = {"avg_all": 6, "avg_heavy": 4, "avg_light": 4, "avg_stress": 6}
+        arrays = {fid: self._chunk_array(fid, n_bins, nc) for fid, nc in n_cols.items()}
+        # columns: 0 coord, 1 count, then the values in order
+        block_data["number_density"][block] = arrays["avg_all"][:, 2]
+        block_data["velocity_x"][block] = arrays["avg_all"][:, 3]
+        block_data["number_density_heavy"][block] = arrays["avg_heavy"][:, 2]
+        block_data["velocity_x_heavy"][block] = arrays["avg_heavy"][:, 3]
+        block_data["number_density_light"][block] = arrays["avg_light"][:, 2]
+        block_data["velocity_x_light"][block] = arrays["avg_light"][:, 3]
+        block_data["stress_sum"][block] = arrays["avg_stress"][:, 2:6].T
+
+    # ----------------------------------------------------------------- tracers
+    def _select_tracers(self, positions, n_wanted):
+        tracer = self.case.tracer
+        flow_idx = np.flatnonzero(np.arange(len(positions)) >= self.n_base)
+        y = positions[flow_idx, 1]
+        candidates = flow_idx[np.abs(y - tracer.height) <= 0.5]
+        self.rng.shuffle(candidates)
+        chosen = []
+        lengths = np.array([self.case.length_x, self.case.length_z])
+        for idx in candidates:
+            xz = positions[idx, [0, 2]]
+            ok = True
+            for other in chosen:
+                delta = np.abs(xz - positions[other, [0, 2]])
+                delta = np.minimum(delta, lengths - delta)
+                if np.hypot(*delta) < tracer.min_separation:
+                    ok = False
+                    break
+            if ok:
+                chosen.append(idx)
+            if len(chosen) == n_wanted:
+                break
+        if not chosen:
+            raise RuntimeError(f"no particle found in the tracer slab at y0 = {tracer.height}")
+        return np.asarray(chosen)
+
+    def _tracer_block(self, block, sample_steps, samples_per_block, msd, fluct, forces,
+                      flow_mask, species, reporter):
+        tracer, case = self.case.tracer, self.case
+        sep_samples = int(round(tracer.separation_time / (sample_steps * self.timestep)))
+        discard_samples = int(round(tracer.discard_time / (sample_steps * self.timestep)))
+        record_samples = samples_per_block - sep_samples - discard_samples
+        positions = None
+        for _ in range(sep_samples):
+            self.run(sample_steps, pre=False)
+            reporter.advance(sample_steps)
+            positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+        if positions is None:
+            positions = self._gather("x", count=3)
+        chosen = self._select_tracers(positions, tracer.per_run)
+        chosen_ids = chosen + 1
+        for atom_id in chosen_ids:
+            self.lmp.command(f"set atom {atom_id} mass {case.mass_ratio!r}")
+        self.run(0)
+        for _ in range(discard_samples):
+            self.run(sample_steps, pre=False)
+            reporter.advance(sample_steps)
+            positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+        start_y = positions[chosen, 1].copy()
+        normal_sum = np.zeros(len(chosen))
+        tangential_sum = np.zeros(len(chosen))
+        velocity_sum = np.zeros(len(chosen))
+        n_force = 0
+        for _ in range(record_samples):
+            remaining = sample_steps
+            while remaining > 0:
+                n = min(tracer.sample_steps, remaining)
+                self.run(n, pre=False)
+                remaining -= n
+                normal, tangential = self.contact_force_split()
+                normal_sum += normal[chosen]
+                tangential_sum += tangential[chosen]
+                velocity_sum += self._gather("v", count=3)[chosen, 1]
+                n_force += 1
+            reporter.advance(sample_steps)
+            positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+        end_y = positions[chosen, 1].copy()
+        record_time = record_samples * sample_steps * self.timestep
+        for atom_id in chosen_ids:
+            self.lmp.command(f"set atom {atom_id} mass 1.0")
+        self.run(0)
+        return {
+            "block": np.full(len(chosen), block), "atom_id": chosen_ids,
+            "initial_height": start_y, "final_height": end_y,
+            "sinking_velocity": -(end_y - start_y) / record_time,
+            "mean_velocity_y": velocity_sum / n_force,
+            "contact_force_y_normal": normal_sum / n_force,
+            "contact_force_y_tangential": tangential_sum / n_force,
+            "record_time": record_time, "n_force_samples": n_force,
+        }
+
+    # ----------------------------------------------------------------- results
+    def fields_dataset(self, production: dict, equilibration: dict):
+        case = self.case
+        edges = production["edges"]
+        attrs = case.attributes()
+        attrs.update({k: v for k, v in equilibration.items() if np.ndim(v) == 0})
+        attrs.update({
+            "n_base_particles": self.n_base, "n_flowing_particles": self.n_flow,
+            "n_heavy_particles": self.n_heavy, "atoms": self.n_base + self.n_flow,
+            "steps": self.steps_done, "simulated_time": self.steps_done * self.timestep,
+            "production_time": production["production_steps"] * self.timestep,
+            "sample_interval": production["sample_interval"],
+            "wall_seconds": time.perf_counter() - self.wall_start,
+            "lammps_version": int(self.lmp.version()),
+            "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
+            "y_origin": "plane through the highest base-particle centre",
+        })
+        ds = build_fields(edges, case.length_x * case.length_z * case.bin_width, case.mass_ratio,
+                          production["blocks"], lag_times=production["lag_times"],
+                          msd_fit_start=case.protocol.msd_fit_start, attrs=attrs,
+                          block_duration=production["block_duration"])
+        if "equilibration_kinetic_energy" in equilibration:
+            energy = equilibration["equilibration_kinetic_energy"]
+            seg = equilibration.get("equilibration_segment_time", case.protocol.segment_time)
+            ds = ds.assign_coords(equilibration_time_axis=(
+                "segment", (np.arange(len(energy)) + 1) * seg,
+                {"units": "(d/g)^0.5", "long_name": "time since the inclination was set"}))
+            ds["equilibration_kinetic_energy"] = ("segment", energy, {
+                "units": "m_L g d", "long_name": "kinetic energy per flowing particle, "
+                "segment mean during equilibration"})
+        return trim_empty_bins(ds)
+
+    def write_restart(self, path: str):
+        self.lmp.command(f"write_restart {path}")
+
+    def close(self):
+        self.lmp.close()

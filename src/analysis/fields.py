@@ -1,0 +1,312 @@
+"""Time-averaged per-bin fields of a chute-flow case and their NetCDF form (§2, §4).
+
+Bins are slabs of width Δy along y (y = 0 at the top of the base).  For every block b of the
+production window the DEM driver supplies per-bin block means; this module turns them into
+the fields of the paper, each with a block-average standard error:
+
+* ``packing_fraction``     φ = n V_p, n the number density of centres, V_p = π/6
+* ``heavy_fraction``       f = n_H / (n_H + n_L)                         (jackknife error)
+* ``velocity_x`` (+ ``_heavy``, ``_light``)
+* ``shear_stress``         τ_xy = -(1/V_bin) Σ_i S_xy,i, the paper's sign (eq. 3.32):
+                           τ_xy = -sinθ ∫_y^H φ ρ dy < 0
+* ``normal_stress_yy``     σ_yy = (1/V_bin) Σ_i S_yy,i (Cauchy sign, compressive < 0):
+                           σ_yy = -cosθ ∫_y^H φ ρ dy
+* ``pressure``             P = -(1/3V_bin) Σ_i (S_xx + S_yy + S_zz)
+  (S_i is LAMMPS' per-atom stress × volume, contact virial plus kinetic part about the
+  local mean velocity, so these are the full stresses of the bin)
+* ``shear_rate``           γ̇ = dv_x/dy (central differences)
+* ``viscosity``            η = |τ_xy| / γ̇                                (eq. 3.39, jackknife)
+* ``diffusivity_heavy``/``_light``  D = ½ dMSD_y/dτ by starting bin (fig 7)
+* ``granular_temperature`` T_K = ½ [f m_H u_H² + (1 - f) m_L u_L²] (eq. 4.1), u_s² the mean
+  square of the fluctuation velocity (all three components) of species s about the local
+  mean-velocity profile (a linear fit of v against y inside each bin, so the mean shear
+  across a bin is not counted as fluctuation)
+* ``contact_force_y``, ``_normal``, ``_tangential``: mean y-force from contacts per particle,
+  split into the parts along and across the contact normals (tables 3-4; F_b/cosθ ≈ 1).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .block_average import block_mean_and_stderr, jackknife
+from .contact import PARTICLE_VOLUME
+from .msd import diffusivity_from_msd
+
+LIGHT, HEAVY = 0, 1
+
+#: name -> (units, long_name)
+FIELD_METADATA = {
+    "packing_fraction": ("1", "solids volume fraction phi"),
+    "number_density": ("d-3", "number density of particle centres"),
+    "heavy_fraction": ("1", "number fraction of heavy particles f"),
+    "velocity_x": ("(g d)^0.5", "mean flow velocity v_x"),
+    "velocity_x_heavy": ("(g d)^0.5", "mean flow velocity v_x of heavy particles"),
+    "velocity_x_light": ("(g d)^0.5", "mean flow velocity v_x of light particles"),
+    "shear_stress": ("m_L g / d^2", "shear stress tau_xy (paper sign: -sin(theta) * overburden)"),
+    "normal_stress_yy": ("m_L g / d^2", "normal stress sigma_yy (Cauchy sign, compressive < 0)"),
+    "pressure": ("m_L g / d^2", "pressure P = -trace(sigma)/3"),
+    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy"),
+    "viscosity": ("m_L (g/d^3)^0.5", "apparent viscosity |tau_xy| / shear rate"),
+    "diffusivity_heavy": ("d (g d)^0.5", "self-diffusivity in y of heavy particles"),
+    "diffusivity_light": ("d (g d)^0.5", "self-diffusivity in y of light particles"),
+    "granular_temperature": ("m_L g d", "kinetic granular temperature T_K (eq. 4.1)"),
+    "fluctuation_velocity_sq_heavy": ("g d", "mean square fluctuation velocity u_H^2"),
+    "fluctuation_velocity_sq_light": ("g d", "mean square fluctuation velocity u_L^2"),
+    "contact_force_y": ("m_L g", "mean y-force from contacts per particle (buoyancy F_b)"),
+    "contact_force_y_normal": ("m_L g", "normal-contact part of the mean y contact force F_n"),
+    "contact_force_y_tangential": ("m_L g", "tangential-contact part of the mean y contact force F_t"),
+}
+
+
+class FluctuationAccumulator:
+    """Per-bin, per-species moments of the velocity for the granular temperature.
+
+    For each block, bin and species it accumulates n, Σy', Σy'², Σv_c, Σv_c², Σv_c y'
+    (y' = y - bin centre, c = x, y, z).  The mean-velocity profile inside a bin is the least
+    squares line v_c = a_c + b_c y' through all species together; the fluctuation of species
+    s is its mean square residual about that line summed over c.
+    """
+
+    def __init__(self, bin_edges, n_blocks: int, n_species: int = 2):
+        self.bin_edges = np.asarray(bin_edges, dtype=float)
+        self.centres = 0.5 * (self.bin_edges[1:] + self.bin_edges[:-1])
+        self.n_bins = len(self.centres)
+        self.n_species = n_species
+        # moments: 0 n, 1 Σy', 2 Σy'², then per component c: Σv, Σv², Σv y'
+        self.moments = np.zeros((n_blocks, n_species, 3 + 9, self.n_bins))
+
+    def add_sample(self, y, velocity, species, block: int) -> None:
+        y = np.asarray(y, dtype=float)
+        velocity = np.asarray(velocity, dtype=float)
+        species = np.asarray(species, dtype=int)
+        index = np.digitize(y, self.bin_edges) - 1
+        keep = (index >= 0) & (index < self.n_bins)
+        index, species, y, velocity = index[keep], species[keep], y[keep], velocity[keep]
+        offset = y - self.centres[index]
+        flat = species * self.n_bins + index
+        size = self.n_species * self.n_bins
+        columns = [np.ones_like(offset), offset, offset**2]
+        for c in range(3):
+            v = velocity[:, c]
+            columns += [v, v**2, v * offset]
+        for m, weights in enumerate(columns):
+            self.moments[block, :, m, :] += np.bincount(
+                flat, weights=weights, minlength=size).reshape(self.n_species, self.n_bins)
+
+    def mean_square_fluctuation(self):
+        """(n_blocks, n_species, n_bins) mean square fluctuation speed, and counts."""
+        m = self.moments
+        pooled = m.sum(axis=1)  # (blocks, moments, bins)
+        n, sy, syy = pooled[:, 0], pooled[:, 1], pooled[:, 2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y_mean = sy / n
+            y_var = syy / n - y_mean**2
+            total = np.zeros_like(m[:, :, 0, :])
+            for c in range(3):
+                sv, svy = pooled[:, 3 + 3 * c], pooled[:, 5 + 3 * c]
+                v_mean = sv / n
+                cov = svy / n - v_mean * y_mean
+                slope = np.where(y_var > 1e-12, cov / np.where(y_var > 1e-12, y_var, 1.0), 0.0)
+                intercept = v_mean - slope * y_mean
+                a, b = intercept[:, None, :], slope[:, None, :]
+                ns, sys_, syys = m[:, :, 0], m[:, :, 1], m[:, :, 2]
+                svs, svvs, svys = m[:, :, 3 + 3 * c], m[:, :, 4 + 3 * c], m[:, :, 5 + 3 * c]
+                # Σ (v - a - b y')² expanded in the accumulated moments
+                total += (svvs - 2 * a * svs - 2 * b * svys + a**2 * ns
+                          + 2 * a * b * sys_ + b**2 * syys)
+            counts = m[:, :, 0]
+            mean_square = np.where(counts > 0, total / np.maximum(counts, 1), np.nan)
+        return mean_square, counts
+
+
+class ContactForceAccumulator:
+    """Per-block, per-bin sums of the y contact force on particles (normal, tangential)."""
+
+    def __init__(self, bin_edges, n_blocks: int):
+        self.bin_edges = np.asarray(bin_edges, dtype=float)
+        self.n_bins = len(self.bin_edges) - 1
+        self.sums = np.zeros((n_blocks, 2, self.n_bins))
+        self.counts = np.zeros((n_blocks, self.n_bins))
+
+    def add_sample(self, y, force_y_normal, force_y_tangential, block: int) -> None:
+        index = np.digitize(np.asarray(y, dtype=float), self.bin_edges) - 1
+        keep = (index >= 0) & (index < self.n_bins)
+        index = index[keep]
+        self.sums[block, 0] += np.bincount(index, weights=np.asarray(force_y_normal)[keep],
+                                           minlength=self.n_bins)
+        self.sums[block, 1] += np.bincount(index, weights=np.asarray(force_y_tangential)[keep],
+                                           minlength=self.n_bins)
+        self.counts[block] += np.bincount(index, minlength=self.n_bins)
+
+    def block_means(self):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means = np.where(self.counts[:, None] > 0,
+                             self.sums / np.maximum(self.counts[:, None], 1), np.nan)
+        return means[:, 0], means[:, 1]
+
+
+def _shear_rate(velocity_x, y):
+    return np.gradient(velocity_x, y, axis=-1)
+
+
+def _variable(ds, name, values, stderr, dims=("y",), cell_methods="time: mean"):
+    units, long_name = FIELD_METADATA[name]
+    ds[name] = (dims, np.asarray(values, dtype=float), {
+        "units": units, "long_name": long_name,
+        "ancillary_variables": f"{name}_stderr", "cell_methods": cell_methods,
+    })
+    ds[f"{name}_stderr"] = (dims, np.asarray(stderr, dtype=float), {
+        "units": units, "long_name": f"standard error of {long_name} (block average)",
+        "cell_methods": cell_methods,
+    })
+
+
+def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
+                 lag_times=None, msd_fit_start: float = 0.5, attrs: dict | None = None,
+                 block_duration: float | None = None) -> xr.Dataset:
+    """Assemble the fields Dataset from per-block, per-bin block means.
+
+    ``blocks`` holds arrays with the block index first:
+    ``number_density`` (all/heavy/light under keys ``number_density``,
+    ``number_density_heavy``, ``number_density_light``), ``velocity_x`` (+ ``_heavy``,
+    ``_light``), ``stress_sum`` (B, 4, n: Σ S_xx, S_yy, S_zz, S_xy per bin), optional
+    ``fluctuation_sq`` (B, 2, n; light, heavy), ``msd`` (B, 2, n_lags, n), and
+    ``contact_force_y_normal`` / ``_tangential`` (B, n).
+    """
+    edges = np.asarray(bin_edges, dtype=float)
+    y = 0.5 * (edges[1:] + edges[:-1])
+    ds = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base",
+                                            "axis": "Y", "bounds": "y_bounds"})})
+    ds["y_bounds"] = (("y", "nv"), np.stack([edges[:-1], edges[1:]], axis=1),
+                      {"units": "d", "long_name": "bin edges"})
+    n_all = np.asarray(blocks["number_density"], dtype=float)
+    occupied = np.all(n_all > 0, axis=0)
+    nan_empty = np.where(occupied, 1.0, np.nan)
+
+    mean, err = block_mean_and_stderr(n_all * PARTICLE_VOLUME)
+    _variable(ds, "packing_fraction", mean * nan_empty, err * nan_empty)
+    mean, err = block_mean_and_stderr(n_all)
+    _variable(ds, "number_density", mean * nan_empty, err * nan_empty)
+    f, f_err = jackknife(lambda nh, nl: nh / (nh + nl),
+                         {"nh": blocks["number_density_heavy"], "nl": blocks["number_density_light"]})
+    _variable(ds, "heavy_fraction", f * nan_empty, f_err * nan_empty)
+    for suffix in ("", "_heavy", "_light"):
+        values = np.asarray(blocks[f"velocity_x{suffix}"], dtype=float)
+        dens = np.asarray(blocks[f"number_density{suffix}" if suffix else "number_density"])
+        values = np.where(dens > 0, values, np.nan)
+        mean, err = block_mean_and_stderr(values)
+        _variable(ds, f"velocity_x{suffix}", mean * nan_empty, err * nan_empty)
+
+    stress = np.asarray(blocks["stress_sum"], dtype=float) / bin_volume
+    mean, err = block_mean_and_stderr(-stress[:, 3])
+    _variable(ds, "shear_stress", mean * nan_empty, err * nan_empty)
+    mean, err = block_mean_and_stderr(stress[:, 1])
+    _variable(ds, "normal_stress_yy", mean * nan_empty, err * nan_empty)
+    mean, err = block_mean_and_stderr(-(stress[:, 0] + stress[:, 1] + stress[:, 2]) / 3.0)
+    _variable(ds, "pressure", mean * nan_empty, err * nan_empty)
+
+    velocity = np.asarray(blocks["velocity_x"], dtype=float)
+    rate_blocks = _shear_rate(velocity, y)
+    mean, err = block_mean_and_stderr(rate_blocks)
+    _variable(ds, "shear_rate", mean * nan_empty, err * nan_empty)
+    eta, eta_err = jackknife(lambda s, v: np.abs(s) / _shear_rate(v, y),
+                             {"s": -stress[:, 3], "v": velocity})
+    _variable(ds, "viscosity", eta * nan_empty, eta_err * nan_empty)
+
+    if "fluctuation_sq" in blocks:
+        fluct = np.asarray(blocks["fluctuation_sq"], dtype=float)
+        for species, name in ((HEAVY, "heavy"), (LIGHT, "light")):
+            mean, err = block_mean_and_stderr(fluct[:, species])
+            _variable(ds, f"fluctuation_velocity_sq_{name}", mean * nan_empty, err * nan_empty)
+
+        def temperature(nh, nl, uh, ul):
+            frac = nh / (nh + nl)
+            return 0.5 * (np.nan_to_num(frac * mass_ratio * uh)
+                          + np.nan_to_num((1.0 - frac) * ul))
+
+        t_k, t_err = jackknife(temperature, {
+            "nh": blocks["number_density_heavy"], "nl": blocks["number_density_light"],
+            "uh": np.nan_to_num(fluct[:, HEAVY]), "ul": np.nan_to_num(fluct[:, LIGHT])})
+        _variable(ds, "granular_temperature", t_k * nan_empty, t_err * nan_empty)
+
+    if "msd" in blocks and lag_times is not None:
+        msd = np.asarray(blocks["msd"], dtype=float)  # (B, 2, L, n)
+        lag_times = np.asarray(lag_times, dtype=float)
+        ds = ds.assign_coords(lag_time=("lag_time", lag_times,
+                                        {"units": "(d/g)^0.5", "long_name": "time lag"}))
+        diff = diffusivity_from_msd(lag_times, msd, msd_fit_start)  # (B, 2, n)
+        for species, name in ((HEAVY, "heavy"), (LIGHT, "light")):
+            mean, err = block_mean_and_stderr(diff[:, species])
+            _variable(ds, f"diffusivity_{name}", mean * nan_empty, err * nan_empty)
+            m_mean, m_err = block_mean_and_stderr(msd[:, species])
+            ds[f"mean_square_displacement_{name}"] = (("lag_time", "y"), m_mean, {
+                "units": "d2", "long_name": f"y mean square displacement of {name} particles "
+                "grouped by starting bin", "ancillary_variables":
+                f"mean_square_displacement_{name}_stderr"})
+            ds[f"mean_square_displacement_{name}_stderr"] = (("lag_time", "y"), m_err, {
+                "units": "d2", "long_name": "standard error of the mean square displacement"})
+        ds.attrs["msd_fit_start"] = float(msd_fit_start)
+
+    if "contact_force_y_normal" in blocks:
+        normal = np.asarray(blocks["contact_force_y_normal"], dtype=float)
+        tangential = np.asarray(blocks["contact_force_y_tangential"], dtype=float)
+        for name, values in (("contact_force_y", normal + tangential),
+                             ("contact_force_y_normal", normal),
+                             ("contact_force_y_tangential", tangential)):
+            mean, err = block_mean_and_stderr(values)
+            _variable(ds, name, mean * nan_empty, err * nan_empty)
+
+    ds.attrs.update({"Conventions": "CF-1.10", "n_blocks": int(n_all.shape[0]),
+                     "bin_width": float(edges[1] - edges[0])})
+    if block_duration is not None:
+        ds.attrs["block_duration"] = float(block_duration)
+        for name in ds.data_vars:
+            if "cell_methods" in ds[name].attrs:
+                ds[name].attrs["cell_methods"] = (
+                    f"time: mean (interval: {block_duration:g} (d/g)^0.5 blocks) y: mean")
+    if attrs:
+        ds.attrs.update(netcdf_safe(attrs))
+    return ds
+
+
+def netcdf_safe(attrs: dict) -> dict:
+    """Attributes NetCDF can store: bools -> int, None -> "", nested -> str."""
+    out = {}
+    for key, value in attrs.items():
+        if isinstance(value, bool):
+            out[key] = int(value)
+        elif value is None:
+            out[key] = ""
+        elif isinstance(value, (int, float, str, np.integer, np.floating)):
+            out[key] = value
+        elif isinstance(value, (list, tuple)) and all(isinstance(v, (int, float)) for v in value):
+            out[key] = np.asarray(value)
+        else:
+            out[key] = str(value)
+    return out
+
+
+def trim_empty_bins(ds: xr.Dataset) -> xr.Dataset:
+    """Drop bins above the highest occupied one (the free surface region stays)."""
+    occupied = np.flatnonzero(np.isfinite(ds["packing_fraction"].values))
+    if occupied.size == 0:
+        return ds
+    return ds.isel(y=slice(0, occupied[-1] + 1))
+
+
+def write_netcdf_atomic(ds: xr.Dataset, path: str | os.PathLike) -> None:
+    """Write ``ds`` to a temporary file next to ``path`` and rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()

@@ -1,0 +1,96 @@
+"""Physics of a tiny chute run (§2): momentum balance of the measured stresses and
+segregation of the heavy species.  Runs LAMMPS for ~20 s."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.dem.base import generate_base
+from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+
+THETA, MASS_RATIO, HEIGHT = 25.0, 3.0, 8.0
+
+
+@pytest.fixture(scope="module")
+def mixture_fields():
+    base = generate_base(6.0, 6.0, seed=5, settle_time=25.0)
+    protocol = Protocol(spinup_time=3.0, segment_time=2.0, steady_window=4,
+                        min_equilibration_time=10.0, max_equilibration_time=10.0,
+                        production_time=24.0, n_blocks=4, sample_interval=0.1,
+                        msd_max_lag=1.0, msd_fit_start=0.3, msd_origin_interval=0.5)
+    case = ChuteCase(name="tiny", study="mixture", theta_deg=THETA, height=HEIGHT,
+                     length_x=6.0, length_z=6.0, mass_ratio=MASS_RATIO, heavy_fraction=0.5,
+                     protocol=protocol, seed=3, initial_arrangement="mixed")
+    sim = ChuteSimulation(case, base_positions=base["positions"])
+    try:
+        sim.spin_up()
+        equilibration = sim.equilibrate()
+        production = sim.produce()
+        return sim.fields_dataset(production, equilibration)
+    finally:
+        sim.close()
+
+
+def overburden(ds):
+    """∫_y^H φ ρ dy from the measured number density and heavy fraction (bin centres)."""
+    n = ds["number_density"].fillna(0.0).values
+    f = ds["heavy_fraction"].fillna(0.0).values
+    mass_density = n * (f * MASS_RATIO + 1.0 - f)
+    width = ds.attrs["bin_width"]
+    return np.cumsum(mass_density[::-1])[::-1] * width - 0.5 * mass_density * width
+
+
+def bulk(ds):
+    phi = ds["packing_fraction"].values
+    top = ds["y"].values[np.flatnonzero(phi > 0.4)[-1]]
+    return (ds["y"].values >= 1.5) & (ds["y"].values <= top - 1.0)
+
+
+def test_stresses_balance_the_weight_of_the_layer(mixture_fields):
+    ds = mixture_fields
+    weight = overburden(ds)
+    theta = math.radians(THETA)
+    inside = bulk(ds)
+    assert inside.sum() >= 4
+    shear_ratio = ds["shear_stress"].values[inside] / (-math.sin(theta) * weight[inside])
+    normal_ratio = ds["normal_stress_yy"].values[inside] / (-math.cos(theta) * weight[inside])
+    np.testing.assert_allclose(shear_ratio, 1.0, atol=0.08)
+    np.testing.assert_allclose(normal_ratio, 1.0, atol=0.08)
+    assert abs(np.mean(shear_ratio) - 1.0) < 0.04
+    assert abs(np.mean(normal_ratio) - 1.0) < 0.04
+    # the pressure is close to -sigma_yy (normal stress differences are small)
+    np.testing.assert_allclose(ds["pressure"].values[inside],
+                               -ds["normal_stress_yy"].values[inside], rtol=0.15)
+
+
+def test_heavy_particles_sink_below_light_ones(mixture_fields):
+    ds = mixture_fields
+    n = ds["number_density"].fillna(0.0).values
+    f = ds["heavy_fraction"].fillna(0.0).values
+    y = ds["y"].values
+    heavy_height = np.sum(y * n * f) / np.sum(n * f)
+    light_height = np.sum(y * n * (1 - f)) / np.sum(n * (1 - f))
+    assert heavy_height < light_height - 0.2
+
+
+def test_flow_profiles_are_those_of_a_dense_chute_flow(mixture_fields):
+    ds = mixture_fields
+    inside = bulk(ds)
+    velocity = ds["velocity_x"].values
+    assert np.all(np.diff(velocity[inside]) > 0)  # velocity grows away from the base
+    assert np.all(ds["shear_rate"].values[inside] > 0)
+    assert np.all((ds["packing_fraction"].values[inside] > 0.45)
+                  & (ds["packing_fraction"].values[inside] < 0.64))
+    # heavy and light move together (no slip between species, fig 6a)
+    np.testing.assert_allclose(ds["velocity_x_heavy"].values[inside],
+                               ds["velocity_x_light"].values[inside], rtol=0.15, atol=0.05)
+    # buoyancy: the mean contact force balances the weight of the particles in the bulk
+    theta = math.radians(THETA)
+    f = ds["heavy_fraction"].values[inside]
+    weight = (f * MASS_RATIO + 1 - f) * math.cos(theta)
+    np.testing.assert_allclose(ds["contact_force_y"].values[inside], weight, rtol=0.15)
+    # diffusivities and temperatures are positive and finite in the bulk
+    for name in ("diffusivity_light", "diffusivity_heavy", "granular_temperature", "viscosity"):
+        assert np.all(ds[name].values[inside] > 0), name
+    assert ds.attrs["steady_state_status"] in ("steady", "not_converged")

@@ -1,0 +1,143 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of the density-segregation campaign (Tripathi & Khakhar 2013). All
+  quantities are dimensionless: mass m_L, length d, time (d/g)^0.5, force m_L g.
+type: object
+additionalProperties: false
+required: [scenes]
+properties:
+  scene:
+    type: string
+    default: quick
+    description: name of the scene to run (a key of `scenes`); `--config scene=NAME`
+  scenes:
+    type: object
+    minProperties: 1
+    description: named scenes, each a complete set-up of the campaign
+    additionalProperties: {$ref: "#/$defs/scene"}
+$defs:
+  positive: {type: number, exclusiveMinimum: 0}
+  angle_list:
+    type: array
+    minItems: 1
+    items: {type: number, description: "chute inclination theta in degrees"}
+    description: inclinations theta (degrees)
+  scene:
+    type: object
+    additionalProperties: false
+    required: [box, bin_width, seed, contact, protocol, studies]
+    properties:
+      description: {type: string, description: what the scene is for}
+      box:
+        type: object
+        additionalProperties: false
+        required: [length_x, length_z]
+        description: periodic box lengths in the flow (x) and neutral (z) directions, in d
+        properties:
+          length_x: {type: number, minimum: 3, description: "box length along the flow, d (paper 20)"}
+          length_z: {type: number, minimum: 3, description: "box width along the neutral direction, d (paper 20)"}
+      bin_width: {type: number, exclusiveMinimum: 0, maximum: 5, description: "width of the y bins of the fields, d (default 1)"}
+      seed: {type: integer, minimum: 1, description: "seed of the base packing, lattice and velocities"}
+      base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
+      mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks per DEM case"}
+      contact:
+        type: object
+        additionalProperties: false
+        required: [normal_stiffness, restitution, friction]
+        description: L3 contact model of Silbert et al. (2001)
+        properties:
+          normal_stiffness: {type: number, exclusiveMinimum: 0, description: "k_n in m_L g / d (paper 2e5)"}
+          restitution: {type: number, exclusiveMinimum: 0, maximum: 1, description: "normal restitution e_n for every pair (paper 0.88)"}
+          friction: {type: number, minimum: 0, description: "Coulomb coefficient mu_p (paper 0.5)"}
+          tangential_stiffness_ratio: {type: number, exclusiveMinimum: 0, default: 0.2857142857142857, description: "k_t / k_n (paper 2/7)"}
+          timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.05, default: 0.02, description: "dt / t_c of the lightest pair (paper 1/50; at most 1/20)"}
+      protocol:
+        type: object
+        additionalProperties: false
+        description: run lengths and averaging, times in (d/g)^0.5
+        required: [spinup_time, segment_time, steady_window, min_equilibration_time, max_equilibration_time, production_time, n_blocks, sample_interval]
+        properties:
+          spinup_theta_deg: {type: number, default: 30, description: "inclination of the spin-up, degrees (paper 30)"}
+          spinup_time: {type: number, minimum: 0, description: "duration of the spin-up at 30 degrees"}
+          segment_time: {type: number, exclusiveMinimum: 0, description: "length of one steady-state check segment"}
+          steady_window: {type: integer, minimum: 4, description: "segments compared by the steady-state test"}
+          min_equilibration_time: {type: number, minimum: 0, description: "equilibration before the first steady-state test"}
+          max_equilibration_time: {type: number, exclusiveMinimum: 0, description: "longest equilibration; then the case is flagged"}
+          energy_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "relative kinetic-energy drift accepted as steady"}
+          profile_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "RMS change of f(y) accepted as steady"}
+          production_time: {type: number, exclusiveMinimum: 0, description: "length of the averaging window (base, mixture)"}
+          n_blocks: {type: integer, minimum: 2, description: "blocks of the production window (block-average errors)"}
+          sample_interval: {type: number, exclusiveMinimum: 0, description: "interval of per-atom samples (MSD, T_K, contact forces)"}
+          average_every_steps: {type: integer, minimum: 1, default: 50, description: "steps between LAMMPS ave/chunk samples"}
+          msd_max_lag: {type: number, exclusiveMinimum: 0, default: 3.0, description: "longest MSD lag"}
+          msd_fit_start: {type: number, minimum: 0, default: 0.5, description: "start of the linear MSD fit (diffusive regime)"}
+          msd_origin_interval: {type: number, exclusiveMinimum: 0, default: 1.0, description: "interval between MSD time origins"}
+          nominal_packing_fraction: {type: number, minimum: 0.3, maximum: 0.64, default: 0.58, description: "phi used to turn the layer height H into a particle number"}
+      studies:
+        type: object
+        additionalProperties: false
+        description: the studies this scene runs (only these rules run)
+        properties:
+          base:
+            type: object
+            additionalProperties: false
+            required: [height, sweeps]
+            properties:
+              height: {type: number, exclusiveMinimum: 2, description: "layer height H of the light layer, d (paper 20)"}
+              sweeps:
+                type: array
+                minItems: 1
+                items:
+                  type: object
+                  additionalProperties: false
+                  required: [theta_deg]
+                  properties:
+                    theta_deg: {$ref: "#/$defs/angle_list"}
+                    friction: {type: array, minItems: 1, items: {type: number, minimum: 0}, description: "mu_p values (tables 3-4)"}
+          mixture:
+            type: object
+            additionalProperties: false
+            required: [height, sweeps]
+            properties:
+              height: {type: number, exclusiveMinimum: 2, description: "layer height H of the mixture, d (paper 25)"}
+              initial_arrangement: {type: string, enum: [heavy_on_top, mixed], default: heavy_on_top, description: "initial placement of heavy particles (paper: heavy_on_top)"}
+              sweeps:
+                type: array
+                minItems: 1
+                items:
+                  type: object
+                  additionalProperties: false
+                  required: [theta_deg, mass_ratio, heavy_fraction]
+                  properties:
+                    theta_deg: {$ref: "#/$defs/angle_list"}
+                    mass_ratio: {type: array, minItems: 1, items: {type: number}, description: "m_H / m_L"}
+                    heavy_fraction: {type: array, minItems: 1, items: {type: number}, description: "total number fraction f_T of heavy particles"}
+          tracer:
+            type: object
+            additionalProperties: false
+            required: [sweeps, runs]
+            properties:
+              per_run: {type: [integer, "null"], minimum: 1, default: null, description: "tracers per run; null = paper's dilution (16 per 400 d^2)"}
+              runs: {type: integer, minimum: 2, description: "independent tracer selections per case (blocks)"}
+              discard_time: {type: number, minimum: 0, default: 2.0, description: "time discarded after the mass change (paper 2)"}
+              record_time: {type: number, exclusiveMinimum: 0, default: 2.0, description: "recording time per run (paper 2)"}
+              separation_time: {type: number, minimum: 0, default: 2.0, description: "plain flow between runs"}
+              min_separation: {type: number, minimum: 0, default: 3.0, description: "smallest in-plane distance between tracers, d"}
+              sweeps:
+                type: array
+                minItems: 1
+                items:
+                  type: object
+                  additionalProperties: false
+                  required: [theta_deg, mass_ratio, tracer_height]
+                  properties:
+                    theta_deg: {$ref: "#/$defs/angle_list"}
+                    mass_ratio: {type: array, minItems: 1, items: {type: number}, description: "tracer mass m_H / m_L"}
+                    tracer_height: {type: array, minItems: 1, items: {type: number}, description: "tracer slab height y0, d"}
+      continuum:
+        type: object
+        additionalProperties: false
+        description: continuum predictor (section 3.3) settings until b and c are fitted
+        properties:
+          b: {type: number, exclusiveMinimum: 0, default: 0.041, description: "diffusivity slope D = b gamma_dot (paper 0.041)"}
+          c: {type: number, exclusiveMinimum: 0, default: 3.0, description: "Stokes drag coefficient (paper ~3)"}
