@@ -49,18 +49,18 @@ scenes:
   medium:
     description: >
       10d x 10d box at the paper's heights, run lengths for a quantitative comparison and a
-      reduced sweep with at least three points for every trend. Hours on 2 cores.
+      reduced sweep with at least three points for every trend. Hours on 2 cores; mixtures
+      start mixed (see studies.mixture) so that they can reach steady state.
     box: {length_x: 10.0, length_z: 10.0}
     bin_width: 1.0
     seed: 2013
-    mpi_ranks: 2
     contact: *paper_contact
     protocol:
       spinup_time: 50.0
       segment_time: 25.0
       steady_window: 8
       min_equilibration_time: 200.0
-      max_equilibration_time: 4000.0
+      max_equilibration_time: 1000.0
       production_time: 200.0
       n_blocks: 8
       sample_interval: 0.1
@@ -75,6 +75,9 @@ scenes:
           - {theta_deg: [25.0], friction: [1.0, 2.0]}
       mixture:
         height: 25.0
+        # heavy-on-top (the paper's start) needs ~3000 (d/g)^0.5 to segregate; a random
+        # start reaches the same steady state sooner (heavy particles travel ~H/4, not H/2)
+        initial_arrangement: mixed
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
@@ -91,7 +94,6 @@ scenes:
     box: {length_x: 20.0, length_z: 20.0}
     bin_width: 1.0
     seed: 2013
-    mpi_ranks: 2
     contact: *paper_contact
     protocol:
       spinup_time: 50.0

@@ -3,7 +3,8 @@
 Builds one chute (default 10 d x 10 d, mixture H = 25, θ = 25°, m_H = 3), spins it up, then
 in the same process and from the same state:
 
-* ``raw``  - one plain ``run N`` with no averaging fixes (LAMMPS alone);
+* ``raw``  - one plain ``run N`` with no averaging fixes (LAMMPS alone), timed before and
+  after the rule leg and averaged;
 * ``rule`` - the production loop of the DEM rule (fix ave/chunk, per-atom stress, and the
   Python samples for MSD, granular temperature and contact-force split) over the same N.
 
@@ -29,6 +30,7 @@ def main() -> None:
     parser.add_argument("--length", type=float, default=10.0, help="box length and width, d")
     parser.add_argument("--height", type=float, default=25.0, help="layer height, d")
     parser.add_argument("--time", type=float, default=10.0, help="simulated time of each leg")
+    parser.add_argument("--settle", type=float, default=5.0, help="flow at θ before timing")
     args = parser.parse_args()
 
     base = generate_base(args.length, args.length, seed=11, settle_time=25.0)
@@ -43,10 +45,16 @@ def main() -> None:
         sim.spin_up()
         atoms = sim.n_flow + sim.n_base
         n_steps = int(round(args.time / sim.timestep))
-        sim.run(0)
-        start = time.perf_counter()
-        sim.run(n_steps, pre=False)
-        raw_seconds = time.perf_counter() - start
+        sim.run(int(round(args.settle / sim.timestep)))  # settle at θ before timing
+        raw_seconds = []
+
+        def raw_leg():
+            sim.run(0)
+            start = time.perf_counter()
+            sim.run(n_steps, pre=False)
+            raw_seconds.append(time.perf_counter() - start)
+
+        raw_leg()
 
         start = time.perf_counter()
         production = sim.produce()
@@ -56,14 +64,20 @@ def main() -> None:
         extra = int(round(protocol.msd_max_lag / production["sample_interval"])) * int(
             round(production["sample_interval"] / sim.timestep))
         rule_steps += extra
+        for fix_id in ("avg_all", "avg_heavy", "avg_light", "avg_stress"):
+            sim.lmp.command(f"unfix {fix_id}")
+        raw_leg()  # raw legs before and after the rule leg: the state drifts slowly
     finally:
         sim.close()
+    raw_legs = list(raw_seconds)
+    raw_seconds = sum(raw_seconds) / len(raw_seconds)
     raw_rate = atoms * n_steps / raw_seconds
     rule_rate = atoms * rule_steps / rule_seconds
     result = {
         "atoms": atoms, "raw_steps": n_steps, "rule_steps": rule_steps,
         "raw_atom_steps_per_s": raw_rate, "rule_atom_steps_per_s": rule_rate,
-        "rule_vs_raw": rule_rate / raw_rate,
+        "rule_vs_raw": rule_rate / raw_rate, "raw_leg_seconds": raw_legs,
+        "rule_seconds": rule_seconds,
     }
     print(f"{'leg':<6}{'steps':>10}{'seconds':>10}{'Matom-step/s':>14}")
     print(f"{'raw':<6}{n_steps:>10}{raw_seconds:>10.1f}{raw_rate / 1e6:>14.2f}")

@@ -14,7 +14,7 @@ import xarray as xr
 from scipy.integrate import cumulative_trapezoid, simpson
 from scipy.special import expit
 
-from analysis.continuum import TABLE2, evolve, flowing_range, predict, segregation_flux
+from analysis.continuum import evolve, flowing_range, predict, segregation_flux
 from analysis.continuum.__main__ import main as cli_main
 
 V = math.pi / 6.0
@@ -471,9 +471,9 @@ def test_evolve_time_to_95_percent_and_default_case():
     assert ds.attrs["t95_reached"] == "yes" and math.isclose(t95, ds.attrs["time_to_95_percent"])
     E = ds.distance_to_steady.values
     t = ds.time.values
-    # bracketed by the output samples
-    assert E[t <= t95].min() >= 0.05 * E[0] - 1e-12
-    assert E[t > t95 + 1e-9][0] <= 0.05 * E[0] + 1e-12 if np.any(t > t95) else True
+    # consistent with the output samples: above 5 % before t95, below after it
+    assert np.all(E[t < t95] > 0.05 * E[0])
+    assert np.all(E[t > t95] <= 0.05 * E[0])
     assert 1000 < t95 < 12000
     # heavy-on-top start: exact inventory, f in {0, 1} except one cell
     f0 = ds.heavy_fraction.values[0]

@@ -23,9 +23,13 @@ import itertools
 import math
 from dataclasses import dataclass
 
+from .continuum import flowing_range
+
 STUDIES = ("base", "mixture", "tracer")
-#: Inclinations a dense flow on this base can sustain (the rheology's μs and μm, table 2).
-FLOWING_RANGE_DEG = (20.16, 37.65)
+_RANGE = flowing_range()
+#: Inclinations of steady dense flow in the rheology of table 2: μ(θ) = tanθ/(1 − a tanθ)
+#: strictly between μs and μm and φ(I) > 0 (about 19.7° to 34.9°).
+FLOWING_RANGE_DEG = (round(_RANGE["theta_min"], 2), round(_RANGE["theta_max"], 2))
 #: Paper's tracer density: 16 tracers in a 20 d × 20 d slab.
 PAPER_TRACERS_PER_AREA = 16.0 / 400.0
 
@@ -145,8 +149,8 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 if not lo < theta < hi:
                     problems.append(
                         f"{where}.studies.{study}.sweeps[{i}].theta_deg: {theta} is outside "
-                        f"the flowing range ({lo}°, {hi}°) of this base (tan θ must lie "
-                        f"between μs and μm of table 2)")
+                        f"the flowing range ({lo}°, {hi}°) of the table-2 rheology "
+                        f"(μ(θ) = tanθ/(1 − a tanθ) between μs and μm, φ(I) > 0)")
             for m in block.get("mass_ratio", []):
                 if m <= 0:
                     problems.append(f"{where}.studies.{study}.sweeps[{i}].mass_ratio: {m} must "

@@ -214,8 +214,12 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     rate_blocks = _shear_rate(velocity, y)
     mean, err = block_mean_and_stderr(rate_blocks)
     _variable(ds, "shear_rate", mean * nan_empty, err * nan_empty)
-    eta, eta_err = jackknife(lambda s, v: np.abs(s) / _shear_rate(v, y),
-                             {"s": -stress[:, 3], "v": velocity})
+    def viscosity(s, v):
+        rate = _shear_rate(v, y)
+        return np.where(rate > 0, np.abs(s) / np.where(rate > 0, rate, 1.0), np.nan)
+
+    # η is defined where the layer shears (γ̇ > 0); NaN elsewhere (e.g. the surface bin)
+    eta, eta_err = jackknife(viscosity, {"s": -stress[:, 3], "v": velocity})
     _variable(ds, "viscosity", eta * nan_empty, eta_err * nan_empty)
 
     if "fluctuation_sq" in blocks:

@@ -39,7 +39,6 @@ $defs:
       bin_width: {type: number, exclusiveMinimum: 0, maximum: 5, description: "width of the y bins of the fields, d (default 1)"}
       seed: {type: integer, minimum: 1, description: "seed of the base packing, lattice and velocities"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
-      mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks per DEM case"}
       contact:
         type: object
         additionalProperties: false

@@ -12,6 +12,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 import xarray as xr
+from scipy.integrate import simpson
 from scipy.special import expit
 
 from ._rheology import PARTICLE_VOLUME, Rheology, flow_constants, flowing_range, resolve_rheology
@@ -76,6 +77,8 @@ def predict(
     *,
     n_points: int = 1001,
     y: np.ndarray | None = None,
+    panel_width: float = 1.0,
+    gauss_points: int = 8,
 ) -> xr.Dataset:
     """Steady profiles of a binary mixture layer on a rough incline (paper §3.3, §4.3).
 
@@ -93,6 +96,9 @@ def predict(
     rheology : None (table 2), a :class:`Rheology`, or a mapping overriding table-2 entries.
     n_points : number of uniformly spaced output heights from 0 to H (ignored if ``y``).
     y : explicit increasing output heights in [0, H].
+    panel_width, gauss_points : quadrature resolution (max change of the logit and of
+        ln M per panel; Gauss–Legendre points per panel).  The defaults (1, 8) give
+        ~1e-13; see benchmarks/continuum_predictor.py for error against cost.
 
     Returns
     -------
@@ -134,7 +140,7 @@ def predict(
         swap = m < 1.0
         mc, fc_T = (1.0 / m, 1.0 - fT) if swap else (m, fT)
         beta = (mc - 1.0) * beta1
-        core = SteadyCore(mc, fc_T, beta)
+        core = SteadyCore(mc, fc_T, beta, panel_width=panel_width, gauss_points=gauss_points)
         L, u, Wc = core.evaluate(eta)
         if swap:
             f = expit(-L)
@@ -149,13 +155,15 @@ def predict(
         diag.update(
             solver=(
                 "exact reduction G(L) - G(L0) = beta ln(M/M0), G(L) = L + (m-1) ln(1+e^L); "
-                "composite 8-point Gauss-Legendre quadrature in the logit; safeguarded Newton "
+                "composite Gauss-Legendre quadrature in the logit; safeguarded Newton "
                 "for the base logit ln(alpha) on the inventory (4.4)"
             ),
             solver_newton_iterations=int(core.newton_iterations),
             solver_residual_evaluations=int(core.n_residual_evals),
             solver_final_residual=float(core.residual),
             solver_quadrature_panels=int(len(core.panels.bp) - 1),
+            solver_panel_width=float(panel_width),
+            solver_gauss_points=int(gauss_points),
             inventory_error=float(abs(core.inventory - fc_T)),
             quadrature_identity_error=float(abs(core.quadrature_identity_error)),
             log_alpha=float(-core.L0 if swap else core.L0),
@@ -175,8 +183,6 @@ def predict(
     temp = b * c_val * math.pi * np.abs(tau)
 
     if yy.size >= 3 and yy[0] == 0.0 and yy[-1] == H:
-        from scipy.integrate import simpson
-
         inv_grid = float(simpson(f, x=yy) / H)
         diag["inventory_error_output_grid"] = float(abs(inv_grid - fT))
     rng = flowing_range(rh)
@@ -236,9 +242,6 @@ def predict(
     }
     if math.isfinite(rng["theta_dilute"]):
         attrs["theta_dilute_deg"] = rng["theta_dilute"]
-    for k, v in diag.items():
-        if isinstance(v, float) and math.isinf(v):
-            v = str(v)
-        attrs[k] = v
+    attrs.update(diag)  # log_alpha is ±inf (a float, valid in NetCDF) for f_T = 0 or 1
     ds.attrs.update(attrs)
     return ds

@@ -19,23 +19,28 @@ Reduction used here (all dimensionless, m = m_H > 1 after an optional species sw
       f_T       = (ρ̂_T/β) ∫_{−∞}^{0} σ(L0 + δ) u dδ                     (inventory, 4.4)
       v_x ∝ ∫ sqrt(u/ρ̂) dy   (3.42, 3.43)
 
-  The inventory condition is one monotone scalar equation for L0 (solved by safeguarded
-  Newton with the analytic derivative).  H drops out: f depends on y/H only.
-* Quadrature: composite 8-point Gauss–Legendre on panels whose breakpoints resolve both the
-  logit (|ΔL| ≤ 1 for |L| ≤ 40) and the exponent (|Δ ln u| ≤ 1 down to ln u = −60); for
-  L < −40 (f < 4e-18) the integrands are pure exponentials and are integrated exactly
-  (this is the free-surface asymptote f ∝ (H − y)^β, where k = κ/M diverges but f → 0).
+  The inventory condition is one monotone scalar equation for L0, written as
+  ln ∫σu − ln ∫(1 − σ)u = logit f_T (nearly linear in L0 for f_T → 0 and → 1) and solved by
+  safeguarded Newton with the exact derivative (typically 3-8 evaluations).  H drops out:
+  f depends on y/H only.
+* Quadrature: composite Gauss–Legendre (8 points by default) on panels whose breakpoints
+  resolve both the logit (|ΔL| ≤ w for |L| ≤ 40) and the exponent (|Δ ln u| ≤ w down to
+  ln u = −60), w = ``panel_width`` (1 by default, ~1e-15); for L < −40 (f < 4e-18) the
+  integrands are pure exponentials and are integrated exactly (this is the free-surface
+  asymptote f ∝ (H − y)^β, where k = κ/M diverges but f → 0).  Output heights are mapped
+  to the logit by Newton on the degree-7 panel interpolant of the depth integral, polished
+  by one exact Newton step.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import expit, logit
 
-import functools
 _L_TAIL = -40.0  # below this logit, f < 4.3e-18: integrands are pure exponentials
 _Z_MIN = -60.0  # ln(M/M0) below which panels need not resolve the exponent
 
