@@ -129,3 +129,14 @@ def test_empty_bins_are_trimmed_and_writes_are_atomic(tmp_path):
     path = tmp_path / "fields.nc"
     write_netcdf_atomic(ds, path)
     assert path.exists() and not list(tmp_path.glob(".*tmp*"))
+
+
+def test_stored_blocks_rebuild_the_same_fields_and_prefixes():
+    blocks, volume, _ = synthetic_blocks(n_blocks=4, noise=0.05, seed=7)
+    from analysis.fields import rebuild_fields
+    ds = build_fields(EDGES, volume, 3.0, blocks, store_blocks=True)
+    again = rebuild_fields(ds)
+    np.testing.assert_allclose(again["velocity_x"], ds["velocity_x"])
+    np.testing.assert_allclose(again["viscosity_stderr"], ds["viscosity_stderr"])
+    first_two = rebuild_fields(ds, slice(0, 2))
+    np.testing.assert_allclose(first_two["velocity_x"], blocks["velocity_x"][:2].mean(axis=0))

@@ -2,7 +2,6 @@
 
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,8 +9,7 @@ import pytest
 import xarray as xr
 import yaml
 
-PROJECT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+from conftest import PROJECT, SNAKEMAKE, run_snakemake
 
 FIELD_VARIABLES = [
     "velocity_x", "velocity_x_heavy", "velocity_x_light", "packing_fraction", "heavy_fraction",
@@ -27,19 +25,9 @@ GLOBAL_ATTRIBUTES = [
 ]
 
 
-def run_snakemake(workdir: Path, *extra, check=True):
-    command = SNAKEMAKE + ["-s", str(PROJECT / "Snakefile"), "--directory", str(workdir),
-                           "--cores", "2", *extra]
-    return subprocess.run(command, capture_output=True, text=True, check=check)
-
-
 @pytest.fixture(scope="module")
-def test_scene(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("campaign")
-    shutil.copy(PROJECT / "config.yaml", workdir / "config.yaml")
-    result = run_snakemake(workdir, "--config", "scene=test", check=False)
-    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
-    return workdir / "results" / "test"
+def test_scene(test_scene_workdir):
+    return test_scene_workdir / "results" / "test"
 
 
 def test_every_field_variable_and_attribute(test_scene):

@@ -168,7 +168,7 @@ def _variable(ds, name, values, stderr, dims=("y",), cell_methods="time: mean"):
 
 def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
                  lag_times=None, msd_fit_start: float = 0.5, attrs: dict | None = None,
-                 block_duration: float | None = None) -> xr.Dataset:
+                 block_duration: float | None = None, store_blocks: bool = False) -> xr.Dataset:
     """Assemble the fields Dataset from per-block, per-bin block means.
 
     ``blocks`` holds arrays with the block index first:
@@ -176,7 +176,9 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     ``number_density_heavy``, ``number_density_light``), ``velocity_x`` (+ ``_heavy``,
     ``_light``), ``stress_sum`` (B, 4, n: Σ S_xx, S_yy, S_zz, S_xy per bin), optional
     ``fluctuation_sq`` (B, 2, n; light, heavy), ``msd`` (B, 2, n_lags, n), and
-    ``contact_force_y_normal`` / ``_tangential`` (B, n).
+    ``contact_force_y_normal`` / ``_tangential`` (B, n).  With ``store_blocks`` these block
+    means are kept in the Dataset as ``block_<key>`` so that :func:`rebuild_fields` can
+    re-average any subset of blocks (error against run time).
     """
     edges = np.asarray(bin_edges, dtype=float)
     y = 0.5 * (edges[1:] + edges[:-1])
@@ -265,8 +267,11 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
             mean, err = block_mean_and_stderr(values)
             _variable(ds, name, mean * nan_empty, err * nan_empty)
 
+    if store_blocks:
+        _store_blocks(ds, blocks)
     ds.attrs.update({"Conventions": "CF-1.10", "n_blocks": int(n_all.shape[0]),
-                     "bin_width": float(edges[1] - edges[0])})
+                     "bin_width": float(edges[1] - edges[0]), "bin_volume": float(bin_volume),
+                     "mass_ratio": float(mass_ratio)})
     if block_duration is not None:
         ds.attrs["block_duration"] = float(block_duration)
         for name in ds.data_vars:
@@ -276,6 +281,58 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     if attrs:
         ds.attrs.update(netcdf_safe(attrs))
     return ds
+
+
+BLOCK_DIMS = {
+    "stress_sum": ("block", "stress_component", "y"),
+    "fluctuation_sq": ("block", "species", "y"),
+    "msd": ("block", "species", "lag_time", "y"),
+}
+BLOCK_META = {
+    "number_density": ("d-3", "block mean number density of all particles"),
+    "number_density_heavy": ("d-3", "block mean number density of heavy particles"),
+    "number_density_light": ("d-3", "block mean number density of light particles"),
+    "velocity_x": ("(g d)^0.5", "block mean v_x of all particles"),
+    "velocity_x_heavy": ("(g d)^0.5", "block mean v_x of heavy particles"),
+    "velocity_x_light": ("(g d)^0.5", "block mean v_x of light particles"),
+    "stress_sum": ("m_L g d", "block mean of the summed per-atom stress x volume (LAMMPS sign)"),
+    "fluctuation_sq": ("g d", "block mean square fluctuation velocity by species"),
+    "msd": ("d2", "block mean square y displacement by species and starting bin"),
+    "contact_force_y_normal": ("m_L g", "block mean normal-contact y force per particle"),
+    "contact_force_y_tangential": ("m_L g", "block mean tangential-contact y force per particle"),
+}
+
+
+def _store_blocks(ds: xr.Dataset, blocks: dict) -> None:
+    ds.coords["stress_component"] = ("stress_component", ["xx", "yy", "zz", "xy"])
+    ds.coords["species"] = ("species", ["light", "heavy"])
+    for key, values in blocks.items():
+        if key not in BLOCK_META:
+            continue
+        dims = BLOCK_DIMS.get(key, ("block", "y"))
+        if key == "msd" and "lag_time" not in ds.coords:
+            continue
+        units, long_name = BLOCK_META[key]
+        ds[f"block_{key}"] = (dims, np.asarray(values, dtype=float),
+                              {"units": units, "long_name": long_name})
+
+
+def rebuild_fields(ds: xr.Dataset, blocks=None) -> xr.Dataset:
+    """Fields from the stored block means of ``ds`` (all blocks or the ones selected).
+
+    ``blocks`` is anything ``isel(block=...)`` takes, e.g. ``slice(0, 4)`` for the first
+    four blocks of the production window.
+    """
+    if "block_number_density" not in ds:
+        raise ValueError("this fields file stores no block means (written without store_blocks)")
+    selection = ds if blocks is None else ds.isel(block=blocks)
+    data = {name[len("block_"):]: selection[name].values for name in selection.data_vars
+            if name.startswith("block_") and name[len("block_"):] in BLOCK_META}
+    edges = np.append(ds["y_bounds"].values[:, 0], ds["y_bounds"].values[-1, 1])
+    lag_times = ds["lag_time"].values if "lag_time" in ds.coords else None
+    return build_fields(edges, ds.attrs["bin_volume"], ds.attrs["mass_ratio"], data,
+                        lag_times=lag_times, msd_fit_start=ds.attrs.get("msd_fit_start", 0.5),
+                        attrs=dict(ds.attrs), block_duration=ds.attrs.get("block_duration"))
 
 
 def netcdf_safe(attrs: dict) -> dict:

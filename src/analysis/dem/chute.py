@@ -446,6 +446,8 @@ class ChuteSimulation:
             "velocity_x_heavy", "velocity_x_light")}
         block_data["stress_sum"] = np.zeros((n_blocks, 4, n_bins))
         tracer_records = []
+        block_wall = np.zeros(n_blocks)
+        production_start = time.perf_counter()
         reporter = ProgressReporter(f"{case.name} production", n_blocks * block_steps,
                                     self.timestep, p.progress_seconds)
         for block in range(n_blocks):
@@ -459,6 +461,7 @@ class ChuteSimulation:
                     block, sample_steps, samples_per_block, msd, fluct, forces, flow_mask,
                     species, reporter))
             self._read_block(block, block_data, n_bins)
+            block_wall[block] = time.perf_counter() - production_start
         # flush the MSD origins that started in the last block (their lags run past it)
         for _ in range(max_lag):
             self.run(sample_steps, pre=False)
@@ -474,7 +477,7 @@ class ChuteSimulation:
         return {"blocks": block_data, "edges": edges, "lag_times": lag_times,
                 "block_duration": block_steps * self.timestep, "n_blocks": n_blocks,
                 "production_steps": n_blocks * block_steps, "tracers": tracer_records,
-                "sample_interval": sample_steps * self.timestep}
+                "sample_interval": sample_steps * self.timestep, "block_wall_seconds": block_wall}
 
     def _sample(self, msd, fluct, forces, flow_mask, species, block, positions=None):
         x = self._gather("x", count=3) if positions is None else positions
@@ -599,7 +602,16 @@ class ChuteSimulation:
         ds = build_fields(edges, case.length_x * case.length_z * case.bin_width, case.mass_ratio,
                           production["blocks"], lag_times=production["lag_times"],
                           msd_fit_start=case.protocol.msd_fit_start, attrs=attrs,
-                          block_duration=production["block_duration"])
+                          block_duration=production["block_duration"], store_blocks=True)
+        n_blocks = production["n_blocks"]
+        ds = ds.assign_coords(block=("block", np.arange(n_blocks), {
+            "long_name": "block of the production window"}))
+        ds["block_end_time"] = ("block", (np.arange(n_blocks) + 1) * production["block_duration"], {
+            "units": "(d/g)^0.5", "long_name": "simulated time at the end of the block, "
+            "from the start of production"})
+        ds["block_wall_seconds"] = ("block", production["block_wall_seconds"], {
+            "units": "s", "long_name": "wall-clock seconds from the start of production to "
+            "the end of the block"})
         if "equilibration_kinetic_energy" in equilibration:
             energy = equilibration["equilibration_kinetic_energy"]
             seg = equilibration.get("equilibration_segment_time", case.protocol.segment_time)
