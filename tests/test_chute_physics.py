@@ -17,16 +17,14 @@ def mixture_fields():
     base = generate_base(6.0, 6.0, seed=5, settle_time=25.0)
     protocol = Protocol(spinup_time=3.0, segment_time=2.0, steady_window=4,
                         min_equilibration_time=10.0, max_equilibration_time=10.0,
-                        production_time=24.0, n_blocks=4, sample_interval=0.1,
+                        production_time=36.0, n_blocks=4, sample_interval=0.1,
                         msd_max_lag=1.0, msd_fit_start=0.3, msd_origin_interval=0.5)
     case = ChuteCase(name="tiny", study="mixture", theta_deg=THETA, height=HEIGHT,
                      length_x=6.0, length_z=6.0, mass_ratio=MASS_RATIO, heavy_fraction=0.5,
                      protocol=protocol, seed=3, initial_arrangement="mixed")
     sim = ChuteSimulation(case, base_positions=base["positions"])
     try:
-        sim.spin_up()
-        equilibration = sim.equilibrate()
-        production = sim.produce()
+        production, equilibration = sim.execute()
         return sim.fields_dataset(production, equilibration)
     finally:
         sim.close()
@@ -53,12 +51,14 @@ def test_stresses_balance_the_weight_of_the_layer(mixture_fields):
     theta = math.radians(THETA)
     inside = bulk(ds)
     assert inside.sum() >= 4
-    shear_ratio = ds["shear_stress"].values[inside] / (-math.sin(theta) * weight[inside])
-    normal_ratio = ds["normal_stress_yy"].values[inside] / (-math.cos(theta) * weight[inside])
-    np.testing.assert_allclose(shear_ratio, 1.0, atol=0.08)
-    np.testing.assert_allclose(normal_ratio, 1.0, atol=0.08)
-    assert abs(np.mean(shear_ratio) - 1.0) < 0.04
-    assert abs(np.mean(normal_ratio) - 1.0) < 0.04
+    for name, factor in (("shear_stress", -math.sin(theta)), ("normal_stress_yy", -math.cos(theta))):
+        predicted = factor * weight[inside]
+        measured = ds[name].values[inside]
+        error = ds[f"{name}_stderr"].values[inside]
+        # per bin: within 3 standard errors plus 5 % (bin discretisation of the overburden
+        # integral and the half of each base contact's virial that sits on the base)
+        assert np.all(np.abs(measured - predicted) <= 3 * error + 0.05 * np.abs(predicted)), name
+        assert abs(np.mean(measured / predicted) - 1.0) < 0.04, name
     # the pressure is close to -sigma_yy (normal stress differences are small)
     np.testing.assert_allclose(ds["pressure"].values[inside],
                                -ds["normal_stress_yy"].values[inside], rtol=0.15)

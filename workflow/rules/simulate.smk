@@ -15,6 +15,9 @@ rule simulate_base:
         scene=SCENE,
         case=case_spec("base"),
         lammps_log=lambda w: f"{RESULTS}/logs/base/{w.case}.lammps.log",
+        # not an output: Snakemake keeps it when a job fails, so a rerun resumes from it
+        checkpoint_dir=lambda w: f"{RESULTS}/checkpoints/base/{w.case}",
+        checkpoint_seconds=SCENE.get("checkpoint_seconds", 300.0),
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -38,6 +41,9 @@ rule simulate_mixture:
         scene=SCENE,
         case=case_spec("mixture"),
         lammps_log=lambda w: f"{RESULTS}/logs/mixture/{w.case}.lammps.log",
+        # not an output: Snakemake keeps it when a job fails, so a rerun resumes from it
+        checkpoint_dir=lambda w: f"{RESULTS}/checkpoints/mixture/{w.case}",
+        checkpoint_seconds=SCENE.get("checkpoint_seconds", 300.0),
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -64,6 +70,9 @@ rule simulate_tracer:
         scene=SCENE,
         case=case_spec("tracer"),
         lammps_log=lambda w: f"{RESULTS}/logs/tracer/{w.case}.lammps.log",
+        # not an output: Snakemake keeps it when a job fails, so a rerun resumes from it
+        checkpoint_dir=lambda w: f"{RESULTS}/checkpoints/tracer/{w.case}",
+        checkpoint_seconds=SCENE.get("checkpoint_seconds", 300.0),
     threads: 1
     conda:
         "../envs/campaign.yaml"

@@ -38,6 +38,7 @@ $defs:
           length_z: {type: number, minimum: 3, description: "box width along the neutral direction, d (paper 20)"}
       bin_width: {type: number, exclusiveMinimum: 0, maximum: 5, description: "width of the y bins of the fields, d (default 1)"}
       seed: {type: integer, minimum: 1, description: "seed of the base packing, lattice and velocities"}
+      checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
       contact:
         type: object

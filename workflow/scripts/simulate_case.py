@@ -11,4 +11,5 @@ inp, out, params = snakemake.input, snakemake.output, snakemake.params  # noqa: 
 run_case(params.scene, params.case, inp.base, out.fields,
          restart_in=inp.get("restart"), restart_out=out.get("restart"),
          tracers_out=out.get("tracers"), base_fields=inp.get("base_fields"),
-         lammps_log=params.lammps_log)
+         lammps_log=params.lammps_log, checkpoint_dir=params.checkpoint_dir,
+         checkpoint_seconds=params.checkpoint_seconds)

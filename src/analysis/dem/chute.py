@@ -24,9 +24,15 @@ The time step is ``timestep_fraction`` × t_c of the lightest pair (never typed 
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
+import os
+import pickle
+import shutil
 import time
+from pathlib import Path
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -177,13 +183,115 @@ def lattice_sites(length_x: float, length_z: float, n_atoms: int, y_first: float
     return np.concatenate([sites[: (n_layers - 1) * per_layer], last_layer[np.sort(chosen)]])
 
 
+def case_fingerprint(case: ChuteCase) -> str:
+    """Hash of every parameter of a case: a checkpoint only resumes the very same case."""
+    text = json.dumps(case.attributes(), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+class Checkpointer:
+    """Restart file + pickled Python state of a running case, written atomically.
+
+    ``<directory>/state-<generation>.restart`` is LAMMPS' restart file (positions,
+    velocities, masses, contact history); ``<directory>/state.pkl`` the driver's state
+    naming the generation it belongs to.  The pickle is renamed into place only after the
+    restart file exists, so the pair on disk is always consistent.
+    """
+
+    def __init__(self, directory, fingerprint: str, rank: int = 0):
+        self.directory = Path(directory)
+        self.fingerprint = fingerprint
+        self.rank = rank
+
+    @property
+    def state_file(self) -> Path:
+        return self.directory / "state.pkl"
+
+    def restart_path(self, generation: int) -> Path:
+        return self.directory / f"state-{generation}.restart"
+
+    def load(self) -> dict | None:
+        if not self.state_file.exists():
+            return None
+        with open(self.state_file, "rb") as handle:
+            state = pickle.load(handle)
+        if state.get("fingerprint") != self.fingerprint:
+            LOG.warning("checkpoint in %s belongs to other case parameters; starting over",
+                        self.directory)
+            self.clear()
+            return None
+        if not self.restart_path(state["generation"]).exists():
+            LOG.warning("checkpoint restart file missing in %s; starting over", self.directory)
+            return None
+        return state
+
+    def save(self, lmp, state: dict) -> None:
+        generation = state.get("generation", 0) + 1
+        if self.rank == 0:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        path = self.restart_path(generation)
+        tmp = path.with_name(path.name + ".tmp")
+        lmp.command(f"write_restart {tmp}")
+        if self.rank != 0:
+            state["generation"] = generation
+            return
+        os.replace(tmp, path)
+        state["generation"] = generation
+        state["fingerprint"] = self.fingerprint
+        pickled = self.state_file.with_name("state.pkl.tmp")
+        with open(pickled, "wb") as handle:
+            pickle.dump(state, handle)
+        os.replace(pickled, self.state_file)
+        for old in self.directory.glob("state-*.restart"):
+            if old != path:
+                old.unlink()
+        LOG.info("checkpoint %d written to %s", generation, self.directory)
+
+    def clear(self) -> None:
+        if self.rank == 0 and self.directory.exists():
+            shutil.rmtree(self.directory)
+
+
+class SimulationError(RuntimeError):
+    """The run became unphysical or numerically unstable; no output is written."""
+
+
+#: Largest time step relative to the collision time of the lightest pair that is accepted.
+MAX_TIMESTEP_FRACTION = 1.0 / 20.0
+#: Largest overlap (in d) tolerated during a run before it is stopped.
+MAX_OVERLAP = 0.05
+#: Kinetic energy per flowing particle (m_L g d) above which the run is considered exploded.
+MAX_KINETIC_ENERGY = 1.0e3
+
+
+def check_timestep(contact: ContactModel, masses) -> None:
+    """Refuse a time step above t_c/20 of the lightest pair."""
+    t_c = contact.lightest_pair_collision_time(masses)
+    dt = contact.timestep(masses)
+    limit = MAX_TIMESTEP_FRACTION * t_c
+    if dt > limit * (1 + 1e-12):
+        raise ValueError(f"time step dt = {dt:.4g} (d/g)^0.5 exceeds the stability limit "
+                         f"t_c/20 = {limit:.4g} of the lightest pair (t_c = {t_c:.4g}); lower "
+                         f"contact.timestep_fraction ({contact.timestep_fraction:g}) to at most "
+                         f"{MAX_TIMESTEP_FRACTION:g}")
+
+
 class ChuteSimulation:
-    """Drives one case; every MPI rank runs the same Python, rank 0 writes files."""
+    """Drives one case; every MPI rank runs the same Python, rank 0 writes files.
+
+    With ``checkpoint_dir`` the run writes a LAMMPS restart file (contact history included)
+    and the state of the Python-side averaging at the end of the spin-up, of every
+    equilibration segment and of every production block (at most every
+    ``checkpoint_seconds`` of wall time); a new ``ChuteSimulation`` on the same directory
+    resumes from the latest checkpoint instead of starting over.
+    """
 
     def __init__(self, case: ChuteCase, base_positions: np.ndarray | None = None,
-                 restart_file: str | None = None, lammps_log: str | None = None):
+                 restart_file: str | None = None, lammps_log: str | None = None,
+                 checkpoint_dir: str | None = None, checkpoint_seconds: float = 300.0):
         if (base_positions is None) == (restart_file is None):
             raise ValueError("give either base_positions (new layer) or restart_file (tracer)")
+        check_timestep(case.contact, case.masses)
         self.case = case
         self.rng = np.random.default_rng(case.seed)
         self.comm = mpi_communicator()
@@ -192,11 +300,27 @@ class ChuteSimulation:
         self.timestep = case.timestep
         self.steps_done = 0
         self.wall_start = time.perf_counter()
-        self.restarted = restart_file is not None
-        if restart_file is None:
-            self._build_new_layer(np.asarray(base_positions, dtype=float))
+        self.checkpoints = (Checkpointer(checkpoint_dir, case_fingerprint(case), self.rank)
+                            if checkpoint_dir else None)
+        self.checkpoint_seconds = checkpoint_seconds
+        self._last_checkpoint = time.perf_counter()
+        saved = self.checkpoints.load() if self.checkpoints else None
+        if saved is not None:
+            self.state = saved
+            self.state["resumes"] += 1
+            self.steps_done = saved["steps_done"]
+            self.rng.bit_generator.state = saved["rng"]
+            self._read_restart(self.checkpoints.restart_path(saved["generation"]))
+            LOG.info("%s: resuming from checkpoint %d in phase '%s' at step %d", case.name,
+                     saved["generation"], saved["phase"], self.steps_done)
         else:
-            self._read_restart(restart_file)
+            self.state = {"phase": "spinup", "resumes": 0, "wall_seconds": 0.0,
+                          "equilibration": None, "production": None}
+            if restart_file is None:
+                self._build_new_layer(np.asarray(base_positions, dtype=float))
+            else:
+                self._read_restart(restart_file)
+                self.state["phase"] = "production"
         self._define_protocol()
 
     # ----------------------------------------------------------------- set-up
@@ -256,9 +380,9 @@ class ChuteSimulation:
 
     def _define_protocol(self):
         case = self.case
-        # also after read_restart: the restored pair style came back without its
-        # communication cutoff (no ghost atoms were made); re-specifying it restarts the
-        # tangential histories, which rebuild within one collision time (~5e-3 (d/g)^0.5)
+        # After read_restart the pair style must be specified again (the restored one makes
+        # no ghost atoms); LAMMPS then re-assigns the stored contact history to the new
+        # pair style ("All restart file global fix info was re-assigned").
         self.lmp.commands_string(render("contact_model", **case.contact.lammps_variables()))
         self.lmp.commands_string(render("chute_protocol", skin=0.2, timestep=self.timestep,
                                         thermo_every=10000))
@@ -293,10 +417,13 @@ class ChuteSimulation:
         return out
 
     def contact_force_split(self):
-        """Per-atom (by ID) y contact force: normal and tangential parts, all ranks."""
+        """Per-atom (by ID) y contact force: normal and tangential parts, all ranks.
+
+        Also records the largest overlap of the current contacts in ``self.max_overlap``.
+        """
         forces = self.lmp.numpy.extract_compute("pair_forces", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         atoms = self.lmp.numpy.extract_compute("pair_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        forces = np.zeros((0, 6)) if forces is None else np.atleast_2d(np.asarray(forces))
+        forces = np.zeros((0, 7)) if forces is None else np.atleast_2d(np.asarray(forces))
         atoms = np.zeros((0, 2)) if atoms is None else np.atleast_2d(np.asarray(atoms))
         if self.comm is not None:
             forces = np.concatenate(self.comm.allgather(forces))
@@ -304,6 +431,7 @@ class ChuteSimulation:
         n_total = self.n_base + self.n_flow
         normal = np.zeros(n_total + 1)
         tangential = np.zeros(n_total + 1)
+        self.max_overlap = 0.0
         if len(atoms):
             ids = atoms.astype(np.int64)
             key = np.minimum(ids[:, 0], ids[:, 1]) * (n_total + 1) + np.maximum(ids[:, 0], ids[:, 1])
@@ -313,14 +441,72 @@ class ChuteSimulation:
             np.add.at(normal, ids[:, 1], -forces[:, 1])
             np.add.at(tangential, ids[:, 0], forces[:, 4])
             np.add.at(tangential, ids[:, 1], -forces[:, 4])
+            self.max_overlap = float(1.0 - forces[:, 6].min())
         return normal[1:], tangential[1:]
+
+    # ----------------------------------------------------------------- guards
+    def check_health(self, where: str, positions: np.ndarray | None = None,
+                     overlap_known: bool = False) -> None:
+        """Stop with :class:`SimulationError` on NaN/inf positions, overlaps above 5 % of d or
+        an exploding kinetic energy (lost atoms already stop LAMMPS itself)."""
+        x = self._gather("x", count=3) if positions is None else positions
+        if not np.all(np.isfinite(x)):
+            bad = int(np.count_nonzero(~np.all(np.isfinite(x), axis=1)))
+            raise SimulationError(f"{self.case.name}: {bad} particle(s) with NaN or infinite "
+                                  f"positions {where} (step {self.steps_done})")
+        if not overlap_known:
+            self.contact_force_split()
+        if self.max_overlap > MAX_OVERLAP:
+            raise SimulationError(f"{self.case.name}: overlap {self.max_overlap:.3g} d exceeds "
+                                  f"{MAX_OVERLAP:g} d {where} (step {self.steps_done}); the time "
+                                  f"step or the stiffness is unsuitable")
+        energy = self.kinetic_energy_per_particle()
+        if not math.isfinite(energy) or energy > MAX_KINETIC_ENERGY:
+            raise SimulationError(f"{self.case.name}: kinetic energy per particle {energy:.3g} "
+                                  f"m_L g d exceeds {MAX_KINETIC_ENERGY:g} {where} (step "
+                                  f"{self.steps_done}): the run exploded")
 
     # ----------------------------------------------------------------- running
     def run(self, n_steps: int, pre: bool = True):
         if n_steps < 0:
             raise ValueError(f"cannot run {n_steps} steps")
-        self.lmp.command(f"run {int(n_steps)}" + ("" if pre else " pre no post no"))
+        try:
+            self.lmp.command(f"run {int(n_steps)}" + ("" if pre else " pre no post no"))
+        except Exception as error:  # LAMMPS raises a plain Exception with its message
+            if "Lost atoms" in str(error):
+                raise SimulationError(f"{self.case.name}: LAMMPS lost atoms at step "
+                                      f"{self.steps_done} ({error})") from error
+            raise
         self.steps_done += int(n_steps)
+
+    def _save_checkpoint(self, force: bool = False):
+        if self.checkpoints is None:
+            return
+        now = time.perf_counter()
+        if not force and now - self._last_checkpoint < self.checkpoint_seconds:
+            return
+        self.state["steps_done"] = self.steps_done
+        self.state["rng"] = self.rng.bit_generator.state
+        self.state["wall_seconds"] += now - self.wall_start
+        self.wall_start = now
+        self.checkpoints.save(self.lmp, self.state)
+        self._last_checkpoint = time.perf_counter()
+
+    def execute(self) -> tuple[dict, dict]:
+        """Run every remaining phase; return (production, equilibration) results."""
+        if self.state["phase"] == "spinup":
+            self.spin_up()
+            self.state["phase"] = "equilibration"
+            self._save_checkpoint(force=True)
+        if self.state["phase"] == "equilibration":
+            self.set_inclination(self.case.theta_deg)
+            self.equilibrate()
+            self.state["phase"] = "production"
+            self.state["production"] = None
+            self._save_checkpoint(force=True)
+        self.set_inclination(self.case.theta_deg)
+        production = self.produce()
+        return production, self.state["equilibration"] or {}
 
     def spin_up(self):
         p = self.case.protocol
@@ -336,16 +522,27 @@ class ChuteSimulation:
             self.run(n)
             done += n
             reporter.advance(n)
+            self.check_health("during the spin-up")
         self.set_inclination(self.case.theta_deg)
 
-    def equilibrate(self) -> dict:
-        """Run segments until steady (or flagged); return the verdict and its history."""
-        case, p = self.case, self.case.protocol
+    def _segment_steps(self):
+        p = self.case.protocol
         seg_steps = max(1, int(round(p.segment_time / self.timestep)))
         every = max(1, min(p.average_every_steps, seg_steps))
-        seg_steps = every * max(1, seg_steps // every)
+        return every * max(1, seg_steps // every), every
+
+    def equilibrate(self) -> dict:
+        """Run segments until steady (or flagged); the verdict goes to state['equilibration']."""
+        case, p = self.case, self.case.protocol
+        seg_steps, every = self._segment_steps()
         edges = self.bin_edges()
-        self.lmp.command("reset_timestep 0")
+        eq = self.state.get("equilibration")
+        if not eq or "energies" not in eq or eq.get("status"):
+            if eq and eq.get("status"):
+                return eq
+            self.lmp.command("reset_timestep 0")
+            eq = {"energies": [], "profiles": [], "start_step": self.steps_done}
+            self.state["equilibration"] = eq
         self.lmp.command(f"compute seg_bins flow chunk/atom bin/1d y 0.0 {case.bin_width!r} "
                          f"units box bound y 0.0 {float(edges[-1])!r} discard yes")
         self.lmp.command(f"fix seg_ke flow ave/time {every} {seg_steps // every} {seg_steps} c_kinetic")
@@ -355,18 +552,19 @@ class ChuteSimulation:
                              f"{seg_steps} seg_bins density/number")
             self.lmp.command(f"fix seg_all flow ave/chunk {every} {seg_steps // every} "
                              f"{seg_steps} seg_bins density/number")
+        self.run(0)
         max_segments = max(p.steady_window, int(math.ceil(p.max_equilibration_time / p.segment_time)))
         min_segments = int(math.ceil(p.min_equilibration_time / p.segment_time))
-        energies, profiles = [], []
+        energies, profiles = eq["energies"], eq["profiles"]
         reporter = ProgressReporter(f"{case.name} equilibration (max)", max_segments * seg_steps,
                                     self.timestep, p.progress_seconds)
+        reporter.advance(len(energies) * seg_steps)
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
-        start_step = self.steps_done
         n_bins = len(edges) - 1
-        for segment in range(max_segments):
-            # align to the fixes' output step
-            self.run(seg_steps)
+        for segment in range(len(energies), max_segments):
+            self.run(seg_steps, pre=False)
             reporter.advance(seg_steps)
+            self.check_health("during equilibration")
             energies.append(float(self.lmp.extract_fix("seg_ke", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, 0, 0))
                             / self.n_flow)
             if mixture:
@@ -382,14 +580,17 @@ class ChuteSimulation:
                     jam_energy=p.jam_energy, final=final)
                 if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                     break
+            if not final:
+                self._save_checkpoint()
         for fix_id in ("seg_ke", "seg_heavy", "seg_all"):
             if self._has_fix(fix_id):
                 self.lmp.command(f"unfix {fix_id}")
         self.lmp.command("uncompute seg_bins")
-        equilibration_time = (self.steps_done - start_step) * self.timestep
+        equilibration_time = (self.steps_done - eq["start_step"]) * self.timestep
         LOG.info("%s: equilibration ended '%s' after %.1f (d/g)^0.5 (KE/N = %.4g)", case.name,
                  verdict.status, equilibration_time, energies[-1])
-        return {
+        result = {
+            "status": verdict.status,
             "steady_state_status": verdict.status,
             "steady_state_time": equilibration_time if verdict.status == steady_state.STEADY else float("nan"),
             "equilibration_time": equilibration_time,
@@ -397,6 +598,8 @@ class ChuteSimulation:
             "equilibration_kinetic_energy": np.asarray(energies),
             **{f"steady_state_{k}": getattr(verdict, k) for k in SPINUP_STATUS_KEYS},
         }
+        self.state["equilibration"] = result
+        return result
 
     def _current_step(self) -> int:
         return int(self.lmp.extract_global("ntimestep"))
@@ -407,66 +610,93 @@ class ChuteSimulation:
         n_bins = int(math.ceil(top / w))
         return np.arange(n_bins + 1) * w
 
-    def produce(self) -> dict:
-        """Production window: block means from LAMMPS, per-atom samples in Python."""
-        case, p = self.case, self.case.protocol
-        tracer = case.tracer
-        edges = self.bin_edges()
-        n_bins = len(edges) - 1
+    def production_plan(self) -> dict:
+        """Steps per sample and per block, number of blocks, MSD lags (deterministic)."""
+        p, tracer = self.case.protocol, self.case.tracer
         every = max(1, p.average_every_steps)
         sample_steps = every * max(1, int(round(p.sample_interval / self.timestep / every)))
         if tracer is not None:
             block_time = tracer.separation_time + tracer.discard_time + tracer.record_time
-            n_blocks = p.n_blocks
         else:
             block_time = p.production_time / p.n_blocks
-            n_blocks = p.n_blocks
         samples_per_block = max(1, int(round(block_time / (sample_steps * self.timestep))))
-        block_steps = samples_per_block * sample_steps
-        self.lmp.command("reset_timestep 0")
+        sample_time = sample_steps * self.timestep
+        return {
+            "every": every, "sample_steps": sample_steps, "n_blocks": p.n_blocks,
+            "samples_per_block": samples_per_block,
+            "block_steps": samples_per_block * sample_steps,
+            "max_lag": max(2, int(round(p.msd_max_lag / sample_time))),
+            "origin_every": max(1, int(round(p.msd_origin_interval / sample_time))),
+        }
+
+    def produce(self) -> dict:
+        """Production window: block means from LAMMPS, per-atom samples in Python."""
+        case = self.case
+        tracer = case.tracer
+        edges = self.bin_edges()
+        n_bins = len(edges) - 1
+        plan = self.production_plan()
+        n_blocks, sample_steps = plan["n_blocks"], plan["sample_steps"]
+        samples_per_block, block_steps = plan["samples_per_block"], plan["block_steps"]
+        max_lag = plan["max_lag"]
+        prod = self.state.get("production")
+        if prod is None:
+            self.lmp.command("reset_timestep 0")
+            types = self._gather("type", integer=True)
+            flow_mask = types != 3
+            species = (types[flow_mask] == 2).astype(int)
+            prod = {
+                "block": 0, "flow_mask": flow_mask, "species": species,
+                "msd": MSDByStartingBin(edges, max_lag, plan["origin_every"], n_blocks,
+                                        groups=species if tracer is None else np.zeros_like(species),
+                                        n_groups=2),
+                "fluct": FluctuationAccumulator(edges, n_blocks),
+                "forces": ContactForceAccumulator(edges, n_blocks),
+                "block_data": {k: np.zeros((n_blocks, n_bins)) for k in (
+                    "number_density", "number_density_heavy", "number_density_light",
+                    "velocity_x", "velocity_x_heavy", "velocity_x_light")},
+                "tracer_records": [], "block_wall": np.zeros(n_blocks),
+                "block_samples": np.zeros(n_blocks, dtype=int), "wall_so_far": 0.0,
+            }
+            prod["block_data"]["stress_sum"] = np.zeros((n_blocks, 4, n_bins))
+            self.state["production"] = prod
         profile_bins = max(1, int(round((self.y_high - float(self.lmp.extract_box()[0][1]))
                                         / case.bin_width)))
         self.lmp.commands_string(render(
             "chute_averaging", bin_width=case.bin_width, y_bins_top=float(edges[-1]),
-            profile_bins=profile_bins, every=every, repeat=block_steps // every,
+            profile_bins=profile_bins, every=plan["every"], repeat=block_steps // plan["every"],
             block_steps=block_steps))
         self.run(0)
-        max_lag = max(2, int(round(p.msd_max_lag / (sample_steps * self.timestep))))
-        origin_every = max(1, int(round(p.msd_origin_interval / (sample_steps * self.timestep))))
-        types = self._gather("type", integer=True)
-        flow_mask = types != 3
-        species = (types[flow_mask] == 2).astype(int)
-        msd = MSDByStartingBin(edges, max_lag, origin_every, n_blocks,
-                               groups=species if tracer is None else np.zeros_like(species),
-                               n_groups=2)
-        fluct = FluctuationAccumulator(edges, n_blocks)
-        forces = ContactForceAccumulator(edges, n_blocks)
-        block_data = {k: np.zeros((n_blocks, n_bins)) for k in (
-            "number_density", "number_density_heavy", "number_density_light", "velocity_x",
-            "velocity_x_heavy", "velocity_x_light")}
-        block_data["stress_sum"] = np.zeros((n_blocks, 4, n_bins))
-        tracer_records = []
-        block_wall = np.zeros(n_blocks)
-        production_start = time.perf_counter()
+        msd, fluct, forces = prod["msd"], prod["fluct"], prod["forces"]
+        flow_mask, species = prod["flow_mask"], prod["species"]
         reporter = ProgressReporter(f"{case.name} production", n_blocks * block_steps,
-                                    self.timestep, p.progress_seconds)
-        for block in range(n_blocks):
+                                    self.timestep, case.protocol.progress_seconds)
+        reporter.advance(prod["block"] * block_steps)
+        attempt_start = time.perf_counter()
+        for block in range(prod["block"], n_blocks):
             if tracer is None:
                 for _ in range(samples_per_block):
                     self.run(sample_steps, pre=False)
                     reporter.advance(sample_steps)
                     self._sample(msd, fluct, forces, flow_mask, species, block)
+                    prod["block_samples"][block] += 1
             else:
-                tracer_records.append(self._tracer_block(
+                prod["tracer_records"].append(self._tracer_block(
                     block, sample_steps, samples_per_block, msd, fluct, forces, flow_mask,
-                    species, reporter))
-            self._read_block(block, block_data, n_bins)
-            block_wall[block] = time.perf_counter() - production_start
-        # flush the MSD origins that started in the last block (their lags run past it)
+                    species, reporter, prod))
+            self._read_block(block, prod["block_data"], n_bins)
+            prod["block_wall"][block] = prod["wall_so_far"] + time.perf_counter() - attempt_start
+            prod["block"] = block + 1
+            if block < n_blocks - 1:
+                prod["wall_so_far"] = prod["block_wall"][block]
+                attempt_start = time.perf_counter()
+                self._save_checkpoint()
+        # close the MSD origins that started in the last block (their lags run past it)
         for _ in range(max_lag):
             self.run(sample_steps, pre=False)
             x = self._gather("x", count=3)
             msd.add_sample(x[flow_mask, 1], block=None)
+        block_data = dict(prod["block_data"])
         fluct_sq, _ = fluct.mean_square_fluctuation()
         normal, tangential = forces.block_means()
         block_data["fluctuation_sq"] = fluct_sq
@@ -476,8 +706,10 @@ class ChuteSimulation:
         lag_times = np.arange(max_lag + 1) * sample_steps * self.timestep
         return {"blocks": block_data, "edges": edges, "lag_times": lag_times,
                 "block_duration": block_steps * self.timestep, "n_blocks": n_blocks,
-                "production_steps": n_blocks * block_steps, "tracers": tracer_records,
-                "sample_interval": sample_steps * self.timestep, "block_wall_seconds": block_wall}
+                "production_steps": n_blocks * block_steps, "tracers": prod["tracer_records"],
+                "sample_interval": sample_steps * self.timestep,
+                "block_wall_seconds": prod["block_wall"], "block_samples": prod["block_samples"],
+                "samples_per_block": samples_per_block}
 
     def _sample(self, msd, fluct, forces, flow_mask, species, block, positions=None):
         x = self._gather("x", count=3) if positions is None else positions
@@ -487,6 +719,7 @@ class ChuteSimulation:
         fluct.add_sample(y, v[flow_mask], species, block)
         normal, tangential = self.contact_force_split()
         forces.add_sample(y, normal[flow_mask], tangential[flow_mask], block)
+        self.check_health("during production", positions=x, overlap_known=True)
         return x
 
     def _read_block(self, block, block_data, n_bins):
@@ -528,16 +761,19 @@ class ChuteSimulation:
         return np.asarray(chosen)
 
     def _tracer_block(self, block, sample_steps, samples_per_block, msd, fluct, forces,
-                      flow_mask, species, reporter):
+                      flow_mask, species, reporter, prod):
         tracer, case = self.case.tracer, self.case
         sep_samples = int(round(tracer.separation_time / (sample_steps * self.timestep)))
         discard_samples = int(round(tracer.discard_time / (sample_steps * self.timestep)))
         record_samples = samples_per_block - sep_samples - discard_samples
+        if record_samples < 1:
+            raise ValueError(f"{case.name}: tracer record_time is shorter than one sample")
         positions = None
         for _ in range(sep_samples):
             self.run(sample_steps, pre=False)
             reporter.advance(sample_steps)
             positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+            prod["block_samples"][block] += 1
         if positions is None:
             positions = self._gather("x", count=3)
         chosen = self._select_tracers(positions, tracer.per_run)
@@ -549,6 +785,7 @@ class ChuteSimulation:
             self.run(sample_steps, pre=False)
             reporter.advance(sample_steps)
             positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+            prod["block_samples"][block] += 1
         start_y = positions[chosen, 1].copy()
         normal_sum = np.zeros(len(chosen))
         tangential_sum = np.zeros(len(chosen))
@@ -567,10 +804,11 @@ class ChuteSimulation:
                 n_force += 1
             reporter.advance(sample_steps)
             positions = self._sample(msd, fluct, forces, flow_mask, species, block)
+            prod["block_samples"][block] += 1
         end_y = positions[chosen, 1].copy()
         record_time = record_samples * sample_steps * self.timestep
         for atom_id in chosen_ids:
-            self.lmp.command(f"set atom {atom_id} mass 1.0")
+            self.lmp.command("set atom {} mass 1.0".format(atom_id))
         self.run(0)
         return {
             "block": np.full(len(chosen), block), "atom_id": chosen_ids,
@@ -587,14 +825,17 @@ class ChuteSimulation:
         case = self.case
         edges = production["edges"]
         attrs = case.attributes()
-        attrs.update({k: v for k, v in equilibration.items() if np.ndim(v) == 0})
+        attrs.update({k: v for k, v in equilibration.items()
+                      if np.ndim(v) == 0 and k != "status"})
         attrs.update({
             "n_base_particles": self.n_base, "n_flowing_particles": self.n_flow,
             "n_heavy_particles": self.n_heavy, "atoms": self.n_base + self.n_flow,
             "steps": self.steps_done, "simulated_time": self.steps_done * self.timestep,
             "production_time": production["production_steps"] * self.timestep,
             "sample_interval": production["sample_interval"],
-            "wall_seconds": time.perf_counter() - self.wall_start,
+            "wall_seconds": self.state["wall_seconds"] + time.perf_counter() - self.wall_start,
+            "resumed_from_checkpoint": int(self.state["resumes"]),
+            "production_samples_per_block": int(production["samples_per_block"]),
             "lammps_version": int(self.lmp.version()),
             "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
             "y_origin": "plane through the highest base-particle centre",
@@ -612,6 +853,8 @@ class ChuteSimulation:
         ds["block_wall_seconds"] = ("block", production["block_wall_seconds"], {
             "units": "s", "long_name": "wall-clock seconds from the start of production to "
             "the end of the block"})
+        ds["block_samples"] = ("block", np.asarray(production["block_samples"], dtype=np.int64), {
+            "units": "1", "long_name": "per-atom samples taken in the block (MSD, T_K, forces)"})
         if "equilibration_kinetic_energy" in equilibration:
             energy = equilibration["equilibration_kinetic_energy"]
             seg = equilibration.get("equilibration_segment_time", case.protocol.segment_time)
@@ -625,6 +868,11 @@ class ChuteSimulation:
 
     def write_restart(self, path: str):
         self.lmp.command(f"write_restart {path}")
+
+    def discard_checkpoints(self):
+        """Remove the checkpoints once the outputs are written."""
+        if self.checkpoints is not None:
+            self.checkpoints.clear()
 
     def close(self):
         self.lmp.close()

@@ -80,7 +80,9 @@ def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
 def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,
              restart_in: str | None = None, restart_out: str | None = None,
              tracers_out: str | None = None, base_fields: str | None = None,
-             lammps_log: str | None = None) -> None:
+             lammps_log: str | None = None, checkpoint_dir: str | None = None,
+             checkpoint_seconds: float = 300.0) -> None:
+    """Run one case; with ``checkpoint_dir`` it resumes from the latest checkpoint there."""
     spec = CaseSpec(**spec)
     case = chute_case(scene, spec)
     LOG.info("case %s: theta %.2f deg, m_H %g, f_T %g, dt %.4g (t_c/%g)", case.name,
@@ -88,19 +90,19 @@ def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,
              1 / case.contact.timestep_fraction)
     base = load_base(base_file)
     if spec.study == "tracer":
-        sim = ChuteSimulation(case, restart_file=restart_in, lammps_log=lammps_log)
-        sim.set_inclination(case.theta_deg)
-        with xr.open_dataset(base_fields) as base_ds:
-            equilibration = {k: base_ds.attrs[k] for k in (
-                "steady_state_status", "steady_state_time", "equilibration_time")
-                if k in base_ds.attrs}
-        equilibration["steady_state_source"] = f"base case {spec.base_case}"
+        sim = ChuteSimulation(case, restart_file=restart_in, lammps_log=lammps_log,
+                              checkpoint_dir=checkpoint_dir, checkpoint_seconds=checkpoint_seconds)
     else:
-        sim = ChuteSimulation(case, base_positions=base["positions"], lammps_log=lammps_log)
-        sim.spin_up()
-        equilibration = sim.equilibrate()
+        sim = ChuteSimulation(case, base_positions=base["positions"], lammps_log=lammps_log,
+                              checkpoint_dir=checkpoint_dir, checkpoint_seconds=checkpoint_seconds)
     try:
-        production = sim.produce()
+        production, equilibration = sim.execute()
+        if spec.study == "tracer":
+            with xr.open_dataset(base_fields) as base_ds:
+                equilibration = {k: base_ds.attrs[k] for k in (
+                    "steady_state_status", "steady_state_time", "equilibration_time")
+                    if k in base_ds.attrs}
+            equilibration["steady_state_source"] = f"base case {spec.base_case}"
         ds = sim.fields_dataset(production, equilibration)
         ds.attrs["base_file"] = os.path.basename(base_file)
         ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
@@ -114,5 +116,6 @@ def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,
             if tracers_out:
                 write_netcdf_atomic(tracer_dataset(production["tracers"], case), tracers_out)
             write_netcdf_atomic(ds, fields_out)
+        sim.discard_checkpoints()
     finally:
         sim.close()

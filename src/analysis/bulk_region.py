@@ -1,0 +1,71 @@
+"""The bulk of a flowing layer: bins away from the base and from the free surface (§4.2).
+
+The paper leaves the bins near the base and near the free surface out of its fits ("Data near
+the free surface and the base are omitted", fig 12; tracers near the boundaries omitted at low
+θ, §4.1).  Here that is made explicit and data-driven:
+
+* the bulk packing fraction φ_bulk is the median of φ over the occupied bins with
+  φ ≥ ½ max φ (the dense part of the profile);
+* the free surface y_s is where φ(y), interpolated linearly between bin centres, first falls
+  below ``surface_ratio`` · φ_bulk going up from the densest part (ratio ½ by default);
+* the bulk is exclusion ≤ y ≤ y_s − exclusion, with ``exclusion`` ≈ 3 d in the paper's
+  20–25 d layers (configurable per scene: ``analysis.bulk_exclusion``; y = 0 is the plane
+  through the highest base-particle centre).
+
+The same bulk is used by every fit, by the comparison of predictor and DEM, and by the
+error-against-run-time analysis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+
+def bulk_packing_fraction(packing_fraction) -> float:
+    """Median φ over the dense bins (φ ≥ ½ max φ); NaN for an empty profile."""
+    phi = np.asarray(packing_fraction, dtype=float)
+    phi = phi[np.isfinite(phi)]
+    if phi.size == 0 or np.max(phi) <= 0:
+        return math.nan
+    return float(np.median(phi[phi >= 0.5 * np.max(phi)]))
+
+
+def free_surface_height(y, packing_fraction, surface_ratio: float = 0.5) -> float:
+    """Height y_s where φ first drops below ``surface_ratio`` · φ_bulk above the dense layer.
+
+    ``y`` are bin centres (d); linear interpolation between the last bin above the threshold
+    and the first one below it.  If φ never drops below the threshold, the top edge of the
+    occupied bins (last centre + half a bin) is returned.
+    """
+    y = np.asarray(y, dtype=float)
+    phi = np.nan_to_num(np.asarray(packing_fraction, dtype=float), nan=0.0)
+    phi_bulk = bulk_packing_fraction(packing_fraction)
+    if not math.isfinite(phi_bulk):
+        return math.nan
+    threshold = surface_ratio * phi_bulk
+    start = int(np.argmax(phi))
+    below = np.flatnonzero(phi[start:] < threshold)
+    if below.size == 0:
+        half_bin = 0.5 * (y[1] - y[0]) if y.size > 1 else 0.5
+        return float(y[-1] + half_bin)
+    j = start + int(below[0])
+    i = j - 1
+    # φ(y_i) ≥ threshold > φ(y_j): linear crossing
+    frac = (phi[i] - threshold) / (phi[i] - phi[j])
+    return float(y[i] + frac * (y[j] - y[i]))
+
+
+def bulk_limits(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> tuple[float, float]:
+    """(lower, upper) heights of the bulk of the fields ``ds`` (see module docstring)."""
+    surface = free_surface_height(ds["y"].values, ds["packing_fraction"].values, surface_ratio)
+    return float(exclusion), float(surface - exclusion)
+
+
+def bulk_mask(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> np.ndarray:
+    """Boolean mask over ``ds.y``: bin centres inside the bulk."""
+    lower, upper = bulk_limits(ds, exclusion, surface_ratio)
+    y = ds["y"].values
+    return (y >= lower) & (y <= upper)

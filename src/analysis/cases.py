@@ -1,0 +1,95 @@
+"""Reading DEM cases for the analyses and the settings every analysis shares.
+
+Only cases whose fields say ``steady_state_status == "steady"`` enter a fit; the others
+('jammed', 'accelerating', 'not_converged') are kept, flagged, for the report
+(:func:`case_table`).
+
+:class:`AnalysisSettings` holds the per-scene ``analysis:`` section of ``config.yaml`` (with
+the defaults of the schema) and the configured predictor coefficients (``continuum:``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import xarray as xr
+
+STEADY = "steady"
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """Settings of the fits, the comparison and the error-against-run-time analysis.
+
+    bulk_exclusion : bins within this distance (d) of the base and of the free surface are
+        left out of every fit (paper: ~3 d).
+    surface_ratio : the free surface is where φ drops below this fraction of φ_bulk.
+    error_floor : smallest per-point error in a fit, as a fraction of the median point error.
+    heavy_fraction_limit : the segregation check (figs 13–14) uses bins with
+        limit < f < 1 − limit (the paper notes deviations in the tails where f → 0).
+    target_relative_error : relative standard error of b (and c) whose wall time is reported.
+    drag_coefficient : c used when the scene has no tracer study (paper ≈ 3).
+    diffusivity_slope : b used when the scene has no mixture study (paper 0.041).
+    """
+
+    bulk_exclusion: float = 3.0
+    surface_ratio: float = 0.5
+    error_floor: float = 0.2
+    heavy_fraction_limit: float = 0.02
+    target_relative_error: float = 0.02
+    drag_coefficient: float = 3.0
+    diffusivity_slope: float = 0.041
+
+    @classmethod
+    def from_scene(cls, scene: dict) -> "AnalysisSettings":
+        analysis = dict(scene.get("analysis") or {})
+        continuum = scene.get("continuum") or {}
+        if "c" in continuum:
+            analysis.setdefault("drag_coefficient", continuum["c"])
+        if "b" in continuum:
+            analysis.setdefault("diffusivity_slope", continuum["b"])
+        known = set(cls.__dataclass_fields__)
+        return cls(**{k: float(v) for k, v in analysis.items() if k in known})
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def steady_state_status(ds: xr.Dataset) -> str:
+    return str(ds.attrs.get("steady_state_status", "unknown"))
+
+
+def is_steady(ds: xr.Dataset) -> bool:
+    return steady_state_status(ds) == STEADY
+
+
+def open_cases(paths) -> list[xr.Dataset]:
+    """Load fields (or tracers) files into memory, closing them; ``source`` attr = path."""
+    datasets = []
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            loaded = ds.load()
+        loaded.attrs["source"] = str(Path(path))
+        datasets.append(loaded)
+    return datasets
+
+
+def case_table(datasets) -> list[dict]:
+    """One row per case: study, case, parameters, steady-state status and run cost."""
+    rows = []
+    for ds in datasets:
+        a = ds.attrs
+        rows.append({
+            "study": str(a.get("study", "")), "case": str(a.get("case", "")),
+            "theta_deg": float(a.get("theta_deg", float("nan"))),
+            "friction": float(a.get("friction", float("nan"))),
+            "mass_ratio": float(a.get("mass_ratio", float("nan"))),
+            "heavy_fraction_total": float(a.get("heavy_fraction_total", float("nan"))),
+            "steady_state_status": steady_state_status(ds),
+            "used_in_fits": is_steady(ds),
+            "simulated_time": float(a.get("simulated_time", float("nan"))),
+            "production_time": float(a.get("production_time", float("nan"))),
+            "wall_seconds": float(a.get("wall_seconds", float("nan"))),
+        })
+    return rows

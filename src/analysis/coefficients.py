@@ -1,0 +1,140 @@
+"""The fitted model coefficients of a scene: ``results/<scene>/fits/coefficients.json``.
+
+Keys
+----
+b, b_stderr, b_stderr_statistical, b_chi2_reduced, b_n_points
+    slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`); null when the
+    scene has no mixture study or too few points.
+b_used, b_source
+    the b the predictor uses: the fitted one, else the configured ``continuum.b``.
+c
+    list of {theta_deg, packing_fraction, c, c_stderr, c_pi, c_pi_stderr, n_cases}, one per
+    inclination with tracer cases (eq. 3.28, fig 4; :mod:`analysis.drag`).
+c_of_phi
+    {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points}
+    of c(φ) = intercept + slope φ (fig 5); null without two fitted inclinations.
+c_configured, c_source, c_model
+    the configured ``continuum.c`` (used when the scene has no tracers), where the c used
+    downstream comes from, and its description (:class:`analysis.drag.DragCoefficientModel`).
+species_ratio
+    {k, k_stderr, n_points} of D_H = k D_L.
+max_reynolds_number
+    largest Re = ρ_m v/η of the used tracer cases (paper 0.185).
+diffusivity_points, drag_points
+    the points used by the fits (and the tracer cases left out, with the reason).
+settings
+    the scene's analysis settings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .cases import AnalysisSettings
+from .drag import DragCoefficientModel
+
+
+def _number(value):
+    if value is None:
+        return None
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _records(ds: xr.Dataset, dim: str, names) -> list[dict]:
+    out = []
+    for i in range(ds.sizes[dim]):
+        row = {}
+        for name in names:
+            value = ds[name].values[i] if name in ds else ds.coords[name].values[i]
+            row[name] = str(value) if isinstance(value, (str, np.str_)) else _number(value)
+        out.append(row)
+    return out
+
+
+def coefficients_document(scene_name: str, settings: AnalysisSettings,
+                          diffusivity: xr.Dataset | None = None,
+                          drag: xr.Dataset | None = None) -> dict:
+    """Assemble the coefficients document from the fit Datasets (either may be absent)."""
+    doc: dict = {"scene": scene_name}
+    if diffusivity is not None:
+        a = diffusivity.attrs
+        doc.update({k: _number(a.get(k)) for k in (
+            "b", "b_stderr", "b_stderr_statistical", "b_chi2_reduced", "b_n_points")})
+        doc["species_ratio"] = {"k": _number(a.get("species_ratio")),
+                                "k_stderr": _number(a.get("species_ratio_stderr")),
+                                "n_points": _number(a.get("species_ratio_n_points"))}
+        doc["diffusivity_points"] = _records(diffusivity, "point", (
+            "case", "study", "species", "theta_deg", "mass_ratio", "heavy_fraction_total", "y",
+            "shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr"))
+        doc["diffusivity_excluded_cases"] = a.get("excluded_cases", "")
+    else:
+        doc.update({"b": None, "b_stderr": None, "b_stderr_statistical": None,
+                    "b_chi2_reduced": None, "b_n_points": 0, "species_ratio": None,
+                    "diffusivity_points": []})
+    b = doc["b"]
+    if b is not None and b > 0:
+        doc["b_used"], doc["b_source"] = b, "fitted (section 4.2, fig 12)"
+    else:
+        doc["b_used"] = settings.diffusivity_slope
+        doc["b_source"] = (f"configured continuum.b = {settings.diffusivity_slope:g}: "
+                           + ("the scene has no mixture study" if diffusivity is None else
+                              "too few usable bins for a fit"))
+    doc["c_configured"] = settings.drag_coefficient
+    if drag is not None:
+        c_rows = []
+        for i, theta in enumerate(drag["inclination"].values):
+            c_rows.append({
+                "theta_deg": float(theta),
+                "packing_fraction": _number(drag["packing_fraction_of_inclination"].values[i]),
+                "c": _number(drag["c"].values[i]), "c_stderr": _number(drag["c_stderr"].values[i]),
+                "c_pi": _number(drag["c_pi"].values[i]),
+                "c_pi_stderr": _number(drag["c_pi_stderr"].values[i]),
+                "n_cases": _number(drag["n_cases"].values[i]),
+                "note": str(drag["note"].values[i]),
+            })
+        doc["c"] = c_rows
+        a = drag.attrs
+        if _number(a.get("c_of_phi_slope")) is not None:
+            doc["c_of_phi"] = {k: _number(a.get(f"c_of_phi_{k}")) for k in (
+                "intercept", "slope", "intercept_stderr", "slope_stderr", "covariance",
+                "chi2_reduced", "n_points")}
+        else:
+            doc["c_of_phi"] = None
+        doc["max_reynolds_number"] = _number(a.get("max_reynolds_number"))
+        doc["drag_points"] = _records(drag, "tracer_case", (
+            "tracer_case", "theta_deg", "mass_ratio", "tracer_height", "mean_height",
+            "net_force", "sinking_velocity", "sinking_velocity_stderr", "viscosity",
+            "packing_fraction", "viscosity_times_velocity", "viscosity_times_velocity_stderr",
+            "reynolds_number", "used", "reason"))
+        doc["c_source"] = "tracer fit (section 4.1, figs 4-5)"
+        if not any(r["c"] is not None for r in c_rows):
+            doc["c_source"] = "no usable tracer fit: configured continuum.c used"
+    else:
+        doc.update({"c": [], "c_of_phi": None, "max_reynolds_number": None, "drag_points": [],
+                    "c_source": (f"configured continuum.c = {settings.drag_coefficient:g}: "
+                                 "the scene has no tracer study")})
+    model = DragCoefficientModel(doc)
+    doc["c_model"] = model.description
+    doc["c_model_kind"] = model.kind
+    doc["settings"] = settings.as_dict()
+    return doc
+
+
+def write_coefficients(doc: dict, path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    tmp.replace(path)
+
+
+def read_coefficients(path) -> dict:
+    return json.loads(Path(path).read_text())

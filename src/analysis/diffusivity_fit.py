@@ -1,0 +1,138 @@
+"""Diffusivity against shear rate: the slope b of D = b γ̇ (eq. 3.31, §4.2, fig 12).
+
+Savage's scaling D = b γ̇ d² (3.24) is tested by pooling, from every steady mixture (and base)
+case of a scene, the bulk bins (see :mod:`analysis.bulk_region`) of both species: one point
+(γ̇, D_s) per bin and species s with a finite diffusivity (D_H is undefined where there are
+no heavy particles).  b is the weighted least-squares slope through the origin with errors
+in both coordinates (:func:`analysis.regression.fit_proportional`).  Paper: b = 0.041 from
+m_H = 1.5, 2 and 3 at θ = 25°.
+
+The paper also states that D_H = D_L except at the steepest inclinations (fig 8);
+:func:`species_comparison` fits D_H = k D_L over the bins where both are defined (k = 1
+expected).
+
+Pitfall: D is the y self-diffusivity of particles grouped by their *starting* bin (fig 7),
+while γ̇ is the local shear rate of that bin; near the base and the free surface the two
+differ in nature, which is why those bins are excluded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .bulk_region import bulk_limits
+from .cases import AnalysisSettings, is_steady
+from .regression import fit_proportional
+
+PAPER_DIFFUSIVITY_SLOPE = 0.041
+
+_POINT_META = {
+    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy of the bin"),
+    "shear_rate_stderr": ("(g/d)^0.5", "standard error of the shear rate"),
+    "diffusivity": ("d (g d)^0.5", "y self-diffusivity of the species in the bin"),
+    "diffusivity_stderr": ("d (g d)^0.5", "standard error of the diffusivity"),
+    "y": ("d", "bin centre, height above the base"),
+    "theta_deg": ("degree", "inclination theta"),
+    "mass_ratio": ("1", "mass ratio m_H / m_L"),
+    "heavy_fraction_total": ("1", "total number fraction of heavy particles f_T"),
+    "heavy_fraction": ("1", "local number fraction of heavy particles f"),
+}
+
+
+def diffusivity_points(datasets, settings: AnalysisSettings) -> xr.Dataset:
+    """Pooled (γ̇, D) points of the bulk bins of every steady case, both species.
+
+    ``datasets`` are fields Datasets (base and mixture).  Non-steady cases are skipped and
+    listed in the ``excluded_cases`` attribute.
+    """
+    columns = {k: [] for k in _POINT_META}
+    species, cases, studies = [], [], []
+    excluded = []
+    for ds in datasets:
+        if not is_steady(ds):
+            excluded.append(f"{ds.attrs.get('case')} ({ds.attrs.get('steady_state_status')})")
+            continue
+        lower, upper = bulk_limits(ds, settings.bulk_exclusion, settings.surface_ratio)
+        y = ds["y"].values
+        in_bulk = (y >= lower) & (y <= upper)
+        for name in ("heavy", "light"):
+            key = f"diffusivity_{name}"
+            if key not in ds:
+                continue
+            d = ds[key].values
+            keep = in_bulk & np.isfinite(d) & np.isfinite(ds["shear_rate"].values)
+            n = int(keep.sum())
+            columns["shear_rate"].append(ds["shear_rate"].values[keep])
+            columns["shear_rate_stderr"].append(ds["shear_rate_stderr"].values[keep])
+            columns["diffusivity"].append(d[keep])
+            columns["diffusivity_stderr"].append(ds[f"{key}_stderr"].values[keep])
+            columns["y"].append(y[keep])
+            columns["heavy_fraction"].append(ds["heavy_fraction"].values[keep])
+            for attr in ("theta_deg", "mass_ratio", "heavy_fraction_total"):
+                columns[attr].append(np.full(n, float(ds.attrs.get(attr, np.nan))))
+            species += [name] * n
+            cases += [str(ds.attrs.get("case"))] * n
+            studies += [str(ds.attrs.get("study"))] * n
+    data = {k: ("point", np.concatenate(v) if v else np.zeros(0),
+                {"units": _POINT_META[k][0], "long_name": _POINT_META[k][1]})
+            for k, v in columns.items()}
+    points = xr.Dataset(data)
+    points["species"] = ("point", np.asarray(species, dtype=str),
+                         {"long_name": "species of the diffusivity (heavy or light)"})
+    points["case"] = ("point", np.asarray(cases, dtype=str), {"long_name": "DEM case"})
+    points["study"] = ("point", np.asarray(studies, dtype=str), {"long_name": "DEM study"})
+    points.attrs.update({
+        "bulk_exclusion": settings.bulk_exclusion, "surface_ratio": settings.surface_ratio,
+        "excluded_cases": "; ".join(excluded),
+    })
+    return points
+
+
+def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
+    """b of D = b γ̇ (weighted, through the origin, errors in γ̇ and D)."""
+    return fit_proportional(points["shear_rate"].values, points["diffusivity"].values,
+                            points["diffusivity_stderr"].values,
+                            x_err=points["shear_rate_stderr"].values,
+                            error_floor=settings.error_floor)
+
+
+def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
+    """Fit D_H = k D_L over the bins where both species have a diffusivity (k = 1 expected).
+
+    Returns the fit and the paired (D_L, D_L_err, D_H, D_H_err) arrays.
+    """
+    key = lambda i: (str(points["case"].values[i]), float(points["y"].values[i]))  # noqa: E731
+    light = {key(i): i for i in np.flatnonzero(points["species"].values == "light")}
+    pairs = [(light[key(i)], i) for i in np.flatnonzero(points["species"].values == "heavy")
+             if key(i) in light]
+    li = np.array([p[0] for p in pairs], dtype=int)
+    hi = np.array([p[1] for p in pairs], dtype=int)
+    d, e = points["diffusivity"].values, points["diffusivity_stderr"].values
+    fit = fit_proportional(d[li], d[hi], e[hi], x_err=e[li], error_floor=settings.error_floor)
+    return fit, (d[li], e[li], d[hi], e[hi])
+
+
+def diffusivity_fit_dataset(datasets, settings: AnalysisSettings) -> xr.Dataset:
+    """Points, fit of b and the D_H–D_L comparison as one Dataset (``fits/diffusivity.nc``)."""
+    points = diffusivity_points(datasets, settings)
+    fit = fit_diffusivity_slope(points, settings)
+    ratio, (dl, dl_err, dh, dh_err) = species_comparison(points, settings)
+    out = points.copy()
+    out["pair_diffusivity_light"] = ("pair", dl, {"units": "d (g d)^0.5", "long_name": "D_L of a bin where both species diffuse"})
+    out["pair_diffusivity_light_stderr"] = ("pair", dl_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_L"})
+    out["pair_diffusivity_heavy"] = ("pair", dh, {"units": "d (g d)^0.5", "long_name": "D_H of the same bin"})
+    out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_H"})
+    out.attrs.update({
+        "title": "Diffusivity against shear rate, D = b shear_rate (eq. 3.31, section 4.2, fig 12)",
+        "b": fit.slope, "b_stderr": fit.slope_stderr,
+        "b_stderr_statistical": fit.slope_stderr_statistical,
+        "b_chi2_reduced": fit.chi2_reduced, "b_n_points": fit.n_points,
+        "b_units": "d^2 (dimensionless: D in d (g d)^0.5, shear rate in (g/d)^0.5)",
+        "paper_b": PAPER_DIFFUSIVITY_SLOPE,
+        "species_ratio": ratio.slope, "species_ratio_stderr": ratio.slope_stderr,
+        "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
+        "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",
+        "error_floor": settings.error_floor,
+    })
+    return out

@@ -1,0 +1,242 @@
+"""Drag on a sinking heavy tracer: the Stokes-law coefficient c (§3.1, §4.1, figs 4–5).
+
+A tracer of mass m_H sinking at velocity v in a flowing layer of light particles of viscosity
+η feels the net gravity-minus-buoyancy force (m_H − 1) cosθ (3.26), balanced by the modified
+Stokes drag cπηv (3.27):
+
+    (m_H − 1) cos θ = c π η v                                                     (3.28)
+
+Per tracer case (θ, m_H, y0) the sinking velocity of each tracer is v_i = −Δy_i / t_record
+(``tracers.nc``), its mean height during the recording ȳ_i = (y_start + y_end)/2, and η(ȳ_i),
+φ(ȳ_i) are interpolated from the steady base flow at the same θ (``viscosity``,
+``packing_fraction`` of the base case's fields).  The point of the case is x = ⟨η v⟩, its
+error the scatter of the run means (one run = one independent tracer selection) over
+√(number of runs).
+
+Per inclination, the points (x, (m_H − 1) cosθ) of all its tracer cases lie on a line through
+the origin of slope cπ (fig 4).  The error is in x, so x = k (m_H − 1) cosθ is fitted
+(:func:`analysis.regression.fit_proportional`) and cπ = 1/k, σ_cπ = σ_k / k².  The packing
+fraction of the inclination is the mean of φ(ȳ) over its cases.  Then c(φ) = c0 + c1 φ is a
+weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 decreasing with φ).
+
+Tracer cases are used when their base flow is steady and their mean height lies in the bulk
+of the base flow (:mod:`analysis.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
+for boundary effects).
+
+Reynolds number (§4.1): Re = ρ_m v / η with ρ_m = φ ρ_L, ρ_L = m_L / V = 6/π (table 1
+units); the paper's maximum is 0.185.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .bulk_region import bulk_limits
+from .cases import AnalysisSettings, is_steady
+from .contact import PARTICLE_VOLUME
+from .regression import LineFit, fit_line, fit_proportional, weighted_mean
+
+LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
+PAPER_DRAG_COEFFICIENT = 3.0
+PAPER_MAX_REYNOLDS = 0.185
+
+
+def _profile(base: xr.Dataset, name: str, heights) -> np.ndarray:
+    y, values = base["y"].values, base[name].values
+    ok = np.isfinite(values)
+    if ok.sum() < 2:
+        return np.full(np.shape(heights), np.nan)
+    return np.interp(heights, y[ok], values[ok], left=np.nan, right=np.nan)
+
+
+def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisSettings) -> dict:
+    """One point of fig 4 for a tracer case: x = ⟨η v⟩ ± error, y = (m_H − 1) cos θ."""
+    theta = float(tracers.attrs["theta_deg"])
+    mass_ratio = float(tracers.attrs["mass_ratio"])
+    mean_height = 0.5 * (tracers["initial_height"].values + tracers["final_height"].values)
+    velocity = tracers["sinking_velocity"].values
+    eta = _profile(base, "viscosity", mean_height)
+    phi = _profile(base, "packing_fraction", mean_height)
+    eta_v = eta * velocity
+    runs = tracers["block"].values
+    run_ids = np.unique(runs)
+    run_means = np.array([np.nanmean(eta_v[runs == r]) for r in run_ids])
+    run_velocity = np.array([np.nanmean(velocity[runs == r]) for r in run_ids])
+    n_runs = int(np.isfinite(run_means).sum())
+
+    def stderr(values):
+        values = values[np.isfinite(values)]
+        return float(np.std(values, ddof=1) / math.sqrt(values.size)) if values.size >= 2 else math.nan
+
+    lower, upper = bulk_limits(base, settings.bulk_exclusion, settings.surface_ratio)
+    y_mean = float(np.nanmean(mean_height))
+    reasons = []
+    if not is_steady(base):
+        reasons.append(f"base flow {base.attrs.get('steady_state_status')}")
+    if not lower <= y_mean <= upper:
+        reasons.append(f"mean height {y_mean:.2f} d outside the bulk [{lower:.2f}, {upper:.2f}] d")
+    if not np.isfinite(np.nanmean(run_means)):
+        reasons.append("no viscosity at the tracer heights")
+    eta_mean = float(np.nanmean(eta))
+    phi_mean = float(np.nanmean(phi))
+    v_mean = float(np.nanmean(run_velocity))
+    return {
+        "case": str(tracers.attrs.get("case")), "theta_deg": theta, "mass_ratio": mass_ratio,
+        "tracer_height": float(tracers.attrs.get("tracer_height", np.nan)),
+        "mean_height": y_mean, "n_tracers": int(velocity.size), "n_runs": n_runs,
+        "net_force": (mass_ratio - 1.0) * math.cos(math.radians(theta)),
+        "sinking_velocity": v_mean, "sinking_velocity_stderr": stderr(run_velocity),
+        "viscosity": eta_mean, "packing_fraction": phi_mean,
+        "viscosity_times_velocity": float(np.nanmean(run_means)),
+        "viscosity_times_velocity_stderr": stderr(run_means),
+        "reynolds_number": phi_mean * LIGHT_DENSITY * v_mean / eta_mean if eta_mean > 0 else math.nan,
+        "used": not reasons, "reason": "; ".join(reasons) if reasons else "used",
+    }
+
+
+def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
+    """cπ and c of one inclination from its used tracer points (fit x = k (m_H − 1) cosθ)."""
+    used = [p for p in points if p["used"]]
+    theta = points[0]["theta_deg"]
+    net = np.array([p["net_force"] for p in used])
+    x = np.array([p["viscosity_times_velocity"] for p in used])
+    x_err = np.array([p["viscosity_times_velocity_stderr"] for p in used])
+    fit = fit_proportional(net, x, x_err, error_floor=settings.error_floor)
+    k, k_err = fit.slope, fit.slope_stderr
+    if math.isfinite(k) and k > 0:
+        c_pi, c_pi_err = 1.0 / k, k_err / k**2
+    else:
+        c_pi, c_pi_err = math.nan, math.nan
+    phis = np.array([p["packing_fraction"] for p in used])
+    return {
+        "theta_deg": theta, "n_cases": len(used),
+        "c_pi": c_pi, "c_pi_stderr": c_pi_err,
+        "c": c_pi / math.pi, "c_stderr": c_pi_err / math.pi,
+        "packing_fraction": float(np.mean(phis)) if phis.size else math.nan,
+        "packing_fraction_spread": float(np.std(phis, ddof=1)) if phis.size > 1 else math.nan,
+        "mobility_slope": k, "mobility_slope_stderr": k_err, "chi2_reduced": fit.chi2_reduced,
+        "note": ("" if math.isfinite(c_pi) else
+                 "no positive slope: the tracers did not sink on average (or no usable case)"),
+    }
+
+
+def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: AnalysisSettings) -> LineFit:
+    """c(φ) = intercept + slope · φ over the inclinations with a finite c (fig 5)."""
+    ok = [r for r in inclinations if math.isfinite(r["c"]) and math.isfinite(r["packing_fraction"])]
+    return fit_line([r["packing_fraction"] for r in ok], [r["c"] for r in ok],
+                    [r["c_stderr"] for r in ok], error_floor=settings.error_floor)
+
+
+def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
+    """Fit of c per inclination and of c(φ) from ``(tracers, base_fields)`` pairs.
+
+    Returns the Dataset of ``fits/drag.nc``: per tracer case (dim ``tracer_case``), per
+    inclination (dim ``inclination``), c(φ) fit in the attributes.
+    """
+    points = [tracer_case_point(t, b, settings) for t, b in tracer_cases]
+    by_theta = {}
+    for p in points:
+        by_theta.setdefault(p["theta_deg"], []).append(p)
+    inclinations = [fit_inclination(by_theta[t], settings) for t in sorted(by_theta)]
+    line = fit_drag_coefficient_of_packing(inclinations, settings)
+    case_meta = {
+        "theta_deg": ("degree", "inclination theta"), "mass_ratio": ("1", "tracer mass m_H / m_L"),
+        "tracer_height": ("d", "initial tracer slab height y0"),
+        "mean_height": ("d", "mean tracer height during the recording"),
+        "n_tracers": ("1", "tracers followed"), "n_runs": ("1", "independent runs"),
+        "net_force": ("m_L g", "net gravity minus buoyancy (m_H - 1) cos(theta), eq. 3.26"),
+        "sinking_velocity": ("(g d)^0.5", "mean sinking velocity v (positive downwards)"),
+        "sinking_velocity_stderr": ("(g d)^0.5", "standard error of v (scatter of runs)"),
+        "viscosity": ("m_L (g/d^3)^0.5", "base-flow viscosity at the tracer heights"),
+        "packing_fraction": ("1", "base-flow packing fraction at the tracer heights"),
+        "viscosity_times_velocity": ("m_L g / d", "mean eta v (x axis of fig 4)"),
+        "viscosity_times_velocity_stderr": ("m_L g / d", "standard error of eta v (scatter of runs)"),
+        "reynolds_number": ("1", "Re = rho_m v / eta, rho_m = phi rho_L"),
+    }
+    ds = xr.Dataset(coords={"tracer_case": ("tracer_case", [p["case"] for p in points])})
+    for key, (units, long_name) in case_meta.items():
+        ds[key] = ("tracer_case", np.array([p[key] for p in points], dtype=float),
+                   {"units": units, "long_name": long_name})
+    ds["used"] = ("tracer_case", np.array([int(p["used"]) for p in points]),
+                  {"units": "1", "long_name": "1 if the case enters the fit of c"})
+    ds["reason"] = ("tracer_case", np.array([p["reason"] for p in points], dtype=str),
+                    {"long_name": "why the case is used or left out"})
+    inc_meta = {
+        "c_pi": ("1", "slope c pi of (m_H - 1) cos(theta) against eta v (fig 4)"),
+        "c_pi_stderr": ("1", "standard error of c pi"),
+        "c": ("1", "Stokes-law drag coefficient c (eq. 3.6)"),
+        "c_stderr": ("1", "standard error of c"),
+        "packing_fraction": ("1", "mean base-flow packing fraction at the tracer heights"),
+        "packing_fraction_spread": ("1", "standard deviation of phi over the cases"),
+        "n_cases": ("1", "tracer cases used"),
+        "chi2_reduced": ("1", "reduced chi-square of the fit"),
+    }
+    ds = ds.assign_coords(inclination=("inclination", np.array([r["theta_deg"] for r in inclinations], dtype=float),
+                                       {"units": "degree", "long_name": "inclination theta"}))
+    for key, (units, long_name) in inc_meta.items():
+        ds[key + ("_of_inclination" if key in ds else "")] = (
+            "inclination", np.array([r[key] for r in inclinations], dtype=float),
+            {"units": units, "long_name": long_name})
+    ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str),
+                  {"long_name": "remarks on the fit of the inclination"})
+    used_re = ds["reynolds_number"].where(ds["used"] == 1)
+    max_re = float(used_re.max()) if np.isfinite(used_re).any() else math.nan
+    ds.attrs.update({
+        "title": "Drag on heavy tracers: (m_H - 1) cos(theta) = c pi eta v (eq. 3.28, figs 4-5)",
+        "c_of_phi_intercept": line.intercept, "c_of_phi_slope": line.slope,
+        "c_of_phi_intercept_stderr": line.intercept_stderr,
+        "c_of_phi_slope_stderr": line.slope_stderr, "c_of_phi_covariance": line.covariance,
+        "c_of_phi_chi2_reduced": line.chi2_reduced, "c_of_phi_n_points": line.n_points,
+        "max_reynolds_number": max_re, "paper_max_reynolds_number": PAPER_MAX_REYNOLDS,
+        "light_density": LIGHT_DENSITY, "bulk_exclusion": settings.bulk_exclusion,
+    })
+    return ds
+
+
+class DragCoefficientModel:
+    """c as used downstream (T_E = cπηD, the predictor): c(φ) from the fit when two or more
+    inclinations were fitted, clipped to the fitted φ range (no extrapolation); the single
+    fitted c with one inclination; else the configured c.  ``description`` says which."""
+
+    def __init__(self, coefficients: dict):
+        fit = coefficients.get("c_of_phi") or {}
+        points = [p for p in coefficients.get("c") or [] if p.get("c") is not None]
+        self.constant = float(coefficients.get("c_configured", PAPER_DRAG_COEFFICIENT))
+        self.intercept = fit.get("intercept")
+        self.slope = fit.get("slope")
+        phis = [p["packing_fraction"] for p in points]
+        positive = (self.intercept is not None and self.slope is not None and len(points) >= 2
+                    and min(self.intercept + self.slope * min(phis),
+                            self.intercept + self.slope * max(phis)) > 0)
+        if positive:
+            self.phi_range = (min(phis), max(phis))
+            self.kind = "fitted c(phi)"
+            self.description = (f"c(phi) = {self.intercept:.4g} + ({self.slope:.4g}) phi fitted to "
+                                f"{len(points)} inclinations, phi clipped to [{self.phi_range[0]:.3f}, "
+                                f"{self.phi_range[1]:.3f}]")
+        elif points:
+            values = np.array([p["c"] for p in points])
+            errors = np.array([p.get("c_stderr") or np.nan for p in points], dtype=float)
+            self.constant = float(weighted_mean(values, errors)[0])
+            self.intercept = self.slope = None
+            self.kind = "fitted c (constant)"
+            where = ", ".join(f"{p['theta_deg']:g}" for p in points)
+            why = ("one inclination: no c(phi) trend" if len(points) == 1 else
+                   "the linear c(phi) turns non-positive in the fitted range")
+            self.description = (f"c = {self.constant:.4g}, weighted mean of the c fitted at theta = "
+                                f"{where} deg ({why})")
+        else:
+            self.intercept = self.slope = None
+            self.kind = "configured c"
+            self.description = (f"configured c = {self.constant:g} ("
+                                + coefficients.get("c_source", "no tracer fit") + ")")
+
+    def __call__(self, phi):
+        if self.intercept is None:
+            return np.full(np.shape(phi), self.constant) if np.ndim(phi) else self.constant
+        phi = np.clip(phi, *self.phi_range)
+        value = self.intercept + self.slope * phi
+        return value if np.ndim(value) else float(value)

@@ -1,0 +1,113 @@
+"""Effective and kinetic temperatures of the mixture layers (§3.2, §4.2, figs 9 and 11).
+
+Effective temperature from the Einstein (fluctuation–dissipation) relation (3.16, 3.30):
+
+    T_E = c π η D,      D = f D_H + (1 − f) D_L                                 (§4.2)
+
+with η = |τ_xy|/γ̇ and D_H, D_L the species self-diffusivities of the DEM fields, and c the
+Stokes coefficient from the tracer study (:class:`analysis.drag.DragCoefficientModel`,
+evaluated at the local φ of the bin when c(φ) was fitted).  Where one species is absent its
+diffusivity is undefined and D is the other's.  Kinetic granular temperature (4.1):
+
+    T_K = ½ [f m_H u_H² + (1 − f) m_L u_L²]
+
+(``granular_temperature`` of the fields).  The paper finds T_E/T_K ≈ 10–100 (one to two
+orders of magnitude).  Errors are propagated to first order from the independent errors of
+η, D_H, D_L and T_K (c is treated as exact here; its error is in coefficients.json).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .bulk_region import bulk_mask
+from .cases import AnalysisSettings, steady_state_status
+
+PAPER_TEMPERATURE_RATIO_RANGE = (10.0, 100.0)
+
+
+def mean_diffusivity(ds: xr.Dataset):
+    """D = f D_H + (1 − f) D_L and its error; one species' D where the other is absent."""
+    f = np.nan_to_num(ds["heavy_fraction"].values)
+    dh, dl = ds["diffusivity_heavy"].values, ds["diffusivity_light"].values
+    eh, el = ds["diffusivity_heavy_stderr"].values, ds["diffusivity_light_stderr"].values
+    both = np.isfinite(dh) & np.isfinite(dl)
+    d = np.where(both, f * np.nan_to_num(dh) + (1 - f) * np.nan_to_num(dl),
+                 np.where(np.isfinite(dh), dh, dl))
+    e = np.where(both, np.sqrt((f * np.nan_to_num(eh)) ** 2 + ((1 - f) * np.nan_to_num(el)) ** 2),
+                 np.where(np.isfinite(dh), eh, el))
+    return d, e
+
+
+def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings) -> xr.Dataset:
+    """T_E, T_K and T_E/T_K against y for one case (fields Dataset ``ds``)."""
+    y = ds["y"].values
+    phi = ds["packing_fraction"].values
+    c = np.asarray(drag_model(np.nan_to_num(phi, nan=np.nanmedian(phi))), dtype=float)
+    c = np.broadcast_to(c, y.shape)
+    eta, eta_err = ds["viscosity"].values, ds["viscosity_stderr"].values
+    d, d_err = mean_diffusivity(ds)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_e = c * math.pi * eta * d
+        t_e_err = np.abs(t_e) * np.sqrt((eta_err / eta) ** 2 + (d_err / d) ** 2)
+        t_k, t_k_err = ds["granular_temperature"].values, ds["granular_temperature_stderr"].values
+        ratio = t_e / t_k
+        ratio_err = np.abs(ratio) * np.sqrt((t_e_err / t_e) ** 2 + (t_k_err / t_k) ** 2)
+    mask = bulk_mask(ds, settings.bulk_exclusion, settings.surface_ratio)
+    out = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base"})})
+    meta = {
+        "effective_temperature": (t_e, t_e_err, "m_L g d", "effective temperature T_E = c pi eta D (eq. 3.30)"),
+        "granular_temperature": (t_k, t_k_err, "m_L g d", "kinetic granular temperature T_K (eq. 4.1)"),
+        "temperature_ratio": (ratio, ratio_err, "1", "T_E / T_K"),
+        "diffusivity": (d, d_err, "d (g d)^0.5", "mean diffusivity D = f D_H + (1 - f) D_L"),
+        "viscosity": (eta, eta_err, "m_L (g/d^3)^0.5", "viscosity |tau_xy| / shear rate"),
+    }
+    for name, (value, err, units, long_name) in meta.items():
+        out[name] = ("y", value, {"units": units, "long_name": long_name,
+                                  "ancillary_variables": f"{name}_stderr"})
+        out[f"{name}_stderr"] = ("y", err, {"units": units, "long_name": f"standard error of {long_name}"})
+    out["drag_coefficient"] = ("y", c.copy(), {"units": "1", "long_name": "Stokes coefficient c used"})
+    out["packing_fraction"] = ("y", phi, {"units": "1", "long_name": "packing fraction phi"})
+    out["heavy_fraction"] = ("y", ds["heavy_fraction"].values, {"units": "1", "long_name": "number fraction of heavy particles f"})
+    out["heavy_fraction_stderr"] = ("y", ds["heavy_fraction_stderr"].values, {"units": "1", "long_name": "standard error of f"})
+    out["in_bulk"] = ("y", mask.astype(int), {"units": "1", "long_name": "1 for bins of the bulk"})
+    out.attrs.update({k: ds.attrs[k] for k in ("case", "study", "theta_deg", "mass_ratio",
+                                               "heavy_fraction_total") if k in ds.attrs})
+    out.attrs["steady_state_status"] = steady_state_status(ds)
+    out.attrs["drag_coefficient_model"] = drag_model.description
+    return out
+
+
+def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.Dataset:
+    """All cases stacked along ``case`` (outer join on y) for ``fits/effective_temperature.nc``."""
+    profiles = [temperature_profiles(ds, drag_model, settings) for ds in datasets]
+    names = [p.attrs["case"] for p in profiles]
+    stacked = xr.concat([p.drop_attrs() if hasattr(p, "drop_attrs") else p for p in profiles],
+                        dim=xr.DataArray(names, dims="case", name="case"), join="outer",
+                        fill_value=np.nan)
+    for key in ("theta_deg", "mass_ratio", "heavy_fraction_total"):
+        stacked[key] = ("case", [float(p.attrs.get(key, np.nan)) for p in profiles],
+                        {"units": "degree" if key == "theta_deg" else "1", "long_name": key.replace("_", " ")})
+    stacked["steady_state_status"] = ("case", np.array([p.attrs["steady_state_status"] for p in profiles], dtype=str),
+                                      {"long_name": "steady-state status"})
+    for name in stacked.data_vars:
+        src = profiles[0][name] if name in profiles[0] else None
+        if src is not None:
+            stacked[name].attrs = dict(src.attrs)
+    in_bulk = stacked["in_bulk"].fillna(0) == 1
+    steady = stacked["steady_state_status"] == "steady"
+    ratio = stacked["temperature_ratio"].where(in_bulk & steady & (stacked["temperature_ratio"] > 0))
+    values = ratio.values[np.isfinite(ratio.values)]
+    stacked.attrs.update({
+        "title": "Effective temperature T_E = c pi eta D and kinetic temperature T_K (figs 9, 11)",
+        "drag_coefficient_model": drag_model.description,
+        "bulk_temperature_ratio_median": float(np.median(values)) if values.size else math.nan,
+        "bulk_temperature_ratio_min": float(values.min()) if values.size else math.nan,
+        "bulk_temperature_ratio_max": float(values.max()) if values.size else math.nan,
+        "bulk_temperature_ratio_n_bins": int(values.size),
+        "paper_temperature_ratio_range": list(PAPER_TEMPERATURE_RATIO_RANGE),
+    })
+    return stacked

@@ -1,0 +1,98 @@
+"""Test of the segregation model with measured T_E (§4.2, eq. 3.29, figs 13–14).
+
+At steady state the segregation flux balances diffusion (3.22) and
+
+    [f (1 − f)]⁻¹ df/dy = −(m_H − 1) cos θ / T_E                                 (3.29)
+
+so [f(1 − f)]⁻¹ df/dy plotted against 1/T_E (T_E = cπηD from the DEM fields,
+:mod:`analysis.effective_temperature`) should fall on a line through the origin of slope
+−(m_H − 1) cosθ, with no fitted parameter.  Per case the measured slope is fitted through the
+origin (errors in both coordinates) over the bulk bins with ``heavy_fraction_limit`` < f <
+1 − limit (the paper notes deviations in the tails where f → 0) and compared with the theory.
+
+df/dy is the central difference of the binned f(y); its error is propagated from the f errors
+of the two neighbouring bins (treated as independent), together with the error of the
+denominator f(1 − f).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .cases import AnalysisSettings
+from .regression import fit_proportional
+
+
+def segregation_gradient(y, f, f_err):
+    """g = [f(1 − f)]⁻¹ df/dy and its error, per bin (NaN where f ∈ {0, 1})."""
+    y, f, f_err = (np.asarray(a, dtype=float) for a in (y, f, f_err))
+    dfdy = np.gradient(f, y)
+    var = np.full_like(f, np.nan)
+    var[1:-1] = (f_err[2:] ** 2 + f_err[:-2] ** 2) / (y[2:] - y[:-2]) ** 2
+    var[0] = (f_err[1] ** 2 + f_err[0] ** 2) / (y[1] - y[0]) ** 2
+    var[-1] = (f_err[-1] ** 2 + f_err[-2] ** 2) / (y[-1] - y[-2]) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = f * (1 - f)
+        g = dfdy / q
+        g_err = np.sqrt(var / q**2 + (g * (1 - 2 * f) / q * f_err) ** 2)
+        g = np.where(q > 0, g, np.nan)
+    return g, np.where(q > 0, g_err, np.nan)
+
+
+def case_check(profile: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
+    """Points and fit of one case from its temperature profile (one ``case`` of
+    ``effective_temperature.nc``)."""
+    y = profile["y"].values
+    f, f_err = profile["heavy_fraction"].values, profile["heavy_fraction_stderr"].values
+    g, g_err = segregation_gradient(y, f, f_err)
+    t_e, t_e_err = profile["effective_temperature"].values, profile["effective_temperature_stderr"].values
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = np.where(t_e > 0, 1.0 / t_e, np.nan)
+        x_err = t_e_err / t_e**2
+    lim = settings.heavy_fraction_limit
+    used = ((np.nan_to_num(profile["in_bulk"].values) == 1) & (f > lim) & (f < 1 - lim)
+            & np.isfinite(g) & np.isfinite(x))
+    theta = float(profile["theta_deg"]) if "theta_deg" in profile else float(profile.attrs["theta_deg"])
+    mass = float(profile["mass_ratio"]) if "mass_ratio" in profile else float(profile.attrs["mass_ratio"])
+    theory = -(mass - 1.0) * math.cos(math.radians(theta))
+    fit = fit_proportional(x[used], g[used], g_err[used], x_err=x_err[used],
+                           error_floor=settings.error_floor)
+    out = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base"})})
+    out["segregation_gradient"] = ("y", g, {"units": "d-1", "long_name": "[f(1-f)]^-1 df/dy"})
+    out["segregation_gradient_stderr"] = ("y", g_err, {"units": "d-1", "long_name": "standard error of [f(1-f)]^-1 df/dy"})
+    out["inverse_effective_temperature"] = ("y", x, {"units": "(m_L g d)-1", "long_name": "1/T_E"})
+    out["inverse_effective_temperature_stderr"] = ("y", x_err, {"units": "(m_L g d)-1", "long_name": "standard error of 1/T_E"})
+    out["used"] = ("y", used.astype(int), {"units": "1", "long_name": "1 if the bin enters the slope fit"})
+    out["theory_slope"] = ((), theory, {"units": "m_L g", "long_name": "-(m_H - 1) cos(theta), eq. 3.29"})
+    out["fitted_slope"] = ((), fit.slope, {"units": "m_L g", "long_name": "fitted slope through the origin"})
+    out["fitted_slope_stderr"] = ((), fit.slope_stderr, {"units": "m_L g", "long_name": "standard error of the fitted slope"})
+    ratio = fit.slope / theory if theory != 0 else math.nan
+    out["slope_ratio"] = ((), ratio, {"units": "1", "long_name": "fitted slope / theory slope (1 expected)"})
+    out["slope_ratio_stderr"] = ((), abs(fit.slope_stderr / theory) if theory != 0 else math.nan,
+                                 {"units": "1", "long_name": "standard error of the slope ratio"})
+    out["fit_chi2_reduced"] = ((), fit.chi2_reduced, {"units": "1", "long_name": "reduced chi-square of the slope fit"})
+    out["n_points"] = ((), fit.n_points, {"units": "1", "long_name": "bins in the slope fit"})
+    return out
+
+
+def segregation_check_dataset(temperatures: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
+    """Per case (dim ``case``) points and fits for ``fits/segregation_check.nc``."""
+    results = []
+    for case in temperatures["case"].values:
+        profile = temperatures.sel(case=case)
+        results.append(case_check(profile, settings))
+    out = xr.concat(results, dim=xr.DataArray(temperatures["case"].values, dims="case", name="case"),
+                    join="outer")
+    for name in ("theta_deg", "mass_ratio", "heavy_fraction_total", "steady_state_status"):
+        out[name] = temperatures[name]
+    for name in results[0].data_vars:
+        out[name].attrs = dict(results[0][name].attrs)
+    out.attrs.update({
+        "title": "Segregation check: [f(1-f)]^-1 df/dy against 1/T_E (eq. 3.29, figs 13-14)",
+        "heavy_fraction_limit": settings.heavy_fraction_limit,
+        "drag_coefficient_model": temperatures.attrs.get("drag_coefficient_model", ""),
+    })
+    return out
