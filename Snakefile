@@ -3,14 +3,21 @@
 #
 #   snakemake --cores 2                          # the default scene (quick)
 #   snakemake --cores 2 --config scene=medium    # another scene of config.yaml
+#   snakemake --config scene=medium --report results/medium/report.html   # figure report
 
 configfile: "config.yaml"
 
 
+report: "workflow/report/workflow.rst"
+
+
 include: "workflow/rules/common.smk"
+include: "workflow/rules/analysis_inputs.smk"
 include: "workflow/rules/base_packing.smk"
 include: "workflow/rules/simulate.smk"
+include: "workflow/rules/fits.smk"
 include: "workflow/rules/continuum.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

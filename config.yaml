@@ -44,6 +44,8 @@ scenes:
         sweeps:
           - {theta_deg: [24.0], mass_ratio: [5.0], tracer_height: [5.0]}
     continuum: {b: 0.041, c: 3.0}
+    # thin layers (H = 10-12 d): 2 d of bulk exclusion leaves ~6 bins per case
+    analysis: {bulk_exclusion: 2.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
   medium:
@@ -87,6 +89,7 @@ scenes:
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [2.0, 5.0, 10.0], tracer_height: [10.0, 14.0]}
     continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
   paper:
@@ -124,6 +127,7 @@ scenes:
         sweeps:
           - {theta_deg: [22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0], mass_ratio: [2.0, 5.0, 10.0, 20.0], tracer_height: [6.0, 10.0, 14.0, 18.0]}
     continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
   test:
@@ -162,3 +166,5 @@ scenes:
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0]}
     continuum: {b: 0.041, c: 3.0}
+    # 6-8 d layers: 1 d of bulk exclusion
+    analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}

@@ -130,6 +130,42 @@ def tracers_per_run(scene: dict) -> int:
     return max(1, int(round(PAPER_TRACERS_PER_AREA * area)))
 
 
+def _schema_problem(error) -> str:
+    """One JSON-schema error as 'key: value - what is allowed (description)'."""
+    path = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+    description = error.schema.get("description") if isinstance(error.schema, dict) else None
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = [k for k in error.instance if k not in error.schema.get("properties", {})]
+        return (f"{path}: unknown key(s) {', '.join(map(repr, extra))}; allowed keys are "
+                f"{', '.join(allowed)}")
+    text = f"{path}: {error.message}"
+    if description:
+        text += f" ({description})"
+    return text
+
+
+def config_problems(config: dict, schema: dict) -> list[str]:
+    """Every problem of a configuration: all schema violations, then, for schema-valid
+    scenes, every semantic problem (:func:`validate_scene`), and an unknown scene name."""
+    import jsonschema  # noqa: PLC0415 - only needed when validating
+
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path)))
+    problems = [_schema_problem(e) for e in errors]
+    broken = {str(e.absolute_path[1]) for e in errors
+              if len(e.absolute_path) > 1 and e.absolute_path[0] == "scenes"}
+    scenes = config.get("scenes") if isinstance(config.get("scenes"), dict) else {}
+    for name, scene in scenes.items():
+        if name not in broken and isinstance(scene, dict):
+            problems += validate_scene(name, scene)
+    name = config.get("scene", "quick")
+    if scenes and name not in scenes:
+        problems.append(f"scene: unknown scene '{name}'; defined scenes are "
+                        f"{', '.join(sorted(scenes))}")
+    return problems
+
+
 def validate_scene(name: str, scene: dict) -> list[str]:
     """Every problem of a scene that the JSON schema cannot express (empty if fine)."""
     problems = []

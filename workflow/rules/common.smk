@@ -1,13 +1,16 @@
 # Configuration checks, case tables and input functions shared by the rule files.
+import yaml
 from snakemake.utils import validate
 
-from analysis.campaign import SceneError, fmt, get_scene, scene_cases, validate_scene
+from analysis.campaign import SceneError, config_problems, fmt, get_scene, scene_cases
 
-validate(config, schema="../schemas/config.schema.yaml")
-SCENE_NAME, SCENE = get_scene(config)
-_problems = validate_scene(SCENE_NAME, SCENE)
+# every problem at once (schema and semantics), before any job is scheduled
+with open(workflow.source_path("../schemas/config.schema.yaml")) as _schema:
+    _problems = config_problems(config, yaml.safe_load(_schema))
 if _problems:
     raise SceneError(_problems)
+validate(config, schema="../schemas/config.schema.yaml")  # fills the schema's defaults
+SCENE_NAME, SCENE = get_scene(config)
 CASES = {study: {case.name: case for case in cases} for study, cases in scene_cases(SCENE).items()}
 RESULTS = f"results/{SCENE_NAME}"
 
@@ -45,4 +48,5 @@ def all_targets():
         targets += [f"{RESULTS}/{study}/{name}/fields.nc" for name in cases]
     targets += [f"{RESULTS}/tracer/{name}/tracers.nc" for name in CASES.get("tracer", {})]
     targets += [f"{RESULTS}/continuum/{name}/prediction.nc" for name in CASES.get("mixture", {})]
+    targets += analysis_targets()  # fits, comparison, figures (workflow/rules/analysis_inputs.smk)
     return targets

@@ -1,11 +1,14 @@
-# Continuum predictor (§3.3, table 5) for every DEM mixture case.
+# Continuum predictor (§3.3, §4.3) for every DEM mixture case, with the fitted b and c(phi)
+# of coefficients.json, and its comparison with the DEM fields (figs 15-17).
 
 
 rule predict_continuum:
     input:
         fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
+        coefficients=f"{RESULTS}/fits/coefficients.json",
     output:
         prediction=f"{RESULTS}/continuum/{{case}}/prediction.nc",
+        comparison=f"{RESULTS}/continuum/{{case}}/comparison.nc",
     log:
         f"{RESULTS}/logs/continuum/{{case}}.log",
     benchmark:
@@ -16,8 +19,7 @@ rule predict_continuum:
         mass_ratio=lambda w: CASES["mixture"][w.case].mass_ratio,
         heavy_fraction=lambda w: CASES["mixture"][w.case].heavy_fraction,
         height=SCENE["studies"].get("mixture", {}).get("height", 25.0),
-        b=SCENE.get("continuum", {}).get("b", 0.041),
-        c=SCENE.get("continuum", {}).get("c", 3.0),
+        analysis=ANALYSIS,
     threads: 1
     conda:
         "../envs/campaign.yaml"

@@ -137,7 +137,20 @@ $defs:
       continuum:
         type: object
         additionalProperties: false
-        description: continuum predictor (section 3.3) settings until b and c are fitted
+        description: >
+          configured coefficients of the continuum predictor (section 3.3); the fitted b and
+          c(phi) replace them, except b in a scene without mixtures and c in a scene without
+          tracers
         properties:
           b: {type: number, exclusiveMinimum: 0, default: 0.041, description: "diffusivity slope D = b gamma_dot (paper 0.041)"}
           c: {type: number, exclusiveMinimum: 0, default: 3.0, description: "Stokes drag coefficient (paper ~3)"}
+      analysis:
+        type: object
+        additionalProperties: false
+        description: fits of b and c, predictor-vs-DEM comparison and report (section 4)
+        properties:
+          bulk_exclusion: {type: number, minimum: 0, default: 3.0, description: "bins within this distance of the base and of the free surface are left out of every fit and comparison, d (paper ~3)"}
+          surface_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.5, description: "the free surface is where phi drops below this fraction of its bulk value"}
+          error_floor: {type: number, minimum: 0, maximum: 1, default: 0.2, description: "smallest per-point error in a weighted fit, as a fraction of the median point error"}
+          heavy_fraction_limit: {type: number, minimum: 0, exclusiveMaximum: 0.5, default: 0.02, description: "segregation check (figs 13-14) uses bins with limit < f < 1 - limit"}
+          target_relative_error: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.02, description: "relative standard error of b (and c) whose wall time the report states"}

@@ -1,0 +1,100 @@
+# Input functions and targets of the analysis stages (fits, comparison, report): which files
+# each scene needs.  A scene without mixtures has no b fit, effective temperature, segregation
+# check or comparison; a scene without tracers has no drag fit (c comes from continuum.c).
+import glob as _glob
+
+from analysis.cases import AnalysisSettings
+
+ANALYSIS = AnalysisSettings.from_scene(SCENE).as_dict()
+FITS = f"{RESULTS}/fits"
+FIGURES = f"{RESULTS}/figures"
+HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
+
+
+def fields_files(*studies):
+    return [f"{RESULTS}/{study}/{name}/fields.nc" for study in studies
+            for name in CASES.get(study, {})]
+
+
+def tracer_files(kind):
+    """Aligned lists over the tracer cases: tracers.nc, their fields.nc, their base fields."""
+    cases = CASES.get("tracer", {})
+    if kind == "tracers":
+        return [f"{RESULTS}/tracer/{name}/tracers.nc" for name in cases]
+    if kind == "fields":
+        return [f"{RESULTS}/tracer/{name}/fields.nc" for name in cases]
+    return [f"{RESULTS}/base/{case.base_case}/fields.nc" for case in cases.values()]
+
+
+def fit_files():
+    """The fit outputs the coefficients document is built from."""
+    files = {}
+    if HAS["mixture"]:
+        files["diffusivity"] = f"{FITS}/diffusivity.nc"
+    if HAS["tracer"]:
+        files["drag"] = f"{FITS}/drag.nc"
+    return files
+
+
+def comparison_files():
+    return [f"{RESULTS}/continuum/{name}/comparison.nc" for name in CASES.get("mixture", {})]
+
+
+def prediction_files():
+    return [f"{RESULTS}/continuum/{name}/prediction.nc" for name in CASES.get("mixture", {})]
+
+
+def headline_inputs(wildcards=None):
+    files = {"coefficients": f"{FITS}/coefficients.json", "convergence": f"{FITS}/convergence.nc",
+             "fields": fields_files("base", "mixture", "tracer")}
+    if HAS["base"]:
+        files["buoyancy"] = f"{FITS}/buoyancy.nc"
+    if HAS["mixture"]:
+        files.update(diffusivity=f"{FITS}/diffusivity.nc",
+                     temperature=f"{FITS}/effective_temperature.nc",
+                     segregation=f"{FITS}/segregation_check.nc",
+                     comparisons=comparison_files())
+    if HAS["tracer"]:
+        files["drag"] = f"{FITS}/drag.nc"
+    return files
+
+
+def other_scene_convergence(wildcards=None):
+    """Error-against-run-time files of the other scenes that have been run in this directory."""
+    own = f"{FITS}/convergence.nc"
+    return sorted(p for p in _glob.glob("results/*/fits/convergence.nc") if p != own)
+
+
+def figure_files():
+    """Every figure and table of the report of this scene."""
+    files = [f"{FIGURES}/headline.html", f"{FIGURES}/case_status.html",
+             f"{FIGURES}/error_against_simulated_time.png", f"{FIGURES}/error_against_wall_time.png",
+             f"{FIGURES}/error_against_wall_time_scenes.png"]
+    if HAS["base"]:
+        files += [f"{FIGURES}/fig03_base_flow.png", f"{FIGURES}/tables3_4_buoyancy.png",
+                  f"{FIGURES}/tables3_4_buoyancy.html"]
+    if HAS["tracer"]:
+        files += [f"{FIGURES}/fig04_drag.png", f"{FIGURES}/fig05_drag_coefficient.png"]
+    if HAS["mixture"]:
+        files += [f"{FIGURES}/{name}.png" for name in MIXTURE_FIGURES]
+        files += [f"{FIGURES}/{name}.png" for name in PREDICTION_FIGURES]
+    return files
+
+
+MIXTURE_FIGURES = ("fig06_mixture_profiles", "fig07_mean_square_displacement",
+                   "fig08_diffusivity_profiles", "fig09_effective_temperature_inclination",
+                   "fig10_mass_ratio_profiles", "fig11_effective_temperature_mass_ratio",
+                   "fig12_diffusivity_shear_rate", "fig13_segregation_check_inclination",
+                   "fig14_segregation_check_mass_ratio")
+PREDICTION_FIGURES = ("fig15_prediction_inclination", "fig16_prediction_mass_ratio",
+                      "fig17_prediction_heavy_fraction")
+
+
+def analysis_targets():
+    targets = [f"{FITS}/coefficients.json", f"{FITS}/convergence.nc"]
+    if HAS["base"]:
+        targets.append(f"{FITS}/buoyancy.nc")
+    if HAS["mixture"]:
+        targets += [f"{FITS}/effective_temperature.nc", f"{FITS}/segregation_check.nc"]
+        targets += comparison_files()
+    return targets + figure_files()

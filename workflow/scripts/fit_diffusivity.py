@@ -1,0 +1,18 @@
+"""Snakemake adapter: fit b of D = b shear_rate (§4.2, fig 12)."""
+import logging
+import sys
+
+from analysis.cases import AnalysisSettings, open_cases
+from analysis.diffusivity_fit import diffusivity_fit_dataset
+from analysis.fields import write_netcdf_atomic
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
+fit = diffusivity_fit_dataset(open_cases(snakemake.input.fields), settings)  # noqa: F821
+logging.info("b = %s +- %s from %d points (chi2_red %s); D_H/D_L = %s +- %s",
+             fit.attrs["b"], fit.attrs["b_stderr"], fit.attrs["b_n_points"],
+             fit.attrs["b_chi2_reduced"], fit.attrs["species_ratio"], fit.attrs["species_ratio_stderr"])
+if fit.attrs["excluded_cases"]:
+    logging.warning("left out (not steady): %s", fit.attrs["excluded_cases"])
+write_netcdf_atomic(fit, snakemake.output.fit)  # noqa: F821

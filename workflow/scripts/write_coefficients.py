@@ -1,0 +1,17 @@
+"""Snakemake adapter: coefficients.json from the b and c fits (or the configured values)."""
+import logging
+import sys
+
+import xarray as xr
+
+from analysis.cases import AnalysisSettings
+from analysis.coefficients import coefficients_document, write_coefficients
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+inp, p = snakemake.input, snakemake.params  # noqa: F821
+fits = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None
+        for name in ("diffusivity", "drag")}
+doc = coefficients_document(p.scene, AnalysisSettings(**p.analysis), **fits)
+logging.info("b = %s (%s); c: %s", doc["b_used"], doc["b_source"], doc["c_model"])
+write_coefficients(doc, snakemake.output.coefficients)  # noqa: F821
