@@ -30,6 +30,12 @@ scenes:
       msd_max_lag: 1.5
       msd_fit_start: 0.5
       msd_origin_interval: 0.5
+    stability:
+      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
+      timestep_fraction: [0.04, 0.02, 0.01]
+      mass_ratios: [3.0, 20.0, 50.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
+      chute: {height: 6.0, duration: 2.0}
     studies:
       base:
         height: 10.0
@@ -69,6 +75,12 @@ scenes:
       msd_max_lag: 4.0
       msd_fit_start: 1.0
       msd_origin_interval: 1.0
+    stability:
+      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
+      timestep_fraction: [0.04, 0.02, 0.01]
+      mass_ratios: [3.0, 20.0, 50.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
+      chute: {height: 6.0, duration: 2.0}
     studies:
       base:
         height: 20.0
@@ -110,6 +122,12 @@ scenes:
       msd_max_lag: 5.0
       msd_fit_start: 1.0
       msd_origin_interval: 1.0
+    stability:
+      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
+      timestep_fraction: [0.04, 0.02, 0.01]
+      mass_ratios: [3.0, 20.0, 50.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
+      chute: {height: 6.0, duration: 2.0}
     studies:
       base:
         height: 20.0
@@ -130,6 +148,47 @@ scenes:
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
+  extreme:
+    description: >
+      Extreme cases through the normal pipeline: tracers and mixtures with m_H = 20 and 50,
+      f_T = 0.05 and 0.95, a near-jamming 21 degree and a steep 32 degree chute. Each case
+      ends with steady fields or a flag (jammed / accelerating / not_converged); flagged
+      cases are shown in the report and kept out of the fits. About half an hour on 2 cores.
+    box: {length_x: 8.0, length_z: 8.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: *paper_contact
+    protocol:
+      spinup_time: 10.0
+      segment_time: 5.0
+      steady_window: 6
+      min_equilibration_time: 30.0
+      max_equilibration_time: 150.0
+      production_time: 50.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 2.0
+      msd_fit_start: 0.5
+      msd_origin_interval: 0.5
+    studies:
+      base:
+        height: 10.0
+        sweeps:
+          - {theta_deg: [21.0, 25.0, 32.0]}
+      mixture:
+        height: 12.0
+        initial_arrangement: mixed
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [20.0, 50.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.05, 0.95]}
+          - {theta_deg: [21.0, 32.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+      tracer:
+        runs: 4
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [20.0, 50.0], tracer_height: [5.0]}
+    continuum: {b: 0.041, c: 3.0}
+
+  # ---------------------------------------------------------------------------------
   test:
     description: Tiny scene for CI and the end-to-end test; exercises every rule in ~1 minute.
     box: {length_x: 6.0, length_z: 6.0}
@@ -148,6 +207,12 @@ scenes:
       msd_max_lag: 1.0
       msd_fit_start: 0.3
       msd_origin_interval: 0.5
+    stability:
+      normal_stiffness: [200000.0, 2000000.0]
+      timestep_fraction: [0.04, 0.02]
+      mass_ratios: [3.0]
+      gas: {n_atoms: 50, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 50.0}
+      chute: {height: 4.0, duration: 0.2}
     studies:
       base:
         height: 6.0

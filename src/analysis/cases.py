@@ -26,8 +26,10 @@ class AnalysisSettings:
         left out of every fit (paper: ~3 d).
     surface_ratio : the free surface is where φ drops below this fraction of φ_bulk.
     error_floor : smallest per-point error in a fit, as a fraction of the median point error.
-    heavy_fraction_limit : the segregation check (figs 13–14) uses bins with
-        limit < f < 1 − limit (the paper notes deviations in the tails where f → 0).
+    heavy_fraction_limit : smallest number fraction of a species for its per-bin quantities
+        to be used: D_H (D_L) enters the b fit where f (1 − f) exceeds it, and the
+        segregation check (figs 13–14) uses bins with limit < f < 1 − limit (the paper notes
+        deviations in the tails where f → 0).
     target_relative_error : relative standard error of b (and c) whose wall time is reported.
     drag_coefficient : c used when the scene has no tracer study (paper ≈ 3).
     diffusivity_slope : b used when the scene has no mixture study (paper 0.041).
@@ -36,7 +38,7 @@ class AnalysisSettings:
     bulk_exclusion: float = 3.0
     surface_ratio: float = 0.5
     error_floor: float = 0.2
-    heavy_fraction_limit: float = 0.02
+    heavy_fraction_limit: float = 0.05
     target_relative_error: float = 0.02
     drag_coefficient: float = 3.0
     diffusivity_slope: float = 0.041

@@ -2,8 +2,9 @@
 
 Savage's scaling D = b γ̇ d² (3.24) is tested by pooling, from every steady mixture (and base)
 case of a scene, the bulk bins (see :mod:`analysis.bulk_region`) of both species: one point
-(γ̇, D_s) per bin and species s with a finite diffusivity (D_H is undefined where there are
-no heavy particles).  b is the weighted least-squares slope through the origin with errors
+(γ̇, D_s) per bin and species s with a diffusivity and its block error, where the species'
+number fraction exceeds ``heavy_fraction_limit`` (a D from one or two particles of a
+species is noise; D_H is undefined where there are no heavy particles).  b is the weighted least-squares slope through the origin with errors
 in both coordinates (:func:`analysis.regression.fit_proportional`).  Paper: b = 0.041 from
 m_H = 1.5, 2 and 3 at θ = 25°.
 
@@ -61,7 +62,13 @@ def diffusivity_points(datasets, settings: AnalysisSettings) -> xr.Dataset:
             if key not in ds:
                 continue
             d = ds[key].values
-            keep = in_bulk & np.isfinite(d) & np.isfinite(ds["shear_rate"].values)
+            f = np.nan_to_num(ds["heavy_fraction"].values)
+            share = f if name == "heavy" else 1.0 - f
+            # a species' D needs that species in the bin (share above the limit) and an error
+            # estimate (the species present in at least two blocks)
+            keep = (in_bulk & np.isfinite(d) & np.isfinite(ds["shear_rate"].values)
+                    & np.isfinite(ds[f"{key}_stderr"].values)
+                    & (share > settings.heavy_fraction_limit))
             n = int(keep.sum())
             columns["shear_rate"].append(ds["shear_rate"].values[keep])
             columns["shear_rate_stderr"].append(ds["shear_rate_stderr"].values[keep])

@@ -23,8 +23,8 @@ Tracer cases are used when their base flow is steady and their mean height lies 
 of the base flow (:mod:`analysis.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
 for boundary effects).
 
-Reynolds number (§4.1): Re = ρ_m v / η with ρ_m = φ ρ_L, ρ_L = m_L / V = 6/π (table 1
-units); the paper's maximum is 0.185.
+Reynolds number (§4.1): Re = ρ_m |v| / η with ρ_m = φ ρ_L, ρ_L = m_L / V = 6/π (table 1
+units, d = 1); the paper's maximum is 0.185.
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         "viscosity": eta_mean, "packing_fraction": phi_mean,
         "viscosity_times_velocity": float(np.nanmean(run_means)),
         "viscosity_times_velocity_stderr": stderr(run_means),
-        "reynolds_number": phi_mean * LIGHT_DENSITY * v_mean / eta_mean if eta_mean > 0 else math.nan,
+        "reynolds_number": phi_mean * LIGHT_DENSITY * abs(v_mean) / eta_mean if eta_mean > 0 else math.nan,
         "used": not reasons, "reason": "; ".join(reasons) if reasons else "used",
     }
 
@@ -154,7 +154,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "packing_fraction": ("1", "base-flow packing fraction at the tracer heights"),
         "viscosity_times_velocity": ("m_L g / d", "mean eta v (x axis of fig 4)"),
         "viscosity_times_velocity_stderr": ("m_L g / d", "standard error of eta v (scatter of runs)"),
-        "reynolds_number": ("1", "Re = rho_m v / eta, rho_m = phi rho_L"),
+        "reynolds_number": ("1", "Re = rho_m |v| / eta, rho_m = phi rho_L"),
     }
     ds = xr.Dataset(coords={"tracer_case": ("tracer_case", [p["case"] for p in points])})
     for key, (units, long_name) in case_meta.items():

@@ -48,5 +48,7 @@ def all_targets():
         targets += [f"{RESULTS}/{study}/{name}/fields.nc" for name in cases]
     targets += [f"{RESULTS}/tracer/{name}/tracers.nc" for name in CASES.get("tracer", {})]
     targets += [f"{RESULTS}/continuum/{name}/prediction.nc" for name in CASES.get("mixture", {})]
+    if SCENE.get("stability"):
+        targets.append(f"{RESULTS}/stability/stability.nc")
     targets += analysis_targets()  # fits, comparison, figures (workflow/rules/analysis_inputs.smk)
     return targets

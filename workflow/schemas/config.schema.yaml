@@ -38,6 +38,32 @@ $defs:
           length_z: {type: number, minimum: 3, description: "box width along the neutral direction, d (paper 20)"}
       bin_width: {type: number, exclusiveMinimum: 0, maximum: 5, description: "width of the y bins of the fields, d (default 1)"}
       seed: {type: integer, minimum: 1, description: "seed of the base packing, lattice and velocities"}
+      stability:
+        type: object
+        additionalProperties: false
+        required: [normal_stiffness, timestep_fraction]
+        description: numerical-stability study of the contact model (rule stability_study)
+        properties:
+          normal_stiffness: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}, description: "k_n values, m_L g / d"}
+          timestep_fraction: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0, maximum: 0.05}, description: "dt / t_c values of the lightest pair"}
+          mass_ratios: {type: array, items: {type: number, minimum: 1}, default: [3, 20, 50], description: "heavy masses of the light-heavy collisions"}
+          gas:
+            type: object
+            additionalProperties: false
+            description: elastic frictionless gas in a periodic cube
+            properties:
+              n_atoms: {type: integer, minimum: 10, description: "particles in the cube"}
+              packing_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.45, description: "solids fraction of the gas"}
+              speed: {type: number, exclusiveMinimum: 0, description: "r.m.s. speed, (g d)^0.5"}
+              collisions_per_particle: {type: number, exclusiveMinimum: 0, description: "collisions per particle to run"}
+              seed: {type: integer, minimum: 1}
+          chute:
+            type: object
+            additionalProperties: false
+            description: short chute spin-up measuring the largest overlap
+            properties:
+              height: {type: number, exclusiveMinimum: 1, description: "layer height, d"}
+              duration: {type: number, exclusiveMinimum: 0, description: "spin-up time, (d/g)^0.5"}
       checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
       contact:
@@ -72,6 +98,8 @@ $defs:
           msd_max_lag: {type: number, exclusiveMinimum: 0, default: 3.0, description: "longest MSD lag"}
           msd_fit_start: {type: number, minimum: 0, default: 0.5, description: "start of the linear MSD fit (diffusive regime)"}
           msd_origin_interval: {type: number, exclusiveMinimum: 0, default: 1.0, description: "interval between MSD time origins"}
+          target_error: {type: number, exclusiveMinimum: 0, description: "convergence-aware stopping: run further blocks until the relative error of the bulk velocity (and the RMS error of f) is below this"}
+          max_blocks: {type: integer, minimum: 2, description: "largest number of production blocks with target_error (default 4 n_blocks)"}
           nominal_packing_fraction: {type: number, minimum: 0.3, maximum: 0.64, default: 0.58, description: "phi used to turn the layer height H into a particle number"}
       studies:
         type: object
@@ -100,7 +128,7 @@ $defs:
             required: [height, sweeps]
             properties:
               height: {type: number, exclusiveMinimum: 2, description: "layer height H of the mixture, d (paper 25)"}
-              initial_arrangement: {type: string, enum: [heavy_on_top, mixed], default: heavy_on_top, description: "initial placement of heavy particles (paper: heavy_on_top)"}
+              initial_arrangement: {type: string, enum: [heavy_on_top, mixed, predicted], default: heavy_on_top, description: "initial placement of heavy particles: heavy_on_top (paper), mixed (random) or predicted (warm start from the continuum model's f(y))"}
               sweeps:
                 type: array
                 minItems: 1
@@ -152,5 +180,5 @@ $defs:
           bulk_exclusion: {type: number, minimum: 0, default: 3.0, description: "bins within this distance of the base and of the free surface are left out of every fit and comparison, d (paper ~3)"}
           surface_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.5, description: "the free surface is where phi drops below this fraction of its bulk value"}
           error_floor: {type: number, minimum: 0, maximum: 1, default: 0.2, description: "smallest per-point error in a weighted fit, as a fraction of the median point error"}
-          heavy_fraction_limit: {type: number, minimum: 0, exclusiveMaximum: 0.5, default: 0.02, description: "segregation check (figs 13-14) uses bins with limit < f < 1 - limit"}
+          heavy_fraction_limit: {type: number, minimum: 0, exclusiveMaximum: 0.5, default: 0.05, description: "smallest number fraction of a species for its per-bin D to enter the b fit; the segregation check (figs 13-14) uses bins with limit < f < 1 - limit"}
           target_relative_error: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.02, description: "relative standard error of b (and c) whose wall time the report states"}

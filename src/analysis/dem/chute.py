@@ -74,6 +74,12 @@ class Protocol:
     msd_origin_interval: float = 1.0
     nominal_packing_fraction: float = 0.58
     progress_seconds: float = 30.0
+    #: convergence-aware stopping: after ``n_blocks`` blocks, production goes on block by
+    #: block until the relative standard error of the bulk mean velocity (and, in
+    #: mixtures, the RMS standard error of f over the bulk bins) is below ``target_error``,
+    #: or ``max_blocks`` blocks have run.  None: exactly ``n_blocks`` blocks.
+    target_error: float | None = None
+    max_blocks: int | None = None
 
 
 @dataclass
@@ -104,7 +110,8 @@ class ChuteCase:
     contact: ContactModel = field(default_factory=ContactModel)
     protocol: Protocol = field(default_factory=Protocol)
     tracer: TracerSetup | None = None
-    #: mixtures: "heavy_on_top" (the paper's start, §2) or "mixed" (heavy sites at random)
+    #: mixtures: "heavy_on_top" (the paper's start, §2), "mixed" (heavy sites at random) or
+    #: "predicted" (warm start: heavy sites drawn from the continuum model's f(y))
     initial_arrangement: str = "heavy_on_top"
 
     @property
@@ -340,9 +347,11 @@ class ChuteSimulation:
             order = np.lexsort((self.rng.random(n_flow), sites[:, 1]))  # by height, ties random
         elif case.initial_arrangement == "mixed":
             order = self.rng.permutation(n_flow)
+        elif case.initial_arrangement == "predicted":
+            order = self._predicted_order(sites, n_heavy)
         else:
-            raise ValueError(f"initial_arrangement must be 'heavy_on_top' or 'mixed', got "
-                             f"{case.initial_arrangement!r}")
+            raise ValueError(f"initial_arrangement must be 'heavy_on_top', 'mixed' or "
+                             f"'predicted', got {case.initial_arrangement!r}")
         types = np.ones(n_flow, dtype=int)
         if n_heavy:
             types[order[n_flow - n_heavy:]] = 2
@@ -367,6 +376,30 @@ class ChuteSimulation:
         self.lmp.command(f"set type 2 mass {case.mass_ratio!r}")
         self.lmp.command("set type 3 mass 1.0")
         self.n_base, self.n_flow, self.n_heavy = n_base, n_flow, n_heavy
+
+    def _predicted_order(self, sites: np.ndarray, n_heavy: int) -> np.ndarray:
+        """Warm start: heavy sites drawn from the continuum prediction f(y) (§4.3).
+
+        The k-th lowest of N lattice sites ends near height H (k + ½)/N once the loose
+        lattice has settled into a layer of uniform density, so site k is heavy with a
+        probability proportional to f_pred at that height; exactly n_heavy sites are drawn
+        (without replacement).  Returns the site order with the heavy sites last.
+        """
+        from ..continuum import predict  # noqa: PLC0415 - only needed for warm starts
+
+        case = self.case
+        n = len(sites)
+        if n_heavy == 0 or n_heavy == n:
+            return self.rng.permutation(n)
+        prediction = predict(case.theta_deg, case.mass_ratio, case.heavy_fraction, case.height)
+        by_height = np.lexsort((self.rng.random(n), sites[:, 1]))
+        settled = case.height * (np.arange(n) + 0.5) / n
+        weights = np.interp(settled, prediction["y"].values, prediction["heavy_fraction"].values)
+        weights = np.clip(weights, 1e-12, None)
+        heavy = self.rng.choice(n, size=n_heavy, replace=False, p=weights / weights.sum())
+        is_heavy = np.zeros(n, dtype=bool)
+        is_heavy[by_height[heavy]] = True
+        return np.concatenate([np.flatnonzero(~is_heavy), np.flatnonzero(is_heavy)])
 
     def _read_restart(self, restart_file):
         self.lmp.command("processors * 1 *")  # chute-aware decomposition, as in chute_box.lmp
@@ -621,8 +654,12 @@ class ChuteSimulation:
             block_time = p.production_time / p.n_blocks
         samples_per_block = max(1, int(round(block_time / (sample_steps * self.timestep))))
         sample_time = sample_steps * self.timestep
+        max_blocks = p.n_blocks
+        if p.target_error is not None and tracer is None:
+            max_blocks = max(p.n_blocks, p.max_blocks or 4 * p.n_blocks)
         return {
             "every": every, "sample_steps": sample_steps, "n_blocks": p.n_blocks,
+            "max_blocks": max_blocks,
             "samples_per_block": samples_per_block,
             "block_steps": samples_per_block * sample_steps,
             "max_lag": max(2, int(round(p.msd_max_lag / sample_time))),
@@ -636,7 +673,8 @@ class ChuteSimulation:
         edges = self.bin_edges()
         n_bins = len(edges) - 1
         plan = self.production_plan()
-        n_blocks, sample_steps = plan["n_blocks"], plan["sample_steps"]
+        n_blocks, sample_steps = plan["max_blocks"], plan["sample_steps"]
+        min_blocks = plan["n_blocks"]
         samples_per_block, block_steps = plan["samples_per_block"], plan["block_steps"]
         max_lag = plan["max_lag"]
         prod = self.state.get("production")
@@ -687,6 +725,20 @@ class ChuteSimulation:
             self._read_block(block, prod["block_data"], n_bins)
             prod["block_wall"][block] = prod["wall_so_far"] + time.perf_counter() - attempt_start
             prod["block"] = block + 1
+            if block + 1 >= min_blocks:
+                if block + 1 == n_blocks:
+                    prod["stopped_by"] = "max_blocks" if n_blocks > min_blocks else "n_blocks"
+                    break
+                error = self._production_error(prod["block_data"], block + 1)
+                prod["last_error"] = error
+                if case.protocol.target_error is None:
+                    prod["stopped_by"] = "n_blocks"
+                    break
+                if error <= case.protocol.target_error:
+                    prod["stopped_by"] = "target_error"
+                    LOG.info("%s: target error %.3g reached after %d blocks (error %.3g)",
+                             case.name, case.protocol.target_error, block + 1, error)
+                    break
             if block < n_blocks - 1:
                 prod["wall_so_far"] = prod["block_wall"][block]
                 attempt_start = time.perf_counter()
@@ -696,7 +748,11 @@ class ChuteSimulation:
             self.run(sample_steps, pre=False)
             x = self._gather("x", count=3)
             msd.add_sample(x[flow_mask, 1], block=None)
-        block_data = dict(prod["block_data"])
+        done = prod["block"]
+        block_data = {k: v[:done] for k, v in prod["block_data"].items()}
+        fluct.moments = fluct.moments[:done]
+        forces.sums, forces.counts = forces.sums[:done], forces.counts[:done]
+        msd.sum_sq, msd.count = msd.sum_sq[:done], msd.count[:done]
         fluct_sq, _ = fluct.mean_square_fluctuation()
         normal, tangential = forces.block_means()
         block_data["fluctuation_sq"] = fluct_sq
@@ -705,11 +761,32 @@ class ChuteSimulation:
         block_data["contact_force_y_tangential"] = tangential
         lag_times = np.arange(max_lag + 1) * sample_steps * self.timestep
         return {"blocks": block_data, "edges": edges, "lag_times": lag_times,
-                "block_duration": block_steps * self.timestep, "n_blocks": n_blocks,
-                "production_steps": n_blocks * block_steps, "tracers": prod["tracer_records"],
+                "block_duration": block_steps * self.timestep, "n_blocks": done,
+                "production_steps": done * block_steps, "tracers": prod["tracer_records"],
                 "sample_interval": sample_steps * self.timestep,
-                "block_wall_seconds": prod["block_wall"], "block_samples": prod["block_samples"],
-                "samples_per_block": samples_per_block}
+                "block_wall_seconds": prod["block_wall"][:done],
+                "block_samples": prod["block_samples"][:done],
+                "samples_per_block": samples_per_block,
+                "stopped_by": prod.get("stopped_by", "n_blocks"),
+                "production_error": prod.get("last_error", float("nan"))}
+
+    def _production_error(self, block_data: dict, n_done: int) -> float:
+        """Error measure of the convergence-aware stop (see :class:`Protocol`)."""
+        density = block_data["number_density"][:n_done]
+        phi = density.mean(axis=0) * PARTICLE_VOLUME
+        occupied = np.flatnonzero(phi > 0.4)
+        if occupied.size < 5:
+            return float("inf")
+        bulk = occupied[2:-2]
+        velocity = block_data["velocity_x"][:n_done][:, bulk].mean(axis=1)
+        error = np.std(velocity, ddof=1) / np.sqrt(n_done) / max(abs(velocity.mean()), 1e-12)
+        if 0 < self.n_heavy < self.n_flow:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                f = (block_data["number_density_heavy"][:n_done][:, bulk]
+                     / density[:, bulk])
+            f_error = np.sqrt(np.nanmean(np.nanvar(f, axis=0, ddof=1) / n_done))
+            error = max(error, float(f_error))
+        return float(error)
 
     def _sample(self, msd, fluct, forces, flow_mask, species, block, positions=None):
         x = self._gather("x", count=3) if positions is None else positions
@@ -836,6 +913,10 @@ class ChuteSimulation:
             "wall_seconds": self.state["wall_seconds"] + time.perf_counter() - self.wall_start,
             "resumed_from_checkpoint": int(self.state["resumes"]),
             "production_samples_per_block": int(production["samples_per_block"]),
+            "production_stopped_by": production["stopped_by"],
+            "production_error": production["production_error"],
+            "production_target_error": (float("nan") if case.protocol.target_error is None
+                                        else case.protocol.target_error),
             "lammps_version": int(self.lmp.version()),
             "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
             "y_origin": "plane through the highest base-particle centre",

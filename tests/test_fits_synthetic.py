@@ -1,0 +1,242 @@
+"""Fits of b and c on synthetic data with known coefficients and noise.
+
+Each fit must recover the coefficient within its stated error, and the stated error must be
+right: over repeated synthetic draws the 1σ interval covers the true value in ~68 % of the
+draws (a little more with the Birge inflation, see analysis.regression).
+"""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis.cases import AnalysisSettings
+from analysis.diffusivity_fit import diffusivity_fit_dataset
+from analysis.drag import DragCoefficientModel, drag_fit_dataset
+from analysis.regression import fit_line, fit_proportional
+
+N_DRAWS = 500
+# binomial 1σ of a fraction over 500 draws is 0.021: the windows below are ~3σ wide
+COVERAGE_WINDOW = (0.62, 0.80)
+
+
+def naive_weighted_slope(x, y, sigma):
+    """Reference: minimise Σ ((y - s x)/σ)² by linear algebra on the scaled system."""
+    a = (x / sigma)[:, None]
+    solution, *_ = np.linalg.lstsq(a, y / sigma, rcond=None)
+    covariance = np.linalg.inv(a.T @ a)
+    return float(solution[0]), float(math.sqrt(covariance[0, 0]))
+
+
+def test_proportional_fit_matches_naive_reference():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0.05, 0.4, 30)
+    sigma = rng.uniform(0.0003, 0.001, 30)
+    y = 0.041 * x + rng.normal(0, sigma)
+    fit = fit_proportional(x, y, sigma)
+    slope, stderr = naive_weighted_slope(x, y, sigma)
+    assert fit.slope == pytest.approx(slope, rel=1e-12)
+    assert fit.slope_stderr_statistical == pytest.approx(stderr, rel=1e-12)
+
+
+def test_line_fit_matches_naive_reference():
+    rng = np.random.default_rng(2)
+    x = np.linspace(0.5, 0.58, 7)
+    sigma = rng.uniform(0.05, 0.15, 7)
+    y = 4.5 - 2.5 * x + rng.normal(0, sigma)
+    fit = fit_line(x, y, sigma)
+    coefficients, covariance = np.polyfit(x, y, 1, w=1 / sigma, cov="unscaled")
+    assert fit.slope == pytest.approx(coefficients[0], rel=1e-10)
+    assert fit.intercept == pytest.approx(coefficients[1], rel=1e-10)
+    assert fit.slope_stderr_statistical == pytest.approx(math.sqrt(covariance[0, 0]), rel=1e-8)
+    assert fit.covariance * 0 == 0
+
+
+def _draw_b(rng, true_b, n=40, noise_scale=1.0, x_sigma=0.004):
+    shear_rate = rng.uniform(0.05, 0.4, n)
+    sigma_d = rng.uniform(0.0003, 0.0008, n)
+    diffusivity = true_b * shear_rate + rng.normal(0, noise_scale * sigma_d)
+    measured_rate = shear_rate + rng.normal(0, x_sigma, n)
+    return measured_rate, np.full(n, x_sigma), diffusivity, sigma_d
+
+
+@pytest.mark.parametrize("noise_scale", [1.0, 3.0])
+def test_b_coverage_with_right_and_understated_errors(noise_scale):
+    """With right point errors the 1σ interval covers b in ~68-72 % of the draws; with point
+    errors three times too small the Birge-inflated error still does, the purely statistical
+    one does not."""
+    rng = np.random.default_rng(7)
+    true_b = 0.041
+    covered = covered_statistical = 0
+    pulls = []
+    for _ in range(N_DRAWS):
+        x, xe, y, ye = _draw_b(rng, true_b, noise_scale=noise_scale)
+        fit = fit_proportional(x, y, ye, x_err=xe)
+        covered += abs(fit.slope - true_b) <= fit.slope_stderr
+        covered_statistical += abs(fit.slope - true_b) <= fit.slope_stderr_statistical
+        pulls.append((fit.slope - true_b) / fit.slope_stderr)
+    coverage = covered / N_DRAWS
+    assert COVERAGE_WINDOW[0] <= coverage <= COVERAGE_WINDOW[1], coverage
+    assert abs(np.mean(pulls)) < 0.15  # unbiased within the noise of 500 draws
+    if noise_scale == 1.0:
+        assert COVERAGE_WINDOW[0] <= covered_statistical / N_DRAWS <= 0.76
+    else:
+        assert covered_statistical / N_DRAWS < 0.45
+
+
+def test_line_fit_coverage():
+    rng = np.random.default_rng(11)
+    phi = np.linspace(0.50, 0.58, 8)
+    true = (4.5, -2.5)
+    covered = 0
+    for _ in range(N_DRAWS):
+        sigma = rng.uniform(0.05, 0.15, phi.size)
+        c = true[0] + true[1] * phi + rng.normal(0, sigma)
+        fit = fit_line(phi, c, sigma)
+        covered += abs(fit.slope - true[1]) <= fit.slope_stderr
+        band = fit.value_stderr(0.55)
+        assert np.isfinite(band) and band > 0
+    assert COVERAGE_WINDOW[0] <= covered / N_DRAWS <= COVERAGE_WINDOW[1]
+
+
+# ----------------------------------------------------------------------------- b from fields
+def synthetic_fields(b, case, rng, status="steady", height=20.0, mass_ratio=3.0, noise=3e-4,
+                     n_blocks=8):
+    """A fields-like Dataset: linear velocity, f from 1 to 0, D = b γ̇ + noise in the bulk,
+    a wrong D near the base (boundary effect) that the bulk exclusion must remove."""
+    y = np.arange(0.5, height + 2.5, 1.0)
+    phi = np.where(y < height, 0.56, 0.02)
+    rate = np.where(y < height, 0.1 + 0.4 * (1 - y / height), np.nan)
+    f = np.clip(1.2 - y / (0.6 * height), 0, 1)
+    d_light = b * rate + rng.normal(0, noise, y.size)
+    d_heavy = b * rate + rng.normal(0, noise, y.size)
+    d_light[y < 2] *= 0.2  # the base confines diffusion: must not enter the fit
+    d_heavy[y < 2] *= 0.2
+    d_heavy[f == 0] = np.nan
+    d_light[f == 1] = np.nan
+    err = np.full(y.size, noise)
+    ds = xr.Dataset({
+        "packing_fraction": ("y", phi), "packing_fraction_stderr": ("y", 0.002 + 0 * y),
+        "heavy_fraction": ("y", f), "heavy_fraction_stderr": ("y", 0.01 + 0 * y),
+        "shear_rate": ("y", rate), "shear_rate_stderr": ("y", 0.002 + 0 * y),
+        "diffusivity_light": ("y", d_light), "diffusivity_light_stderr": ("y", err),
+        "diffusivity_heavy": ("y", d_heavy), "diffusivity_heavy_stderr": ("y", err),
+    }, coords={"y": y})
+    ds.attrs.update(case=case, study="mixture", theta_deg=25.0, mass_ratio=mass_ratio,
+                    heavy_fraction_total=0.5, steady_state_status=status, bin_width=1.0)
+    return ds
+
+
+def test_b_fit_from_fields_recovers_b_and_excludes_flagged_and_boundary_bins():
+    rng = np.random.default_rng(3)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    cases = [synthetic_fields(0.041, f"case{i}", rng) for i in range(3)]
+    jammed = synthetic_fields(0.5, "jammed_case", rng, status="jammed")
+    fit = diffusivity_fit_dataset(cases + [jammed], settings)
+    b, err = fit.attrs["b"], fit.attrs["b_stderr"]
+    assert abs(b - 0.041) < 3 * err, (b, err)
+    assert err < 0.002
+    assert "jammed_case" not in set(fit["case"].values)
+    assert "jammed_case" in fit.attrs["excluded_cases"]
+    assert fit["y"].min() >= 3.0 and fit["y"].max() <= 20.0 - 3.0 + 0.5
+    # the two species diffuse alike: D_H = k D_L with k = 1
+    assert abs(fit.attrs["species_ratio"] - 1.0) < 3 * fit.attrs["species_ratio_stderr"]
+
+
+def test_b_fit_fails_when_boundary_bins_are_kept():
+    """Without the bulk exclusion the confined near-base bins pull b off: the exclusion matters."""
+    rng = np.random.default_rng(3)
+    cases = [synthetic_fields(0.041, f"case{i}", rng, noise=1e-5) for i in range(3)]
+    kept = diffusivity_fit_dataset(cases, AnalysisSettings(bulk_exclusion=0.0))
+    excluded = diffusivity_fit_dataset(cases, AnalysisSettings(bulk_exclusion=3.0))
+    assert abs(excluded.attrs["b"] - 0.041) < 3 * excluded.attrs["b_stderr"]
+    assert abs(kept.attrs["b"] - 0.041) > 3 * kept.attrs["b_stderr"]
+
+
+# ----------------------------------------------------------------------------- c from tracers
+def base_flow(theta, phi=0.56, height=20.0):
+    y = np.arange(0.5, height + 2.5, 1.0)
+    ds = xr.Dataset({
+        "packing_fraction": ("y", np.where(y < height, phi, 0.02)),
+        "viscosity": ("y", np.where(y < height, 5.0 + 1.5 * (height - y), np.nan)),
+    }, coords={"y": y})
+    ds.attrs.update(case=f"theta{theta:g}_mu0.5", study="base", theta_deg=theta,
+                    steady_state_status="steady")
+    return ds
+
+
+def tracer_case(theta, mass_ratio, height, c, base, rng, runs=4, per_run=4, noise=0.1):
+    """Tracers obeying (m_H - 1) cosθ = cπ η v with multiplicative velocity noise."""
+    n = runs * per_run
+    start = height + rng.normal(0, 0.3, n)
+    eta = np.interp(start, base["y"].values, base["viscosity"].values)
+    v = (mass_ratio - 1) * math.cos(math.radians(theta)) / (c * math.pi * eta)
+    v = v * (1 + rng.normal(0, noise, n))
+    record = 2.0
+    ds = xr.Dataset({
+        "block": ("tracer", np.repeat(np.arange(runs), per_run)),
+        "initial_height": ("tracer", start + v * record / 2),
+        "final_height": ("tracer", start - v * record / 2),
+        "sinking_velocity": ("tracer", v),
+    })
+    ds.attrs.update(case=f"theta{theta:g}_mH{mass_ratio:g}_y{height:g}", theta_deg=theta,
+                    mass_ratio=mass_ratio, tracer_height=height)
+    return ds
+
+
+def c_true(phi):
+    return 6.0 - 5.0 * phi
+
+
+def _drag_cases(rng, thetas_phi):
+    cases = []
+    for theta, phi in thetas_phi:
+        base = base_flow(theta, phi)
+        for m in (2.0, 5.0, 10.0):
+            for h in (8.0, 12.0):
+                cases.append((tracer_case(theta, m, h, c_true(phi), base, rng), base))
+    return cases
+
+
+def test_c_fit_recovers_c_per_inclination_and_its_trend():
+    rng = np.random.default_rng(5)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    inclinations = [(23.0, 0.58), (25.0, 0.56), (27.0, 0.53)]
+    drag = drag_fit_dataset(_drag_cases(rng, inclinations), settings)
+    for (theta, phi), c, err in zip(inclinations, drag["c"].values, drag["c_stderr"].values):
+        assert abs(c - c_true(phi)) < 3 * err, (theta, c, err)
+        assert err < 0.1 * c
+    slope, slope_err = drag.attrs["c_of_phi_slope"], drag.attrs["c_of_phi_slope_stderr"]
+    intercept = drag.attrs["c_of_phi_intercept"]
+    assert abs(slope - (-5.0)) < 3 * slope_err
+    assert slope + 2 * slope_err < 0  # c falls with φ, as in the paper
+    model = DragCoefficientModel({"c": [{"theta_deg": t, "packing_fraction": p, "c": 1.0}
+                                        for t, p in inclinations],
+                                  "c_of_phi": {"intercept": intercept, "slope": slope}})
+    assert model(0.56) == pytest.approx(intercept + slope * 0.56)
+    assert model(0.70) == pytest.approx(intercept + slope * 0.58)  # clipped, no extrapolation
+    assert 0.0 < drag.attrs["max_reynolds_number"] < 1.0
+
+
+def test_c_coverage():
+    rng = np.random.default_rng(9)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    covered = 0
+    n = 200
+    for _ in range(n):
+        drag = drag_fit_dataset(_drag_cases(rng, [(25.0, 0.56)]), settings)
+        covered += abs(drag["c"].values[0] - c_true(0.56)) <= drag["c_stderr"].values[0]
+    # 200 draws: binomial 1σ 0.033
+    assert 0.58 <= covered / n <= 0.84, covered / n
+
+
+def test_tracers_near_the_surface_are_left_out():
+    rng = np.random.default_rng(4)
+    base = base_flow(25.0)
+    inside = tracer_case(25.0, 5.0, 10.0, 3.0, base, rng)
+    near_surface = tracer_case(25.0, 5.0, 19.0, 30.0, base, rng)
+    drag = drag_fit_dataset([(inside, base), (near_surface, base)], AnalysisSettings(bulk_exclusion=3.0))
+    used = dict(zip(drag["tracer_case"].values, drag["used"].values))
+    assert used["theta25_mH5_y10"] == 1 and used["theta25_mH5_y19"] == 0
+    assert abs(drag["c"].values[0] - 3.0) < 3 * drag["c_stderr"].values[0]

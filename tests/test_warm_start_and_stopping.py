@@ -1,0 +1,66 @@
+"""Warm start from the continuum prediction and convergence-aware stopping of production."""
+
+import numpy as np
+import pytest
+
+from analysis.continuum import predict
+from analysis.dem.base import generate_base
+from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+
+
+@pytest.fixture(scope="module")
+def base_positions():
+    return generate_base(6.0, 6.0, seed=8, settle_time=15.0)["positions"]
+
+
+def test_predicted_start_places_heavy_particles_as_the_model_does(base_positions):
+    case = ChuteCase(name="warm", study="mixture", theta_deg=25.0, height=10.0, length_x=6.0,
+                     length_z=6.0, mass_ratio=3.0, heavy_fraction=0.5,
+                     initial_arrangement="predicted", seed=4)
+    sim = ChuteSimulation(case, base_positions=base_positions)
+    try:
+        x = sim._gather("x", count=3)
+        types = sim._gather("type", integer=True)
+    finally:
+        sim.close()
+    flow = types != 3
+    heavy = types[flow] == 2
+    assert heavy.sum() == sim.n_heavy == round(0.5 * sim.n_flow)
+    # by rank in height, the heavy fraction follows the prediction f(y/H)
+    order = np.argsort(x[flow, 1])
+    quarters = np.array_split(heavy[order], 4)
+    measured = np.array([q.mean() for q in quarters])
+    prediction = predict(25.0, 3.0, 0.5, 10.0)
+    y = prediction["y"].values
+    f = prediction["heavy_fraction"].values
+    expected = np.array([f[(y >= 2.5 * k) & (y < 2.5 * (k + 1))].mean() for k in range(4)])
+    np.testing.assert_allclose(measured, expected, atol=0.15)
+    assert measured[0] > 0.8 and measured[-1] < 0.2  # heavy below, light above
+
+
+def small_base_case(target_error, max_blocks):
+    protocol = Protocol(spinup_time=1.0, segment_time=0.5, steady_window=4,
+                        min_equilibration_time=0.0, max_equilibration_time=2.0,
+                        production_time=1.0, n_blocks=2, sample_interval=0.1,
+                        msd_max_lag=0.3, msd_fit_start=0.1, msd_origin_interval=0.2,
+                        target_error=target_error, max_blocks=max_blocks)
+    return ChuteCase(name="stop", study="base", theta_deg=25.0, height=5.0, length_x=6.0,
+                     length_z=6.0, protocol=protocol, seed=2)
+
+
+@pytest.mark.parametrize("target, stopped_by, blocks", [(10.0, "target_error", 2),
+                                                        (1e-9, "max_blocks", 4)])
+def test_production_stops_at_the_target_error_or_the_longest_run(base_positions, target,
+                                                                 stopped_by, blocks):
+    sim = ChuteSimulation(small_base_case(target, 4), base_positions=base_positions)
+    try:
+        production, equilibration = sim.execute()
+        ds = sim.fields_dataset(production, equilibration)
+    finally:
+        sim.close()
+    assert ds.attrs["production_stopped_by"] == stopped_by
+    assert ds.sizes["block"] == blocks
+    assert ds.attrs["production_time"] == pytest.approx(blocks * ds.attrs["block_duration"])
+    assert np.isfinite(ds.attrs["production_error"])
+    if stopped_by == "target_error":
+        assert ds.attrs["production_error"] <= target

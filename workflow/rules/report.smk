@@ -1,0 +1,170 @@
+# Figures and tables of the report (snakemake --report results/<scene>/report.html): analogues
+# of the paper's figures 3-17 and tables 3-4, error against run time, and the headline table.
+# Captions are in workflow/report/.
+
+CATEGORY = {
+    "headline": "1. Headline: paper against measured",
+    "base": "2. Base flow and buoyancy (section 4.1)",
+    "drag": "3. Tracer drag (section 4.1)",
+    "mixture": "4. Mixtures and segregation (section 4.2)",
+    "prediction": "5. Predictor against DEM (section 4.3)",
+    "convergence": "6. Error against run time",
+}
+
+
+rule headline_table:
+    """The paper's numbers beside the measured ones with a verdict; the case status table."""
+    input:
+        unpack(headline_inputs),
+    output:
+        headline=report(f"{FIGURES}/headline.html", caption="../report/headline.rst",
+                        category=CATEGORY["headline"]),
+        cases=report(f"{FIGURES}/case_status.html", caption="../report/case_status.rst",
+                     category=CATEGORY["headline"]),
+        rows=f"{FITS}/headline.json",
+    log:
+        f"{RESULTS}/logs/report/headline.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/headline.tsv"
+    params:
+        scene=SCENE_NAME,
+        analysis=ANALYSIS,
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/headline_table.py"
+
+
+rule plot_base_flow:
+    """Fig 3 (base-flow profiles per inclination) and tables 3-4 (buoyancy)."""
+    input:
+        fields=fields_files("base"),
+        buoyancy=f"{FITS}/buoyancy.nc",
+    output:
+        profiles=report(f"{FIGURES}/fig03_base_flow.png", caption="../report/fig03_base_flow.rst",
+                        category=CATEGORY["base"]),
+        buoyancy=report(f"{FIGURES}/tables3_4_buoyancy.png", caption="../report/tables3_4_buoyancy.rst",
+                        category=CATEGORY["base"]),
+        tables=report(f"{FIGURES}/tables3_4_buoyancy.html", caption="../report/tables3_4_buoyancy.rst",
+                      category=CATEGORY["base"]),
+    log:
+        f"{RESULTS}/logs/report/base_flow.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/base_flow.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_base_flow.py"
+
+
+rule plot_drag:
+    """Figs 4-5: drag force against eta v per inclination; c against phi."""
+    input:
+        drag=f"{FITS}/drag.nc",
+        coefficients=f"{FITS}/coefficients.json",
+    output:
+        drag=report(f"{FIGURES}/fig04_drag.png", caption="../report/fig04_drag.rst",
+                    category=CATEGORY["drag"]),
+        coefficient=report(f"{FIGURES}/fig05_drag_coefficient.png",
+                           caption="../report/fig05_drag_coefficient.rst", category=CATEGORY["drag"]),
+    log:
+        f"{RESULTS}/logs/report/drag.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/drag.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_drag.py"
+
+
+rule plot_mixtures:
+    """Figs 6-14: mixture profiles, MSD, diffusivity, effective temperature, segregation check."""
+    input:
+        fields=fields_files("mixture"),
+        diffusivity=f"{FITS}/diffusivity.nc",
+        temperature=f"{FITS}/effective_temperature.nc",
+        segregation=f"{FITS}/segregation_check.nc",
+    output:
+        **{
+            name: report(f"{FIGURES}/{name}.png", caption=f"../report/{name}.rst",
+                         category=CATEGORY["mixture"])
+            for name in MIXTURE_FIGURES
+        },
+    log:
+        f"{RESULTS}/logs/report/mixtures.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/mixtures.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_mixtures.py"
+
+
+rule plot_prediction:
+    """Figs 15-17: predictor (lines) against DEM (symbols) for the three sweeps."""
+    input:
+        fields=fields_files("mixture"),
+        predictions=prediction_files(),
+        comparisons=comparison_files(),
+    output:
+        **{
+            name: report(f"{FIGURES}/{name}.png", caption=f"../report/{name}.rst",
+                         category=CATEGORY["prediction"])
+            for name in PREDICTION_FIGURES
+        },
+    log:
+        f"{RESULTS}/logs/report/prediction.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/prediction.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_prediction.py"
+
+
+rule plot_error_against_run_time:
+    """Errors of the fields, b, c and f against run time; scenes compared."""
+    input:
+        convergence=f"{FITS}/convergence.nc",
+        other_scenes=other_scene_convergence,
+    output:
+        fields=report(f"{FIGURES}/error_against_simulated_time.png",
+                      caption="../report/error_against_simulated_time.rst",
+                      category=CATEGORY["convergence"]),
+        fits=report(f"{FIGURES}/error_against_wall_time.png",
+                    caption="../report/error_against_wall_time.rst", category=CATEGORY["convergence"]),
+        scenes=report(f"{FIGURES}/error_against_wall_time_scenes.png",
+                      caption="../report/error_against_wall_time_scenes.rst",
+                      category=CATEGORY["convergence"]),
+    log:
+        f"{RESULTS}/logs/report/error_against_run_time.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/error_against_run_time.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_error_against_run_time.py"

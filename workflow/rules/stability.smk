@@ -1,0 +1,31 @@
+# Numerical stability of the contact model (stiffness x time step), run only by scenes with
+# a `stability:` section.
+
+
+rule stability_study:
+    input:
+        base=base_packing_file(),
+    output:
+        data=f"{RESULTS}/stability/stability.nc",
+        table=report(f"{RESULTS}/stability/stability.csv", category="Numerical stability",
+                     caption="../report/stability_table.rst"),
+        figure=report(f"{RESULTS}/stability/stability.png", category="Numerical stability",
+                      caption="../report/stability.rst"),
+    log:
+        f"{RESULTS}/logs/stability/stability.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/stability/stability.tsv"
+    params:
+        settings=SCENE.get("stability", {}),
+        box_length=SCENE["box"]["length_x"],
+        restitution=SCENE["contact"]["restitution"],
+        default_stiffness=SCENE["contact"]["normal_stiffness"],
+        default_fraction=SCENE["contact"].get("timestep_fraction", 0.02),
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=60,
+    script:
+        "../scripts/stability_study.py"

@@ -1,0 +1,31 @@
+"""Snakemake adapter: the headline table (paper against measured) and the case status table."""
+import json
+import logging
+import sys
+from pathlib import Path
+
+import xarray as xr
+
+from analysis.cases import AnalysisSettings, open_cases
+from analysis.coefficients import read_coefficients
+from analysis.headline import case_status_html, headline_html, headline_rows
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+optional = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None for name in (
+    "buoyancy", "drag", "diffusivity", "temperature", "segregation", "convergence")}
+coefficients = read_coefficients(inp.coefficients)
+fields = open_cases(inp.fields)
+rows = headline_rows(coefficients, AnalysisSettings(**p.analysis), fields,
+                     buoyancy=optional["buoyancy"], drag=optional["drag"],
+                     diffusivity=optional["diffusivity"], temperatures=optional["temperature"],
+                     segregation=optional["segregation"],
+                     comparisons=open_cases(inp.get("comparisons") or []),
+                     convergence=optional["convergence"])
+for row in rows:
+    logging.info("%-60s paper %-25s measured %-30s %s", row["quantity"], row["paper"],
+                 row["measured"], row["verdict"])
+Path(out.headline).write_text(headline_html(p.scene, rows, coefficients, fields))
+Path(out.cases).write_text(case_status_html(fields))
+Path(out.rows).write_text(json.dumps({"scene": p.scene, "rows": rows}, indent=2) + "\n")

@@ -1,0 +1,16 @@
+"""Snakemake adapter: figs 15-17 (predictor lines against DEM symbols)."""
+import sys
+
+from analysis import figures
+from analysis.cases import open_cases
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+inp, out = snakemake.input, snakemake.output  # noqa: F821
+cases = open_cases(inp.fields)
+predictions = {ds.attrs["dem_case"]: ds for ds in open_cases(inp.predictions)}
+comparisons = {ds.attrs["case"]: ds for ds in open_cases(inp.comparisons)}
+groups = figures.sweep_groups(cases)
+for vary, name, number in (("theta_deg", "fig15_prediction_inclination", "15"),
+                           ("mass_ratio", "fig16_prediction_mass_ratio", "16"),
+                           ("heavy_fraction_total", "fig17_prediction_heavy_fraction", "17")):
+    figures.plot_prediction(groups[vary], predictions, comparisons, out[name], vary, number)
