@@ -1,7 +1,6 @@
 """Bad configurations stop before any simulation, naming the key and what is allowed."""
 
 import copy
-import shutil
 import subprocess
 import sys
 from pathlib import Path

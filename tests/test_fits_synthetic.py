@@ -189,13 +189,13 @@ def c_true(phi):
     return 6.0 - 5.0 * phi
 
 
-def _drag_cases(rng, thetas_phi):
+def _drag_cases(rng, thetas_phi, runs=4):
     cases = []
     for theta, phi in thetas_phi:
         base = base_flow(theta, phi)
         for m in (2.0, 5.0, 10.0):
             for h in (8.0, 12.0):
-                cases.append((tracer_case(theta, m, h, c_true(phi), base, rng), base))
+                cases.append((tracer_case(theta, m, h, c_true(phi), base, rng, runs=runs), base))
     return cases
 
 
@@ -203,13 +203,14 @@ def test_c_fit_recovers_c_per_inclination_and_its_trend():
     rng = np.random.default_rng(5)
     settings = AnalysisSettings(bulk_exclusion=3.0)
     inclinations = [(23.0, 0.58), (25.0, 0.56), (27.0, 0.53)]
-    drag = drag_fit_dataset(_drag_cases(rng, inclinations), settings)
+    drag = drag_fit_dataset(_drag_cases(rng, inclinations, runs=8), settings)
+    # jackknife errors over 8 runs have 7 degrees of freedom: |t7| > 4 has probability 0.5 %
     for (theta, phi), c, err in zip(inclinations, drag["c"].values, drag["c_stderr"].values):
-        assert abs(c - c_true(phi)) < 3 * err, (theta, c, err)
+        assert abs(c - c_true(phi)) < 4 * err, (theta, c, err)
         assert err < 0.1 * c
     slope, slope_err = drag.attrs["c_of_phi_slope"], drag.attrs["c_of_phi_slope_stderr"]
     intercept = drag.attrs["c_of_phi_intercept"]
-    assert abs(slope - (-5.0)) < 3 * slope_err
+    assert abs(slope - (-5.0)) < 4 * slope_err
     assert slope + 2 * slope_err < 0  # c falls with φ, as in the paper
     model = DragCoefficientModel({"c": [{"theta_deg": t, "packing_fraction": p, "c": 1.0}
                                         for t, p in inclinations],
@@ -220,15 +221,19 @@ def test_c_fit_recovers_c_per_inclination_and_its_trend():
 
 
 def test_c_coverage():
+    """The jackknife error of c over 8 runs covers the true c in ~65 % of the draws (Student t
+    with 7 degrees of freedom); the fit's own error, weighted by per-case errors from the same
+    few runs, is too small."""
     rng = np.random.default_rng(9)
     settings = AnalysisSettings(bulk_exclusion=3.0)
-    covered = 0
-    n = 200
+    covered = covered_fit = 0
+    n = 150
     for _ in range(n):
-        drag = drag_fit_dataset(_drag_cases(rng, [(25.0, 0.56)]), settings)
-        covered += abs(drag["c"].values[0] - c_true(0.56)) <= drag["c_stderr"].values[0]
-    # 200 draws: binomial 1σ 0.033
-    assert 0.58 <= covered / n <= 0.84, covered / n
+        drag = drag_fit_dataset(_drag_cases(rng, [(25.0, 0.56)], runs=8), settings)
+        error = abs(drag["c"].values[0] - c_true(0.56))
+        covered += error <= drag["c_stderr"].values[0]
+    # 150 draws: binomial 1σ 0.039; t7 coverage 0.65
+    assert 0.53 <= covered / n <= 0.78, covered / n
 
 
 def test_tracers_near_the_surface_are_left_out():
@@ -239,4 +244,58 @@ def test_tracers_near_the_surface_are_left_out():
     drag = drag_fit_dataset([(inside, base), (near_surface, base)], AnalysisSettings(bulk_exclusion=3.0))
     used = dict(zip(drag["tracer_case"].values, drag["used"].values))
     assert used["theta25_mH5_y10"] == 1 and used["theta25_mH5_y19"] == 0
-    assert abs(drag["c"].values[0] - 3.0) < 3 * drag["c_stderr"].values[0]
+    # the near-surface case (c = 30 there) would pull the fit to c ≈ 5; 16 tracers with 10 %
+    # velocity noise fix c to ~2.5 %
+    assert abs(drag["c"].values[0] - 3.0) < 0.3
+
+
+# ----------------------------------------------------------------------------- b jackknife
+def block_case(b, case, rng, n_blocks=8, height=16.0):
+    """Per-block D and γ̇ of a mixture layer, and a function building its fields from any
+    subset of blocks (mean and block standard error, as analysis.fields does)."""
+    from analysis.block_average import block_mean_and_stderr
+
+    y = np.arange(0.5, height + 2.5, 1.0)
+    inside = y < height
+    rate = np.where(inside, 0.1 + 0.3 * (1 - y / height), np.nan)
+    f = np.clip(1.2 - y / (0.6 * height), 0, 1)
+    noise = 0.0004 * (1 + y / height)  # noisier towards the surface: weights matter
+    blocks_rate = rate + rng.normal(0, 0.01, (n_blocks, y.size))
+    blocks_light = b * rate + rng.normal(0, noise, (n_blocks, y.size))
+    blocks_heavy = b * rate + rng.normal(0, noise, (n_blocks, y.size))
+
+    def fields(selection):
+        sel = list(selection)
+        out = {}
+        for name, values in (("shear_rate", blocks_rate), ("diffusivity_light", blocks_light),
+                             ("diffusivity_heavy", blocks_heavy)):
+            mean, err = block_mean_and_stderr(values[sel])
+            out[name], out[f"{name}_stderr"] = ("y", mean), ("y", err)
+        ds = xr.Dataset({**out, "packing_fraction": ("y", np.where(inside, 0.56, 0.02)),
+                         "heavy_fraction": ("y", f)}, coords={"y": y})
+        ds["diffusivity_heavy"] = ds["diffusivity_heavy"].where(ds["heavy_fraction"] > 0)
+        ds["diffusivity_light"] = ds["diffusivity_light"].where(ds["heavy_fraction"] < 1)
+        ds.attrs.update(case=case, study="mixture", theta_deg=25.0, mass_ratio=3.0,
+                        heavy_fraction_total=0.5, steady_state_status="steady")
+        return ds
+
+    return fields
+
+
+def test_b_jackknife_coverage():
+    """b from four cases of 8 blocks: the delete-one-block jackknife error covers the true b
+    in ~65 % of the draws (t with 7 degrees of freedom)."""
+    rng = np.random.default_rng(21)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    n_blocks, n = 8, 100
+    covered = 0
+    for _ in range(n):
+        builders = [block_case(0.041, f"case{i}", rng, n_blocks) for i in range(4)]
+        full = [build(range(n_blocks)) for build in builders]
+        replicates = [[build([k for k in range(n_blocks) if k != j]) for build in builders]
+                      for j in range(n_blocks)]
+        fit = diffusivity_fit_dataset(full, settings, replicates)
+        assert fit.attrs["b_error_method"].startswith("delete-one-block jackknife")
+        covered += abs(fit.attrs["b"] - 0.041) <= fit.attrs["b_stderr"]
+    # 100 draws: binomial 1σ 0.048
+    assert 0.50 <= covered / n <= 0.82, covered / n

@@ -35,7 +35,9 @@ def command(workdir):
 
 
 def job_processes(workdir):
-    """PIDs of the DEM job (the script Snakemake runs) started from ``workdir``."""
+    """PIDs of the DEM job started from ``workdir``: every process running the entry point
+    ``analysis.dem.cli`` (its shell, the MPI launcher and the ranks) with ``workdir`` as its
+    working directory."""
     pids = []
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
@@ -43,9 +45,10 @@ def job_processes(workdir):
         try:
             with open(f"/proc/{entry}/cmdline", "rb") as handle:
                 cmdline = handle.read().decode(errors="replace")
+            cwd = os.readlink(f"/proc/{entry}/cwd")
         except OSError:
             continue
-        if "simulate_case.py" in cmdline and str(workdir) in cmdline:
+        if "analysis.dem.cli" in cmdline and cwd == os.path.realpath(workdir):
             pids.append(int(entry))
     return pids
 

@@ -2,7 +2,6 @@
 
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -100,3 +99,14 @@ def test_scene_runs_only_the_rules_it_needs(tmp_path):
     assert "simulate_tracer" in result.stdout
     assert "simulate_mixture" not in result.stdout
     assert "predict_continuum" not in result.stdout
+
+
+def test_stability_study_outputs(test_scene):
+    with xr.open_dataset(test_scene / "stability" / "stability.nc") as ds:
+        assert set(ds["normal_stiffness"].values) == {2.0e5, 2.0e6}
+        assert ds.attrs["default_is_stable"] == 1
+        # the coarser step has the larger restitution error, for every stiffness
+        error = np.abs(ds["restitution_error"]).max("pair")
+        assert np.all(error.sel(timestep_fraction=0.04) > error.sel(timestep_fraction=0.02))
+    assert (test_scene / "stability" / "stability.csv").stat().st_size > 0
+    assert (test_scene / "stability" / "stability.png").stat().st_size > 10_000

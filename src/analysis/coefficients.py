@@ -2,14 +2,16 @@
 
 Keys
 ----
-b, b_stderr, b_stderr_statistical, b_chi2_reduced, b_n_points
-    slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`); null when the
+b, b_stderr, b_error_method, b_stderr_fit, b_stderr_statistical, b_chi2_reduced, b_n_points
+    slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`) and its standard
+    error (delete-one-block jackknife; the fit's own errors for comparison); null when the
     scene has no mixture study or too few points.
 b_used, b_source
     the b the predictor uses: the fitted one, else the configured ``continuum.b``.
-c
+c, c_error_method
     list of {theta_deg, packing_fraction, c, c_stderr, c_pi, c_pi_stderr, n_cases}, one per
-    inclination with tracer cases (eq. 3.28, fig 4; :mod:`analysis.drag`).
+    inclination with tracer cases (eq. 3.28, fig 4; :mod:`analysis.drag`); errors from the
+    delete-one-run jackknife.
 c_of_phi
     {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points}
     of c(φ) = intercept + slope φ (fig 5); null without two fitted inclinations.
@@ -67,7 +69,8 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
     if diffusivity is not None:
         a = diffusivity.attrs
         doc.update({k: _number(a.get(k)) for k in (
-            "b", "b_stderr", "b_stderr_statistical", "b_chi2_reduced", "b_n_points")})
+            "b", "b_stderr", "b_stderr_fit", "b_stderr_statistical", "b_chi2_reduced", "b_n_points")})
+        doc["b_error_method"] = str(a.get("b_error_method", ""))
         doc["species_ratio"] = {"k": _number(a.get("species_ratio")),
                                 "k_stderr": _number(a.get("species_ratio_stderr")),
                                 "n_points": _number(a.get("species_ratio_n_points"))}
@@ -109,6 +112,7 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
         else:
             doc["c_of_phi"] = None
         doc["max_reynolds_number"] = _number(a.get("max_reynolds_number"))
+        doc["c_error_method"] = str(a.get("c_error_method", ""))
         doc["drag_points"] = _records(drag, "tracer_case", (
             "tracer_case", "theta_deg", "mass_ratio", "tracer_height", "mean_height",
             "net_force", "sinking_velocity", "sinking_velocity_stderr", "viscosity",

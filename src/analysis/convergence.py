@@ -10,7 +10,9 @@ start of production):
   fields (v_x, φ, τ_xy, γ̇, η, D, T_K) and the absolute standard error of f (mixtures);
 * per scene, b and its standard error refitted on the k-block fields of every case
   (:mod:`analysis.diffusivity_fit`), and c refitted on the first k tracer runs
-  (:mod:`analysis.drag`; the pooled c is the weighted mean over inclinations);
+  (:mod:`analysis.drag`; the pooled c is the weighted mean over inclinations), with the same
+  delete-one-block (run) jackknife errors as the final fits, so at k = n_blocks the values
+  are those of ``diffusivity.nc`` and ``drag.nc``;
 * per mixture case, the RMS over the bulk of f_DEM,k − f_model (the predictor evaluated once
   with the final b and c; it shows the statistical error converging onto the model error).
 
@@ -30,10 +32,11 @@ import xarray as xr
 
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, is_steady
-from .diffusivity_fit import diffusivity_points, fit_diffusivity_slope
+from .diffusivity_fit import diffusivity_fit_dataset
 from .drag import drag_fit_dataset
 from .fields import rebuild_fields
 from .regression import weighted_mean
+from .resampling import leave_one_block_out
 
 #: field -> "relative" (σ/|X|) or "absolute" (σ)
 MAIN_FIELDS = {
@@ -142,10 +145,13 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
                and is_steady(with_blocks[names.index(n)])]
     n_b = min([len(prefixes_of[c]) for c in b_cases], default=0)
     b_val, b_err, b_wall, b_sim = (np.full(n_prefix, np.nan) for _ in range(4))
+    originals = [with_blocks[names.index(c[1])] for c in b_cases]
     for j in range(n_b):
-        pts = diffusivity_points([prefixes_of[c][j] for c in b_cases], settings)
-        fit = fit_diffusivity_slope(pts, settings)
-        b_val[j], b_err[j] = fit.slope, fit.slope_stderr
+        # the same estimator as fits/diffusivity.nc: weighted fit, delete-one-block jackknife
+        replicates = leave_one_block_out(originals, first_blocks=j + 1)
+        fit = diffusivity_fit_dataset([prefixes_of[c][j] for c in b_cases], settings, replicates)
+        b_val[j] = fit.attrs["b"]
+        b_err[j] = fit.attrs["b_stderr"] if replicates else np.nan  # one block: no error
         idx = [names.index(c[1]) for c in b_cases]
         b_wall[j] = float(np.sum(wall[idx, j]))
         b_sim[j] = float(np.mean(sim[idx, j]))
@@ -166,6 +172,8 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
             ok = np.isfinite(c) & np.isfinite(e)
             if ok.any() and r - 1 < n_prefix:
                 c_val[r - 1], c_err[r - 1] = weighted_mean(c[ok], e[ok])
+                if r < 2:  # one run: no jackknife error
+                    c_err[r - 1] = np.nan
             if r - 1 < n_prefix:
                 tw = [float(f["block_wall_seconds"].values[r - 1]) for _, f, _ in tracer_cases
                       if has_blocks(f) and f.sizes["block"] >= r]

@@ -2,11 +2,13 @@
 
 Savage's scaling D = b γ̇ d² (3.24) is tested by pooling, from every steady mixture (and base)
 case of a scene, the bulk bins (see :mod:`analysis.bulk_region`) of both species: one point
-(γ̇, D_s) per bin and species s with a diffusivity and its block error, where the species'
-number fraction exceeds ``heavy_fraction_limit`` (a D from one or two particles of a
+(γ̇, D_s) per bin and species s with a diffusivity, where the species' number fraction
+exceeds ``heavy_fraction_limit`` (a D from one or two particles of a
 species is noise; D_H is undefined where there are no heavy particles).  b is the weighted least-squares slope through the origin with errors
-in both coordinates (:func:`analysis.regression.fit_proportional`).  Paper: b = 0.041 from
-m_H = 1.5, 2 and 3 at θ = 25°.
+in both coordinates (:func:`analysis.regression.fit_proportional`), and its standard error
+the delete-one-block jackknife of the whole fit (:mod:`analysis.resampling`; the fit's own
+Birge-inflated error is kept as ``b_stderr_fit``).  Paper: b = 0.041 from m_H = 1.5, 2 and 3
+at θ = 25°.
 
 The paper also states that D_H = D_L except at the steepest inclinations (fig 8);
 :func:`species_comparison` fits D_H = k D_L over the bins where both are defined (k = 1
@@ -25,6 +27,7 @@ import xarray as xr
 from .bulk_region import bulk_limits
 from .cases import AnalysisSettings, is_steady
 from .regression import fit_proportional
+from .resampling import jackknife_stderr
 
 PAPER_DIFFUSIVITY_SLOPE = 0.041
 
@@ -41,17 +44,17 @@ _POINT_META = {
 }
 
 
-def diffusivity_points(datasets, settings: AnalysisSettings) -> xr.Dataset:
+def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool = True) -> xr.Dataset:
     """Pooled (γ̇, D) points of the bulk bins of every steady case, both species.
 
     ``datasets`` are fields Datasets (base and mixture).  Non-steady cases are skipped and
-    listed in the ``excluded_cases`` attribute.
+    listed in the ``excluded_cases`` attribute (with ``steady_only=False`` they are kept).
     """
     columns = {k: [] for k in _POINT_META}
     species, cases, studies = [], [], []
     excluded = []
     for ds in datasets:
-        if not is_steady(ds):
+        if steady_only and not is_steady(ds):
             excluded.append(f"{ds.attrs.get('case')} ({ds.attrs.get('steady_state_status')})")
             continue
         lower, upper = bulk_limits(ds, settings.bulk_exclusion, settings.surface_ratio)
@@ -64,10 +67,8 @@ def diffusivity_points(datasets, settings: AnalysisSettings) -> xr.Dataset:
             d = ds[key].values
             f = np.nan_to_num(ds["heavy_fraction"].values)
             share = f if name == "heavy" else 1.0 - f
-            # a species' D needs that species in the bin (share above the limit) and an error
-            # estimate (the species present in at least two blocks)
+            # a species' D needs that species in the bin (share above the limit)
             keep = (in_bulk & np.isfinite(d) & np.isfinite(ds["shear_rate"].values)
-                    & np.isfinite(ds[f"{key}_stderr"].values)
                     & (share > settings.heavy_fraction_limit))
             n = int(keep.sum())
             columns["shear_rate"].append(ds["shear_rate"].values[keep])
@@ -104,6 +105,16 @@ def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
                             error_floor=settings.error_floor)
 
 
+def jackknife_diffusivity_slope(replicates, settings: AnalysisSettings):
+    """(b, species ratio) jackknife errors over the replicates (lists of fields Datasets)."""
+    b_rep, k_rep = [], []
+    for datasets in replicates:
+        rep = diffusivity_points(datasets, settings)  # weights recomputed: the whole fit is resampled
+        b_rep.append(fit_diffusivity_slope(rep, settings).slope)
+        k_rep.append(species_comparison(rep, settings)[0].slope)
+    return jackknife_stderr(b_rep), jackknife_stderr(k_rep), b_rep
+
+
 def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
     """Fit D_H = k D_L over the bins where both species have a diffusivity (k = 1 expected).
 
@@ -120,24 +131,40 @@ def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
     return fit, (d[li], e[li], d[hi], e[hi])
 
 
-def diffusivity_fit_dataset(datasets, settings: AnalysisSettings) -> xr.Dataset:
-    """Points, fit of b and the D_H–D_L comparison as one Dataset (``fits/diffusivity.nc``)."""
+def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=None) -> xr.Dataset:
+    """Points, fit of b and the D_H–D_L comparison as one Dataset (``fits/diffusivity.nc``).
+
+    ``replicates`` (from :func:`analysis.resampling.leave_one_block_out` of the steady cases)
+    give the jackknife errors; without them the fit's Birge-inflated error is reported.
+    """
     points = diffusivity_points(datasets, settings)
     fit = fit_diffusivity_slope(points, settings)
     ratio, (dl, dl_err, dh, dh_err) = species_comparison(points, settings)
+    if replicates:
+        b_err, k_err, _ = jackknife_diffusivity_slope(replicates, settings)
+        method = f"delete-one-block jackknife over {len(replicates)} blocks"
+    else:
+        b_err, k_err = fit.slope_stderr, ratio.slope_stderr
+        method = "weighted fit, Birge-inflated (no block means to resample)"
     out = points.copy()
     out["pair_diffusivity_light"] = ("pair", dl, {"units": "d (g d)^0.5", "long_name": "D_L of a bin where both species diffuse"})
     out["pair_diffusivity_light_stderr"] = ("pair", dl_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_L"})
     out["pair_diffusivity_heavy"] = ("pair", dh, {"units": "d (g d)^0.5", "long_name": "D_H of the same bin"})
     out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_H"})
+    flagged = diffusivity_points([ds for ds in datasets if not is_steady(ds)], settings, steady_only=False)
+    for name in ("shear_rate", "diffusivity", "species", "case"):
+        attrs = dict(flagged[name].attrs)
+        attrs["long_name"] = attrs.get("long_name", name) + " (cases without a steady state, not fitted)"
+        out[f"flagged_{name}"] = ("flagged_point", flagged[name].values, attrs)
     out.attrs.update({
         "title": "Diffusivity against shear rate, D = b shear_rate (eq. 3.31, section 4.2, fig 12)",
-        "b": fit.slope, "b_stderr": fit.slope_stderr,
+        "b": fit.slope, "b_stderr": b_err, "b_error_method": method,
+        "b_stderr_fit": fit.slope_stderr,
         "b_stderr_statistical": fit.slope_stderr_statistical,
         "b_chi2_reduced": fit.chi2_reduced, "b_n_points": fit.n_points,
         "b_units": "d^2 (dimensionless: D in d (g d)^0.5, shear rate in (g/d)^0.5)",
         "paper_b": PAPER_DIFFUSIVITY_SLOPE,
-        "species_ratio": ratio.slope, "species_ratio_stderr": ratio.slope_stderr,
+        "species_ratio": ratio.slope, "species_ratio_stderr": k_err,
         "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",
         "error_floor": settings.error_floor,

@@ -15,7 +15,9 @@ error the scatter of the run means (one run = one independent tracer selection) 
 
 Per inclination, the points (x, (m_H − 1) cosθ) of all its tracer cases lie on a line through
 the origin of slope cπ (fig 4).  The error is in x, so x = k (m_H − 1) cosθ is fitted
-(:func:`analysis.regression.fit_proportional`) and cπ = 1/k, σ_cπ = σ_k / k².  The packing
+(:func:`analysis.regression.fit_proportional`) and cπ = 1/k.  The error of c (and of the
+c(φ) fit below) is the delete-one-run jackknife of the whole fit (:mod:`analysis.resampling`;
+with one run, the fit's own error σ_cπ = σ_k / k²).  The packing
 fraction of the inclination is the mean of φ(ȳ) over its cases.  Then c(φ) = c0 + c1 φ is a
 weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 decreasing with φ).
 
@@ -38,6 +40,7 @@ from .bulk_region import bulk_limits
 from .cases import AnalysisSettings, is_steady
 from .contact import PARTICLE_VOLUME
 from .regression import LineFit, fit_line, fit_proportional, weighted_mean
+from .resampling import jackknife_covariance, jackknife_stderr
 
 LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
 PAPER_DRAG_COEFFICIENT = 3.0
@@ -130,18 +133,49 @@ def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: Analysis
                     [r["c_stderr"] for r in ok], error_floor=settings.error_floor)
 
 
+def _fit_inclinations(tracer_cases, settings: AnalysisSettings):
+    """Points of every tracer case and the fit of each inclination."""
+    points = [tracer_case_point(t, b, settings) for t, b in tracer_cases]
+    by_theta = {}
+    for p in points:
+        by_theta.setdefault(p["theta_deg"], []).append(p)
+    return points, [fit_inclination(by_theta[t], settings) for t in sorted(by_theta)]
+
+
 def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     """Fit of c per inclination and of c(φ) from ``(tracers, base_fields)`` pairs.
 
     Returns the Dataset of ``fits/drag.nc``: per tracer case (dim ``tracer_case``), per
     inclination (dim ``inclination``), c(φ) fit in the attributes.
     """
-    points = [tracer_case_point(t, b, settings) for t, b in tracer_cases]
-    by_theta = {}
-    for p in points:
-        by_theta.setdefault(p["theta_deg"], []).append(p)
-    inclinations = [fit_inclination(by_theta[t], settings) for t in sorted(by_theta)]
+    points, inclinations = _fit_inclinations(tracer_cases, settings)
     line = fit_drag_coefficient_of_packing(inclinations, settings)
+    line_errors = {"intercept_stderr": line.intercept_stderr, "slope_stderr": line.slope_stderr,
+                   "covariance": line.covariance}
+    run_sets = [set(np.unique(t["block"].values).tolist()) for t, _ in tracer_cases]
+    runs = sorted(set.intersection(*run_sets)) if run_sets else []
+    method = "weighted fit, Birge-inflated (fewer than two runs)"
+    if len(runs) >= 2:
+        # delete-one-run jackknife of the whole fit (point errors recomputed in each replicate)
+        replicates = []
+        for run in runs:
+            subset = [(t.isel(tracer=np.flatnonzero(t["block"].values != run)), b)
+                      for t, b in tracer_cases]
+            replicates.append(_fit_inclinations(subset, settings)[1])
+        for i, row in enumerate(inclinations):
+            err = jackknife_stderr([rep[i]["c"] for rep in replicates])
+            row["c_stderr_fit"], row["c_stderr"] = row["c_stderr"], err
+            row["c_pi_stderr"] = math.pi * err
+        line = fit_drag_coefficient_of_packing(inclinations, settings)
+        fixed = [row["c_stderr"] for row in inclinations]
+        lines = [fit_drag_coefficient_of_packing(
+            [{**rep[i], "c_stderr": fixed[i]} for i in range(len(rep))], settings) for rep in replicates]
+        line_errors = {
+            "intercept_stderr": jackknife_stderr([ln.intercept for ln in lines]),
+            "slope_stderr": jackknife_stderr([ln.slope for ln in lines]),
+            "covariance": jackknife_covariance([ln.intercept for ln in lines], [ln.slope for ln in lines]),
+        }
+        method = f"delete-one-run jackknife over {len(runs)} runs"
     case_meta = {
         "theta_deg": ("degree", "inclination theta"), "mass_ratio": ("1", "tracer mass m_H / m_L"),
         "tracer_height": ("d", "initial tracer slab height y0"),
@@ -187,8 +221,9 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     ds.attrs.update({
         "title": "Drag on heavy tracers: (m_H - 1) cos(theta) = c pi eta v (eq. 3.28, figs 4-5)",
         "c_of_phi_intercept": line.intercept, "c_of_phi_slope": line.slope,
-        "c_of_phi_intercept_stderr": line.intercept_stderr,
-        "c_of_phi_slope_stderr": line.slope_stderr, "c_of_phi_covariance": line.covariance,
+        "c_of_phi_intercept_stderr": line_errors["intercept_stderr"],
+        "c_of_phi_slope_stderr": line_errors["slope_stderr"],
+        "c_of_phi_covariance": line_errors["covariance"], "c_error_method": method,
         "c_of_phi_chi2_reduced": line.chi2_reduced, "c_of_phi_n_points": line.n_points,
         "max_reynolds_number": max_re, "paper_max_reynolds_number": PAPER_MAX_REYNOLDS,
         "light_density": LIGHT_DENSITY, "bulk_exclusion": settings.bulk_exclusion,

@@ -70,7 +70,9 @@ def _log_axis(ax, which: str = "x") -> None:
 
     axis = ax.xaxis if which == "x" else ax.yaxis
     (ax.set_xscale if which == "x" else ax.set_yscale)("log")
-    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    low, high = ax.dataLim.intervalx if which == "x" else ax.dataLim.intervaly
+    decades = math.log10(high / low) if low > 0 and high > low else 1.0
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0) if decades < 2.5 else (1.0,)))
     axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
     axis.set_minor_formatter(NullFormatter())
 
@@ -364,7 +366,7 @@ def plot_mixture_profiles(datasets, path, vary="theta_deg") -> str:
         ax.set_title(f"({tag})")
     _log_axis(axes[5])
     axes[0].set_ylabel(LABEL["y"])
-    axes[0].legend(loc="upper left", title="heavy: symbols, light: lines")
+    axes[0].legend(loc="best", title="heavy: symbols, light: lines")
     fig.suptitle("Mixture profiles (analogue of fig 6)")
     return _save(fig, path)
 
@@ -473,8 +475,14 @@ def plot_diffusivity_shear_rate(diffusivity: xr.Dataset, path) -> str:
                 ax.errorbar(x[sel], d[sel], xerr=xe[sel], yerr=de[sel], fmt=marker, ms=4,
                             mfc="C0" if filled else "white", color="C0", elinewidth=0.5, capsize=1,
                             label=rf"$D_{{{species[0].upper()}}}$, $m_H$={m:g}")
+    if "flagged_shear_rate" in diffusivity and diffusivity.sizes.get("flagged_point", 0):
+        ax.plot(diffusivity["flagged_shear_rate"].values, diffusivity["flagged_diffusivity"].values,
+                "x", color="0.55", label="cases without a steady state (not fitted)")
+        x_all = np.concatenate([x, diffusivity["flagged_shear_rate"].values])
+    else:
+        x_all = x
     b, b_err = diffusivity.attrs["b"], diffusivity.attrs["b_stderr"]
-    top = float(np.nanmax(x)) * 1.1 if x.size and np.isfinite(x).any() else 1.0
+    top = float(np.nanmax(x_all)) * 1.1 if x_all.size and np.isfinite(x_all).any() else 1.0
     xs = np.linspace(0, top, 20)
     if np.isfinite(b):
         ax.plot(xs, b * xs, "C1", label=f"fit: b = {_pm(b, b_err, 4)}")
@@ -502,7 +510,7 @@ def plot_diffusivity_shear_rate(diffusivity: xr.Dataset, path) -> str:
         ax.set_ylim(0, top)
         ax.legend(fontsize=7)
     else:
-        _no_data(ax, "no bulk bin holds both species")
+        _no_data(ax, "no bulk bin of a steady case holds both species")
     ax.set_xlabel(r"$D_L$ [$d\,(gd)^{1/2}$]")
     ax.set_ylabel(r"$D_H$ [$d\,(gd)^{1/2}$]")
     ax.set_title(r"(b) $D_H$ against $D_L$ in the mixed bins")
@@ -586,7 +594,7 @@ def _reference_line(ax, x, y, label=r"$\propto t^{-1/2}$"):
     if not ok.any():
         return
     x0, y0 = x[ok][0], y[ok][0]
-    xs = np.geomspace(x[ok].min(), x[ok].max() * 4, 10)
+    xs = np.geomspace(x[ok].min(), x[ok].max() * 1.5, 10)
     ax.plot(xs, y0 * np.sqrt(x0 / xs), "k:", lw=0.9, label=label)
 
 
@@ -650,7 +658,7 @@ def plot_fit_errors(convergence: xr.Dataset, path) -> str:
         amp = convergence.attrs[f"{name}_error_amplitude_wall"]
         w_target = convergence.attrs[f"{name}_production_wall_seconds_to_target"]
         if np.isfinite(amp):
-            xs = np.geomspace(wall[ok].min(), max(w_target, wall[ok].max()) * 1.5, 30)
+            xs = np.geomspace(min(w_target, wall[ok].min()) / 1.5, max(w_target, wall[ok].max()) * 1.5, 30)
             ax.plot(xs, amp / np.sqrt(xs), "k:", label=r"$A\,W^{-1/2}$ fit")
             ax.axhline(target, color="C3", lw=0.8, label=f"target {100 * target:g} %")
             ax.axvline(w_target, color="C3", lw=0.8, ls="--",
@@ -685,7 +693,7 @@ def plot_fit_errors(convergence: xr.Dataset, path) -> str:
 
 def plot_scene_comparison(convergences, path) -> str:
     """σ_b/b and σ_c/c against total wall seconds (production + overhead) for every scene."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
     for ax, name in zip(axes, ("b", "c")):
         drawn = False
         for k, conv in enumerate(convergences):
@@ -703,8 +711,8 @@ def plot_scene_comparison(convergences, path) -> str:
                 overhead = conv.attrs[f"{name}_overhead_wall_seconds"]
                 needed = conv.attrs[f"{name}_production_wall_seconds_to_target"]
                 if np.isfinite(amp) and np.isfinite(needed):
-                    production = np.geomspace(max(wall[ok].min() - overhead, 1e-3),
-                                              max(needed, wall[ok].max()) * 1.5, 40)
+                    production = np.geomspace(max(min(needed, wall[ok].min() - overhead), 1e-3),
+                                              max(needed, wall[ok].max() - overhead) * 1.5, 40)
                     ax.plot(production + overhead, amp / np.sqrt(production), ":", color=colour,
                             label=f"{conv.attrs['scene']}: to target {needed + overhead:.3g} s")
         if drawn:
@@ -712,7 +720,7 @@ def plot_scene_comparison(convergences, path) -> str:
             target = convergences[0].attrs["target_relative_error"]
             ax.axhline(target, color="C3", lw=0.8, label=f"target {100 * target:g} %")
             ax.legend(fontsize=7)
-            ax.set_xlabel("total wall seconds of the cases (spin-up + equilibration + production)")
+            ax.set_xlabel("wall seconds of the cases, summed\n(spin-up + equilibration + production)")
             ax.set_ylabel(f"relative standard error of {name}")
         else:
             _no_data(ax, f"{name}: no scene with an error estimate")

@@ -177,7 +177,8 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
         rows.append(_row(f"c at θ = {p['theta_deg']:g}° (φ = {p['packing_fraction'] or float('nan'):.3f})",
                          c_paper, _pm(p["c"], p["c_stderr"]),
                          verdict(p["c"], p["c_stderr"], PAPER_DRAG_COEFFICIENT, c_sigma),
-                         p.get("note", ""), section))
+                         "; ".join(x for x in (p.get("note", ""), f"{p['n_cases']:.0f} tracer case(s); error: "
+                                               + coefficients.get("c_error_method", "")) if x), section))
     if len(c_points) >= 2:
         pooled, pooled_err = weighted_mean([p["c"] for p in c_points],
                                            [p["c_stderr"] if p["c_stderr"] is not None else np.nan for p in c_points])
@@ -215,7 +216,9 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
                              _pm(re[i], re_err),
                              (AGREE if re[i] + 2 * re_err < 1 else DISAGREE) if ok else INSUFFICIENT,
                              f"at {drag['tracer_case'].values[i]}; value not comparable with 0.185 "
-                             f"(scene's tracers: m_H ≤ {masses.max():g}, θ = {thetas.min():g}-{thetas.max():g}°; "
+                             f"(scene's tracers: m_H ≤ {masses.max():g}, θ = "
+                             + (f"{thetas.min():g}" if thetas.min() == thetas.max() else f"{thetas.min():g}-{thetas.max():g}")
+                             + "°; "
                              "paper m_H ≤ 20, θ = 22-29°): tested Re < 1", section))
     else:
         rows.append(_row("max Re = ρ_m v/η", f"{PAPER_MAX_REYNOLDS:g}", "no usable tracer case",
@@ -232,8 +235,9 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
     rows = [_row("b of D = b γ̇", f"{PAPER_DIFFUSIVITY_SLOPE:g}", _pm(a["b"], a["b_stderr"], 4),
                  verdict(a["b"], a["b_stderr"], PAPER_DIFFUSIVITY_SLOPE,
                          digit_uncertainty(f"{PAPER_DIFFUSIVITY_SLOPE:g}")),
-                 f"{a['b_n_points']} bulk bins, χ²/ν = {a['b_chi2_reduced']:.2g}" if _finite(a["b_chi2_reduced"])
-                 else f"{a['b_n_points']} bulk bins", section)]
+                 f"{a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}"
+                 + (f"; fit χ²/ν = {a['b_chi2_reduced']:.2g}" if _finite(a["b_chi2_reduced"]) else ""),
+                 section)]
     rows.append(_row("D_H / D_L (slope of D_H against D_L)", "1 (equal, except at the steepest θ)",
                      _pm(a["species_ratio"], a["species_ratio_stderr"]),
                      verdict(a["species_ratio"], a["species_ratio_stderr"], 1.0, 0.0),
@@ -268,7 +272,8 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
             paper = f"{ref:.3f} (table-2 rheology at {theta:g}°)"
             note = (f"paper states {paper_text}; at {theta:g}° the reference is the paper's "
                     f"rheology (eq. 3.34), ± {rheology_sigma:.3f} (its miss at 29°)")
-        rows.append(_row(f"bulk φ at θ = {theta:g}° ({'lowest' if theta == ends[0] else 'highest'} θ of the scene)",
+        which = "only" if len(ends) == 1 else ("lowest" if theta == ends[0] else "highest")
+        rows.append(_row(f"bulk φ at θ = {theta:g}° ({which} θ of the scene)",
                          paper, _pm(phi, err), verdict(phi, err, ref, ref_sigma), note, section))
     if len(ends) == 1:
         rows.append(_row("φ range over θ", paper_text, "one inclination only", INSUFFICIENT, "", section))
@@ -283,7 +288,12 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     a = temperatures.attrs
     n = a["bulk_temperature_ratio_n_bins"]
     if not n:
-        return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no bulk bin", INSUFFICIENT, "", section)]
+        flagged = [f"{c} ({st})" for c, st in zip(temperatures["case"].values,
+                                                  temperatures["steady_state_status"].values)
+                   if st != "steady"]
+        return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no bulk bin of a steady mixture", INSUFFICIENT,
+                     ("not steady: " + ", ".join(flagged) + " (profiles shown in figs 9, 11)") if flagged else "",
+                     section)]
     med = a["bulk_temperature_ratio_median"]
     return [_row("T_E / T_K (median over bulk bins)", f"{lo:g}-{hi:g} (one to two orders of magnitude)",
                  f"{med:.3g} (range {a['bulk_temperature_ratio_min']:.3g}-{a['bulk_temperature_ratio_max']:.3g}, {n} bins)",

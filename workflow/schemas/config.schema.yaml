@@ -65,6 +65,7 @@ $defs:
               height: {type: number, exclusiveMinimum: 1, description: "layer height, d"}
               duration: {type: number, exclusiveMinimum: 0, description: "spin-up time, (d/g)^0.5"}
       checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case"}
+      mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec)"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
       contact:
         type: object

@@ -2,16 +2,19 @@
 import logging
 import sys
 
-from analysis.cases import AnalysisSettings, open_cases
+from analysis.cases import AnalysisSettings, is_steady, open_cases
 from analysis.diffusivity_fit import diffusivity_fit_dataset
 from analysis.fields import write_netcdf_atomic
+from analysis.resampling import leave_one_block_out
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
-fit = diffusivity_fit_dataset(open_cases(snakemake.input.fields), settings)  # noqa: F821
-logging.info("b = %s +- %s from %d points (chi2_red %s); D_H/D_L = %s +- %s",
-             fit.attrs["b"], fit.attrs["b_stderr"], fit.attrs["b_n_points"],
+cases = open_cases(snakemake.input.fields)  # noqa: F821
+replicates = leave_one_block_out([ds for ds in cases if is_steady(ds)])
+fit = diffusivity_fit_dataset(cases, settings, replicates)
+logging.info("b = %s +- %s (%s) from %d points (chi2_red %s); D_H/D_L = %s +- %s",
+             fit.attrs["b"], fit.attrs["b_stderr"], fit.attrs["b_error_method"], fit.attrs["b_n_points"],
              fit.attrs["b_chi2_reduced"], fit.attrs["species_ratio"], fit.attrs["species_ratio_stderr"])
 if fit.attrs["excluded_cases"]:
     logging.warning("left out (not steady): %s", fit.attrs["excluded_cases"])

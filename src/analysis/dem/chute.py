@@ -420,7 +420,6 @@ class ChuteSimulation:
         self.lmp.commands_string(render("chute_protocol", skin=0.2, timestep=self.timestep,
                                         thermo_every=10000))
         self.lmp.commands_string(render("contact_forces"))
-        self.flow_ids = np.arange(self.n_base + 1, self.n_base + self.n_flow + 1)
 
     def set_inclination(self, theta_deg: float):
         theta = math.radians(theta_deg)
@@ -633,9 +632,6 @@ class ChuteSimulation:
         }
         self.state["equilibration"] = result
         return result
-
-    def _current_step(self) -> int:
-        return int(self.lmp.extract_global("ntimestep"))
 
     def bin_edges(self) -> np.ndarray:
         w = self.case.bin_width

@@ -17,7 +17,6 @@ A setting is *stable* when |e_n − e_target| ≤ 0.01, |t_contact/t_c − 1| �
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import xarray as xr
@@ -202,10 +201,9 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
         worst = max(usage, key=usage.get)
         ds.attrs["default_criterion_usage"] = usage[worst]
         ds.attrs["default_limiting_criterion"] = worst
-        coarser = [f for f, ok in zip(fractions, stable.values[i]) if ok and f > default_fraction]
         ds.attrs["largest_stable_timestep_fraction"] = max(
             [f for f, ok in zip(fractions, stable.values[i]) if ok], default=float("nan"))
-        del coarser
+
     return ds
 
 

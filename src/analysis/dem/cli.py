@@ -1,0 +1,116 @@
+"""Command line of one DEM case: ``python -m analysis.dem.cli`` (what the simulate rules run).
+
+The same arguments as :func:`analysis.dem.run.run_case`.  The scene and the case are given
+as JSON text or as the path of a JSON file::
+
+    python -m analysis.dem.cli --scene scene.json --case '{"study": "base", "theta_deg": 25}' \\
+        --base resources/base/base_Lx6_Lz6_t1.2_seed7.npz --fields fields.nc
+
+On several MPI ranks every rank runs this module (``mpiexec -n 2 python -m analysis.dem.cli
+...``; LAMMPS then runs on ``MPI.COMM_WORLD``) and rank 0 writes the outputs.  Rank 0 logs
+to stderr at INFO level, the other ranks only warnings and errors.  An exception on any rank
+aborts the whole MPI job (``MPI_Abort``), so that no rank is left waiting in a collective
+call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+LOG = logging.getLogger("analysis.dem.cli")
+
+
+def load_json(text: str) -> dict:
+    """``text`` itself when it is a JSON object, else the contents of the file it names."""
+    stripped = text.strip()
+    if stripped.startswith("{"):
+        return json.loads(stripped)
+    path = Path(text)
+    if not path.exists():
+        raise argparse.ArgumentTypeError(f"{text!r} is neither a JSON object nor a file")
+    return json.loads(path.read_text())
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m analysis.dem.cli",
+                                description="Run one DEM case (base, mixture or tracer).")
+    p.add_argument("--scene", type=load_json, required=True,
+                   help="the scene (a value of config.yaml's `scenes`): JSON text or a JSON file")
+    p.add_argument("--case", type=load_json, required=True,
+                   help="the case: JSON text or file with study, theta_deg, friction, "
+                        "mass_ratio, heavy_fraction, tracer_height")
+    p.add_argument("--base", required=True, help="rough base packing (.npz)")
+    p.add_argument("--fields", required=True, help="output fields.nc")
+    p.add_argument("--restart-in", help="steady state of the base flow (tracer cases)")
+    p.add_argument("--restart-out", help="write the final state here (base cases)")
+    p.add_argument("--tracers-out", help="output tracers.nc (tracer cases)")
+    p.add_argument("--base-fields", help="fields.nc of the base case (tracer cases)")
+    p.add_argument("--lammps-log", help="LAMMPS' own log file")
+    p.add_argument("--checkpoint-dir", help="checkpoint here and resume from the latest one")
+    p.add_argument("--checkpoint-seconds", type=float, default=300.0,
+                   help="wall seconds between checkpoints (default 300)")
+    return p
+
+
+def mpiexec_beside(python: str) -> str:
+    """The ``mpiexec`` of the environment of ``python`` (the mpich wheel puts it in its bin/),
+    else whatever ``mpiexec`` the PATH finds."""
+    candidate = Path(python).with_name("mpiexec")
+    return str(candidate) if candidate.exists() else "mpiexec"
+
+
+def mpi_launcher(resources) -> str:
+    """Command prefix ``<mpi> -n <tasks>`` of a job with ``tasks`` > 1, empty for one task.
+
+    ``resources`` are a Snakemake job's resources (anything with ``get``); several tasks
+    without an ``mpi`` launcher is an error rather than N copies of the same case.
+    """
+    tasks = int(resources.get("tasks", 1) or 1)
+    if tasks <= 1:
+        return ""
+    mpi = resources.get("mpi")
+    if not mpi:
+        raise ValueError(f"{tasks} MPI tasks requested without the resource `mpi` (the "
+                         "launcher, e.g. --set-resources RULE:mpi=mpiexec)")
+    return f"{mpi} -n {tasks}"
+
+
+def _communicator():
+    try:
+        from mpi4py import MPI  # noqa: PLC0415
+    except ImportError:
+        return None
+    return MPI.COMM_WORLD
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    comm = _communicator()
+    rank, size = (0, 1) if comm is None else (comm.Get_rank(), comm.Get_size())
+    prefix = f"[rank {rank}/{size}] " if size > 1 else ""
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO if rank == 0 else logging.WARNING,
+                        format=f"%(asctime)s %(levelname)s {prefix}%(message)s")
+    LOG.info("DEM case %s on %d MPI rank(s)", args.case, size)
+    from .run import run_case  # noqa: PLC0415 - after logging is set up
+
+    try:
+        run_case(args.scene, args.case, args.base, args.fields, restart_in=args.restart_in,
+                 restart_out=args.restart_out, tracers_out=args.tracers_out,
+                 base_fields=args.base_fields, lammps_log=args.lammps_log,
+                 checkpoint_dir=args.checkpoint_dir,
+                 checkpoint_seconds=args.checkpoint_seconds)
+    except BaseException:
+        if size > 1:
+            LOG.exception("aborting all %d ranks", size)
+            sys.stderr.flush()
+            comm.Abort(1)
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

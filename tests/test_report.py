@@ -1,0 +1,143 @@
+"""The report of the tiny test scene: Snakemake's HTML report holds every figure and the
+headline table; the fits and comparison outputs exist with units; scenes build only the
+jobs they need."""
+
+import base64
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from conftest import PROJECT, run_snakemake
+
+FIGURES = [
+    "headline.html", "case_status.html", "fig03_base_flow.png", "tables3_4_buoyancy.png",
+    "tables3_4_buoyancy.html", "fig04_drag.png", "fig05_drag_coefficient.png",
+    "fig06_mixture_profiles.png", "fig07_mean_square_displacement.png",
+    "fig08_diffusivity_profiles.png", "fig09_effective_temperature_inclination.png",
+    "fig10_mass_ratio_profiles.png", "fig11_effective_temperature_mass_ratio.png",
+    "fig12_diffusivity_shear_rate.png", "fig13_segregation_check_inclination.png",
+    "fig14_segregation_check_mass_ratio.png", "fig15_prediction_inclination.png",
+    "fig16_prediction_mass_ratio.png", "fig17_prediction_heavy_fraction.png",
+    "error_against_simulated_time.png", "error_against_wall_time.png",
+    "error_against_wall_time_scenes.png",
+]
+HEADLINE_QUANTITIES = ["F_b/cosθ at θ = 25°", "c at θ = 25°", "trend of c with φ", "b of D = b γ̇",
+                       "bulk φ at θ = 25°", "max Re", "T_E / T_K", "predictor vs DEM f(y)",
+                       "wall time to 2 % on b"]
+
+
+@pytest.fixture(scope="module")
+def report(test_scene_workdir):
+    path = test_scene_workdir / "results" / "test" / "report.html"
+    result = run_snakemake(test_scene_workdir, "--config", "scene=test", "--report", str(path),
+                           check=False)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    text = path.read_text()
+    match = re.search(r"var results = (\{.*?\});\s*</script>", text, re.S)
+    assert match, "no results block in the report"
+    results = json.loads(match.group(1))
+    return text, {entry["filename"]: entry for entry in results.values()}
+
+
+def _decode(entry) -> bytes:
+    return base64.b64decode(entry["data_uri"].split("base64,", 1)[1])
+
+
+def test_report_holds_every_figure_with_a_caption(report):
+    _, results = report
+    missing = [name for name in FIGURES if name not in results]
+    assert not missing, missing
+    for name in FIGURES:
+        entry = results[name]
+        data = _decode(entry)
+        assert entry["caption"].strip(), name
+        if name.endswith(".png"):
+            assert entry["mime_type"] == "image/png"
+            assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+        else:
+            assert entry["mime_type"] == "text/html" and b"<table" in data, name
+
+
+def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scene_workdir):
+    _, results = report
+    headline = _decode(results["headline.html"]).decode()
+    assert "headline-table" in headline
+    for quantity in HEADLINE_QUANTITIES:
+        assert quantity in headline, quantity
+    rows = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())["rows"]
+    verdicts = {row["verdict"] for row in rows}
+    assert verdicts <= {"agree", "disagree", "insufficient data", "inconclusive", "information"}
+    # the tiny scene cannot measure most of the paper's numbers: it must say so
+    assert "insufficient data" in verdicts
+    by_name = {row["quantity"]: row for row in rows}
+    assert by_name["F_b/cosθ at θ = 23°, μp = 0.5"]["measured"] == "not simulated"
+    # the test scene's mixture starts heavy-on-top and has no time to segregate
+    f_rows = [row for row in rows if row["quantity"].startswith("predictor vs DEM f(y)")]
+    assert f_rows and all(row["verdict"] in ("disagree", "insufficient data") for row in f_rows)
+
+
+def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
+    scene = test_scene_workdir / "results" / "test"
+    doc = json.loads((scene / "fits" / "coefficients.json").read_text())
+    for key in ("b", "b_stderr", "c", "c_of_phi", "b_used", "c_model", "diffusivity_points", "drag_points"):
+        assert key in doc, key
+    for row in doc["c"]:
+        assert {"theta_deg", "packing_fraction", "c", "c_stderr"} <= set(row)
+    assert doc["b_n_points"] == len(doc["diffusivity_points"]) > 0
+    for name in ("diffusivity", "drag", "buoyancy", "effective_temperature", "segregation_check",
+                 "convergence"):
+        with xr.open_dataset(scene / "fits" / f"{name}.nc") as ds:
+            for var in ds.data_vars:
+                assert ds[var].attrs.get("long_name"), (name, var)
+                if ds[var].dtype.kind == "f":
+                    assert "units" in ds[var].attrs, (name, var)
+    with xr.open_dataset(scene / "continuum" / "theta25_mH3_fT0.5" / "comparison.nc") as comp:
+        assert set(comp["variable"].values) >= {"heavy_fraction", "velocity_x", "shear_rate",
+                                                "shear_stress", "packing_fraction"}
+        assert np.isfinite(comp["rms_difference"]).all()
+        assert comp.attrs["b"] == pytest.approx(doc["b_used"])
+    with xr.open_dataset(scene / "continuum" / "theta25_mH3_fT0.5" / "prediction.nc") as pred:
+        assert pred.attrs["b"] == pytest.approx(doc["b_used"])
+
+
+def _dry_run(tmp_path, drop):
+    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
+    for study in drop:
+        config["scenes"]["test"]["studies"].pop(study)
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    result = run_snakemake(tmp_path, "--config", "scene=test", "-n")
+    return result.stdout
+
+
+def test_scene_with_base_and_tracers_only_has_no_mixture_or_b_fit_jobs(tmp_path):
+    out = _dry_run(tmp_path, ["mixture"])
+    for rule in ("fit_drag", "coefficients", "buoyancy", "plot_drag", "headline_table"):
+        assert f"rule {rule}:" in out, rule
+    for rule in ("simulate_mixture", "fit_diffusivity", "predict_continuum", "effective_temperature",
+                 "segregation_check", "plot_mixtures", "plot_prediction"):
+        assert f"rule {rule}:" not in out, rule
+
+
+def test_scene_without_tracers_has_no_drag_jobs(tmp_path):
+    out = _dry_run(tmp_path, ["tracer"])
+    for rule in ("fit_diffusivity", "coefficients", "predict_continuum", "plot_mixtures"):
+        assert f"rule {rule}:" in out, rule
+    for rule in ("simulate_tracer", "fit_drag", "plot_drag"):
+        assert f"rule {rule}:" not in out, rule
+
+
+def test_other_scenes_results_join_the_scene_comparison(test_scene_workdir, tmp_path):
+    """A second scene's convergence file in the same directory becomes an input of the
+    scene comparison plot (checked with a dry run on a copy)."""
+    work = tmp_path / "copy"
+    shutil.copytree(test_scene_workdir, work, ignore=shutil.ignore_patterns(".snakemake"))
+    other = work / "results" / "other" / "fits"
+    other.mkdir(parents=True)
+    shutil.copy(work / "results/test/fits/convergence.nc", other / "convergence.nc")
+    out = run_snakemake(work, "--config", "scene=test", "-n", "--rerun-triggers", "mtime").stdout
+    assert "results/other/fits/convergence.nc" in out
