@@ -21,6 +21,11 @@ from that file in a fresh process (``mpiexec -n 2`` for the 2-rank legs, no laun
   for every pair, so its e_n depends on the masses (printed: ~0.86 light-heavy and ~0.80
   heavy-heavy for m_H = 3); ``granular`` with ``damping coeff_restitution`` gives 0.88 for
   every pair.  Legs alternate granular, legacy, granular, legacy.
+* ``two_jobs_at_once``: two independent 1-rank granular legs started together;
+  ``two_jobs_throughput_ratio`` (their summed rate over one leg alone) is what 2 cores of
+  this machine give without any MPI cost, the ceiling of ``speedup_2_ranks``.
+
+The chute legs run in the order 1, 2, 2, 1 ranks and each rate sums both runs.
 
 Timings need an otherwise idle machine: the script waits (``--max-wait``) until the 1-minute
 load average is below ``--idle-load`` and records, before every leg, the load average and the
@@ -227,13 +232,27 @@ def run_worker(args, worker: str, ranks: int, result: Path, extra=()) -> dict:
     return json.loads(result.read_text())
 
 
+def run_concurrently(args, results: list[Path]) -> list[dict]:
+    """Independent 1-rank granular pair legs started together (no MPI between them)."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    processes = [subprocess.Popen([sys.executable, str(HERE), "--worker", "pair", "--style",
+                                   "granular", "--result", str(result), *common_arguments(args)],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                  env=env) for result in results]
+    for process in processes:
+        _, err = process.communicate()
+        if process.returncode != 0:
+            raise RuntimeError(f"concurrent pair worker failed:\n{err[-3000:]}")
+    return [json.loads(result.read_text()) for result in results]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--length", type=float, default=10.0, help="box length and width, d")
     parser.add_argument("--height", type=float, default=25.0, help="layer height, d")
-    parser.add_argument("--leg-time", type=float, default=2.0,
+    parser.add_argument("--leg-time", type=float, default=1.5,
                         help="simulated time of each raw and pair leg, (d/g)^0.5")
-    parser.add_argument("--rule-time", type=float, default=3.0,
+    parser.add_argument("--rule-time", type=float, default=2.0,
                         help="production window of the rule leg, (d/g)^0.5")
     parser.add_argument("--spinup", type=float, default=2.0, help="spin-up at 30 deg")
     parser.add_argument("--settle", type=float, default=3.0, help="flow at theta before timing")
@@ -262,11 +281,10 @@ def main() -> None:
         def leg_load():
             return {"load_1min": load_average(), "busy_cores_before": busy_cores()}
 
-        chute = {}
-        for ranks in (1, 2):
+        for ranks in (1, 2, 2, 1):  # symmetric order: slow drifts of the machine cancel
             load = leg_load()
-            chute[ranks] = run_worker(args, "chute", ranks, tmp / f"chute{ranks}.json")
-            for i, leg in enumerate(chute[ranks]["legs"]):
+            chute = run_worker(args, "chute", ranks, tmp / f"chute{ranks}.json")
+            for i, leg in enumerate(chute["legs"]):
                 name = leg["leg"] if leg["leg"] == "rule" else f"raw_{'before' if i == 0 else 'after'}"
                 rows.append({**leg, "leg": name, "ranks": ranks, "pair_style": "granular",
                              **load})
@@ -276,6 +294,12 @@ def main() -> None:
             res = run_worker(args, "pair", 1, tmp / f"pair_{style}.json", ["--style", style])
             pair[style].append(res)
             rows.append({"leg": f"pair_{style}", "ranks": 1, "pair_style": style,
+                         "steps": res["steps"], "seconds": res["seconds"], **load})
+        # the machine's own ceiling for 2 cores: two independent 1-rank runs at the same time
+        load = leg_load()
+        both = run_concurrently(args, [tmp / "alone_a.json", tmp / "alone_b.json"])
+        for res in both:
+            rows.append({"leg": "two_jobs_at_once", "ranks": 1, "pair_style": "granular",
                          "steps": res["steps"], "seconds": res["seconds"], **load})
     atoms = facts["atoms"]
     for row in rows:
@@ -311,6 +335,11 @@ def main() -> None:
         "granular_atom_steps_per_s": pair_rate("granular"),
         "legacy_atom_steps_per_s": pair_rate("legacy"),
         "legacy_over_granular_speed": pair_rate("legacy") / pair_rate("granular"),
+        # aggregate rate of two independent 1-rank runs at once over one alone: the most
+        # that 2 ranks could gain on this machine (shared caches, memory, hypervisor)
+        "two_jobs_throughput_ratio": sum(
+            atoms * r["steps"] / r["seconds"] for r in rows if r["leg"] == "two_jobs_at_once")
+        / pair_rate("granular"),
         "legacy_gamma_n": gamma_n,
         "legacy_restitution_by_pair": legacy_e,
         "granular_restitution_every_pair": contact.restitution,
@@ -334,6 +363,7 @@ def main() -> None:
               f"{r['atom_steps_per_s'] / 1e6:>14.2f}{r['load_1min']:>7.2f}")
     print(f"rule_vs_raw {result['rule_vs_raw']:.3f} (goal >= 0.90); speedup_2_ranks (rule) "
           f"{result['speedup_2_ranks']:.2f}, raw {result['speedup_2_ranks_raw']:.2f} (goal >= 1.8); "
+          f"(two independent 1-rank runs at once: {result['two_jobs_throughput_ratio']:.2f}x one); "
           f"gran/hooke/history {result['legacy_over_granular_speed']:.2f}x the speed of granular "
           f"(its e_n: " + ", ".join(f"{k} {v:.3f}" for k, v in legacy_e.items()) + ")")
     if not idle["idle"]:
@@ -348,22 +378,28 @@ def plot(rows, result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2), width_ratios=[3, 1.3])
-    labels = [f"{r['leg']}\n{r['ranks']} rank{'s' if r['ranks'] > 1 else ''}" for r in rows]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(13, 4.6), width_ratios=[3, 1.5])
+    short = {"raw_before": "raw", "raw_after": "raw", "rule": "rule",
+             "pair_granular": "granular", "pair_legacy": "legacy", "two_jobs_at_once": "2 jobs"}
+    labels = [f"{short.get(r['leg'], r['leg'])} {r['ranks']}r" for r in rows]
     colours = ["tab:blue" if r["leg"] == "rule" else "tab:gray" if r["leg"].startswith("raw")
+               else "tab:cyan" if r["leg"] == "two_jobs_at_once"
                else "tab:orange" if r["pair_style"] == "legacy" else "tab:green" for r in rows]
     left.bar(range(len(rows)), [r["atom_steps_per_s"] / 1e6 for r in rows], color=colours)
-    left.set_xticks(range(len(rows)), labels, fontsize=7)
+    left.set_xticks(range(len(rows)), labels, fontsize=8, rotation=60, ha="right")
     left.set_ylabel("Matom-steps / s")
+    left.set_xlabel("legs in the order run (r: MPI ranks; raw legs before and after each rule leg)",
+                    fontsize=8)
     left.set_title(f"{result['atoms']} atoms, {result['box'][0]:g} d x {result['box'][1]:g} d, "
                    f"H = {result['height']:g}", fontsize=9)
-    names = ["rule/raw", "2 ranks\n(rule)", "2 ranks\n(raw)", "legacy/\ngranular"]
+    names = ["rule/raw", "2 ranks\n(rule)", "2 ranks\n(raw)", "2 jobs\nat once", "legacy/\ngranular"]
     values = [result["rule_vs_raw"], result["speedup_2_ranks"], result["speedup_2_ranks_raw"],
-              result["legacy_over_granular_speed"]]
-    right.bar(range(4), values, color=["tab:blue", "tab:purple", "tab:gray", "tab:orange"])
+              result["two_jobs_throughput_ratio"], result["legacy_over_granular_speed"]]
+    right.bar(range(5), values, color=["tab:blue", "tab:purple", "tab:gray", "tab:cyan",
+                                       "tab:orange"])
     for x, goal in ((0, 0.9), (1, 1.8), (2, 1.8)):
         right.hlines(goal, x - 0.4, x + 0.4, colors="k", linestyles="--")
-    right.set_xticks(range(4), names, fontsize=8)
+    right.set_xticks(range(5), names, fontsize=7)
     right.set_ylabel("ratio (dashed: goal)")
     load = result["load"]
     fig.suptitle(f"DEM throughput (load: 1-min {load['load_when_started']:.2f} at start, "

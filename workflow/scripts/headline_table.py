@@ -1,5 +1,4 @@
 """Snakemake adapter: the headline table (paper against measured) and the case status table."""
-import json
 import logging
 import sys
 from pathlib import Path
@@ -7,7 +6,7 @@ from pathlib import Path
 import xarray as xr
 
 from analysis.cases import AnalysisSettings, open_cases
-from analysis.coefficients import read_coefficients
+from analysis.coefficients import read_coefficients, write_coefficients
 from analysis.headline import case_status_html, headline_html, headline_rows
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
@@ -26,6 +25,9 @@ rows = headline_rows(coefficients, AnalysisSettings(**p.analysis), fields,
 for row in rows:
     logging.info("%-60s paper %-25s measured %-30s %s", row["quantity"], row["paper"],
                  row["measured"], row["verdict"])
-Path(out.headline).write_text(headline_html(p.scene, rows, coefficients, fields))
-Path(out.cases).write_text(case_status_html(fields))
-Path(out.rows).write_text(json.dumps({"scene": p.scene, "rows": rows}, indent=2) + "\n")
+for path, text in ((out.headline, headline_html(p.scene, rows, coefficients, fields)),
+                   (out.cases, case_status_html(fields))):
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+write_coefficients({"scene": p.scene, "rows": rows}, out.rows)  # JSON, atomically
