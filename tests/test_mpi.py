@@ -11,7 +11,6 @@
 """
 
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -24,7 +23,7 @@ import xarray as xr
 import yaml
 
 from conftest import PROJECT, SNAKEMAKE
-from test_resume import CASE, job_processes, scene_config
+from test_resume import CASE, checkpointed_block, job_processes, scene_config
 
 pytestmark = pytest.mark.slow
 FIELDS = f"results/test/base/{CASE}/fields.nc"
@@ -54,28 +53,22 @@ def runs(tmp_path_factory):
     deadline = time.time() + 300
     killed_in, launched_with = None, []
     while time.time() < deadline and process.poll() is None:
-        if state.exists():
-            try:
-                with open(state, "rb") as handle:
-                    saved = pickle.load(handle)
-            except (EOFError, pickle.UnpicklingError):
-                saved = None
-            if saved and saved["phase"] == "production" and saved["production"] \
-                    and saved["production"]["block"] >= 3:
-                pids = job_processes(two)
-                for pid in pids:
-                    try:
-                        with open(f"/proc/{pid}/cmdline", "rb") as handle:
-                            launched_with.append(handle.read().split(b"\0")[0].decode())
-                    except OSError:
-                        pass
-                for pid in pids:  # launcher and ranks die as on a node failure: no clean-up
-                    try:
-                        os.kill(pid, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
-                killed_in = saved["production"]["block"]
-                break
+        block = checkpointed_block(state)
+        if block is not None and block >= 3:
+            pids = job_processes(two)
+            for pid in pids:
+                try:
+                    with open(f"/proc/{pid}/cmdline", "rb") as handle:
+                        launched_with.append(handle.read().split(b"\0")[0].decode())
+                except OSError:
+                    pass
+            for pid in pids:  # launcher and ranks die as on a node failure: no clean-up
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+            killed_in = block
+            break
         time.sleep(0.05)
     output, _ = process.communicate(timeout=120)
     assert process.returncode != 0, output[-3000:]  # Snakemake reports the failed job

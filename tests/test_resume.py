@@ -53,6 +53,20 @@ def job_processes(workdir):
     return pids
 
 
+def checkpointed_block(state):
+    """Production block reached by the checkpoint ``state`` (a state.pkl path), or None."""
+    if not state.exists():
+        return None
+    try:
+        with open(state, "rb") as handle:
+            saved = pickle.load(handle)
+    except (EOFError, pickle.UnpicklingError):
+        return None  # being replaced right now
+    if saved["phase"] == "production" and saved["production"]:
+        return saved["production"]["block"]
+    return None
+
+
 def prepare(tmp_path, name):
     workdir = tmp_path / name
     workdir.mkdir()
@@ -70,19 +84,13 @@ def runs(tmp_path_factory):
     deadline = time.time() + 300
     killed_in = None
     while time.time() < deadline and process.poll() is None:
-        if state.exists():
-            try:
-                with open(state, "rb") as handle:
-                    saved = pickle.load(handle)
-            except (EOFError, pickle.UnpicklingError):
-                saved = None
-            if saved and saved["phase"] == "production" and saved["production"] \
-                    and saved["production"]["block"] >= 3:
-                # the job dies as on a node failure or the OOM killer: SIGKILL, no clean-up
-                for pid in job_processes(killed):
-                    os.kill(pid, signal.SIGKILL)
-                killed_in = saved["production"]["block"]
-                break
+        block = checkpointed_block(state)
+        if block is not None and block >= 3:
+            # the job dies as on a node failure or the OOM killer: SIGKILL, no clean-up
+            for pid in job_processes(killed):
+                os.kill(pid, signal.SIGKILL)
+            killed_in = block
+            break
         time.sleep(0.05)
     assert process.wait() != 0  # Snakemake reports the failed job
     assert killed_in is not None, "the run finished before it could be killed"
