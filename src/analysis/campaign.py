@@ -81,7 +81,7 @@ def get_scene(config: dict, name: str | None = None) -> tuple[str, dict]:
     return name, scenes[name]
 
 
-def _sweep_points(study: str, block: dict, keys: tuple[str, ...]):
+def _sweep_points(block: dict, keys: tuple[str, ...]):
     lists = [block.get(k) for k in keys]
     return list(itertools.product(*lists))
 
@@ -94,7 +94,7 @@ def scene_cases(scene: dict) -> dict[str, list[CaseSpec]]:
     if "base" in studies:
         found = {}
         for block in studies["base"]["sweeps"]:
-            for theta, mu in _sweep_points("base", {"friction": [friction_default], **block},
+            for theta, mu in _sweep_points({"friction": [friction_default], **block},
                                            ("theta_deg", "friction")):
                 spec = CaseSpec("base", float(theta), float(mu))
                 found[spec.name] = spec
@@ -102,7 +102,7 @@ def scene_cases(scene: dict) -> dict[str, list[CaseSpec]]:
     if "mixture" in studies:
         found = {}
         for block in studies["mixture"]["sweeps"]:
-            for theta, m, f in _sweep_points("mixture", block,
+            for theta, m, f in _sweep_points(block,
                                              ("theta_deg", "mass_ratio", "heavy_fraction")):
                 spec = CaseSpec("mixture", float(theta), friction_default, float(m), float(f))
                 found[spec.name] = spec
@@ -111,7 +111,7 @@ def scene_cases(scene: dict) -> dict[str, list[CaseSpec]]:
     if "tracer" in studies:
         found = {}
         for block in studies["tracer"]["sweeps"]:
-            for theta, m, y0 in _sweep_points("tracer", block,
+            for theta, m, y0 in _sweep_points(block,
                                               ("theta_deg", "mass_ratio", "tracer_height")):
                 spec = CaseSpec("tracer", float(theta), friction_default, float(m),
                                 tracer_height=float(y0))

@@ -58,12 +58,10 @@ def maximum_overlap(normal_stiffness: float, restitution: float, effective_mass:
     Solving m x'' + c x' + k x = 0 with x(0) = 0, x'(0) = v0: x(t) = v0/ω e^{-βω0 t} sin(ω t)
     with ω0 = sqrt(k/m), ω = ω0 sqrt(1-β²); the peak is at tan(ω t*) = ω/(β ω0).
     """
-    omega0 = math.sqrt(normal_stiffness / effective_mass)
     t_c = collision_time(normal_stiffness, restitution, effective_mass)
     omega = math.pi / t_c
     damping_rate = -math.log(restitution) / t_c  # = β ω0
     t_peak = math.atan2(omega, damping_rate) / omega
-    del omega0
     return impact_speed / omega * math.exp(-damping_rate * t_peak) * math.sin(omega * t_peak)
 
 

@@ -569,9 +569,9 @@ class ChuteSimulation:
         seg_steps, every = self._segment_steps()
         edges = self.bin_edges()
         eq = self.state.get("equilibration")
-        if not eq or "energies" not in eq or eq.get("status"):
-            if eq and eq.get("status"):
-                return eq
+        if eq and eq.get("status"):  # finished before a checkpoint
+            return eq
+        if not eq:  # fresh start (a resumed run continues its segment history)
             self.lmp.command("reset_timestep 0")
             eq = {"energies": [], "profiles": [], "start_step": self.steps_done}
             self.state["equilibration"] = eq
