@@ -3,16 +3,29 @@
 Runs one mixture case twice from the same base and seed, once with the heavy particles on
 top (§2) and once with heavy sites drawn from the continuum prediction f(y)
 (``initial_arrangement: predicted``), each until the steady-state test of
-:mod:`analysis.steady_state` passes (or ``--max-time``), then a production window.  Reports
-the simulated time to steady state of both, their ratio ``warm_over_cold`` (goal ≤ 1/5), and
-whether both reach the same f(y): every bulk bin within 3 combined standard errors (plus
-0.02).  The default is the medium scene's case (10 d × 10 d, H = 25, θ = 25°, m_H = 3,
-f_T = 0.5): hours on 2 cores.  ``--length 8 --height 12`` is a smaller demonstration.
+:mod:`analysis.steady_state` passes (or ``--max-time``), then a production window.  The two
+runs go to two processes (one core each) unless ``--serial``.  Reports
+
+* the simulated time to steady state of both as the campaign's detector records it
+  (``steady_state_time`` in the fields file) and their ratio ``warm_over_cold``
+  (goal ≤ 1/5);
+* a detector-independent time: the first equilibration segment whose f(y) lies within
+  twice the segment noise (RMS over the bulk bins) of the pooled steady profile, and the
+  ratio ``warm_over_cold_profile``;
+* whether both reach the same f(y): every bulk bin within 3 combined standard errors
+  (plus 0.02), and the segregation order parameter Δy (light minus heavy centre-of-mass
+  height) of the last equilibration segment of each.
+
+The medium scene's mixture (10 d × 10 d, H = 25, θ = 25°, m_H = 3, f_T = 0.5) needs
+~5000 (d/g)^½ from heavy-on-top (continuum model, 95 % of the way), many hours on 2 cores;
+``--height 10`` (the medium box, a thinner layer: ~1300 (d/g)^½, about an hour and a half)
+is the demonstration quoted in the README.
 
     python benchmarks/warm_start.py [--length 10] [--height 25] [--max-time 4000]
+    python benchmarks/warm_start.py --analyse-only   # re-analyse the last runs' files
 
-Prints a table and, as its last line, a JSON object; writes benchmarks/output/warm_start.csv
-and warm_start.png.
+Prints a table and, as its last line, a JSON object; writes benchmarks/output/warm_start.csv,
+warm_start.png and the two runs' fields (warm_start_heavy_on_top.nc, warm_start_predicted.nc).
 """
 
 from __future__ import annotations
@@ -20,19 +33,34 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
+from analysis import steady_state
 from analysis.dem.base import generate_base
 from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.fields import write_netcdf_atomic
+
+OUTPUT = Path(__file__).resolve().parent / "output"
+ARRANGEMENTS = ("heavy_on_top", "predicted")
 
 
-def run(arrangement: str, args, base_positions):
-    protocol = Protocol(spinup_time=args.spinup, segment_time=args.segment, steady_window=8,
-                        min_equilibration_time=args.min_time, max_equilibration_time=args.max_time,
-                        production_time=args.production, n_blocks=5, sample_interval=0.1,
-                        msd_max_lag=2.0, msd_fit_start=0.5, msd_origin_interval=1.0)
+def fields_path(arrangement: str) -> Path:
+    return OUTPUT / f"warm_start_{arrangement}.nc"
+
+
+def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) -> str:
+    """One start to steady state and through production; its fields go to a NetCDF file."""
+    logging.basicConfig(level=logging.INFO, format=f"%(asctime)s [{arrangement}] %(message)s")
+    protocol = Protocol(spinup_time=args.spinup, segment_time=args.segment,
+                        steady_window=args.window, min_equilibration_time=args.min_time,
+                        max_equilibration_time=args.max_time, production_time=args.production,
+                        n_blocks=5, sample_interval=0.1, msd_max_lag=2.0, msd_fit_start=0.5,
+                        msd_origin_interval=1.0)
     case = ChuteCase(name=f"warm_start_{arrangement}", study="mixture", theta_deg=args.theta,
                      height=args.height, length_x=args.length, length_z=args.length,
                      mass_ratio=args.mass_ratio, heavy_fraction=args.heavy_fraction,
@@ -40,9 +68,116 @@ def run(arrangement: str, args, base_positions):
     sim = ChuteSimulation(case, base_positions=base_positions)
     try:
         production, equilibration = sim.execute()
-        return sim.fields_dataset(production, equilibration)
+        ds = sim.fields_dataset(production, equilibration)
     finally:
         sim.close()
+    write_netcdf_atomic(ds, fields_path(arrangement))
+    return str(fields_path(arrangement))
+
+
+def segment_noise(ds: xr.Dataset, bulk: np.ndarray) -> float:
+    """RMS distance of one equilibration segment's f(y) from the true steady profile.
+
+    Estimated from the production blocks (each an independent estimate of the steady
+    profile): RMS over blocks of the block's distance from the block mean, corrected for
+    the mean's own scatter, scaled from the block duration to the segment duration.
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        blocks = (ds["block_number_density_heavy"].values
+                  / ds["block_number_density"].values)[:, bulk]
+    n = blocks.shape[0]
+    distance = steady_state.profile_distance(blocks, blocks.mean(axis=0))
+    per_block = float(np.sqrt(np.mean(distance**2) * n / (n - 1)))
+    block_duration = float(ds["block_end_time"].values[0])
+    segment = float(ds["equilibration_time_axis"].values[0])
+    return per_block * np.sqrt(block_duration / segment)
+
+
+def analyse(cold: xr.Dataset, warm: xr.Dataset) -> dict:
+    n = min(cold.sizes["y"], warm.sizes["y"])
+    cold, warm = cold.isel(y=slice(0, n)), warm.isel(y=slice(0, n))
+    phi = np.fmin(cold["packing_fraction"].values, warm["packing_fraction"].values)
+    occupied = np.flatnonzero(phi > 0.4)
+    bulk = occupied[2:-2]
+    f_cold, f_warm = cold["heavy_fraction"].values, warm["heavy_fraction"].values
+    e_cold, e_warm = cold["heavy_fraction_stderr"].values, warm["heavy_fraction_stderr"].values
+    err = np.hypot(e_cold, e_warm)
+    difference = np.abs(f_cold[bulk] - f_warm[bulk])
+    same = bool(np.all(difference <= 3 * err[bulk] + 0.02))
+    # pooled steady profile (inverse-variance weights) and the noise of one segment's f(y)
+    w_cold, w_warm = 1 / e_cold[bulk] ** 2, 1 / e_warm[bulk] ** 2
+    reference = (w_cold * f_cold[bulk] + w_warm * f_warm[bulk]) / (w_cold + w_warm)
+    noise = float(np.mean([segment_noise(cold, bulk), segment_noise(warm, bulk)]))
+    threshold = 2.0 * noise
+    times, distances = {}, {}
+    for name, ds in (("heavy_on_top", cold), ("warm", warm)):
+        history = ds["equilibration_heavy_fraction"].values[:, bulk]
+        t = ds["equilibration_time_axis"].values
+        distances[name] = steady_state.profile_distance(history, reference)
+        times[name] = steady_state.profile_relaxation_time(t, history, reference, threshold)
+    t_cold = float(cold.attrs["steady_state_time"])
+    t_warm = float(warm.attrs["steady_state_time"])
+    result = {
+        "case": f"{cold.attrs['length_x']:g}x{cold.attrs['length_z']:g} "
+                f"H={cold.attrs['layer_height_nominal']:g} theta={cold.attrs['theta_deg']:g} "
+                f"m_H={cold.attrs['mass_ratio']:g} f_T={cold.attrs['heavy_fraction_total']:g}",
+        "steady_time_heavy_on_top": t_cold, "steady_time_warm": t_warm,
+        "status_heavy_on_top": cold.attrs["steady_state_status"],
+        "status_warm": warm.attrs["steady_state_status"],
+        "warm_over_cold": t_warm / t_cold if t_cold > 0 else float("nan"),
+        "profile_time_heavy_on_top": times["heavy_on_top"], "profile_time_warm": times["warm"],
+        "warm_over_cold_profile": (times["warm"] / times["heavy_on_top"]
+                                   if times["heavy_on_top"] > 0 else float("nan")),
+        "profile_threshold": threshold,
+        "initial_profile_distance_heavy_on_top": float(distances["heavy_on_top"][0]),
+        "initial_profile_distance_warm": float(distances["warm"][0]),
+        "same_steady_profile": same,
+        "steady_separation_heavy_on_top": float(cold["equilibration_separation"].values[-1]),
+        "steady_separation_warm": float(warm["equilibration_separation"].values[-1]),
+        "max_profile_difference": float(np.nanmax(difference)),
+        "bulk_bins": int(bulk.size),
+        "wall_seconds_heavy_on_top": float(cold.attrs["wall_seconds"]),
+        "wall_seconds_warm": float(warm.attrs["wall_seconds"]),
+    }
+    return result, {"y": cold["y"].values, "bulk": bulk, "f_cold": f_cold, "f_warm": f_warm,
+                    "err": err, "distances": distances, "threshold": threshold}
+
+
+def write_outputs(cold, warm, result, extra) -> None:
+    OUTPUT.mkdir(exist_ok=True)
+    n = len(extra["y"])
+    np.savetxt(OUTPUT / "warm_start.csv",
+               np.column_stack([extra["y"], extra["f_cold"], extra["f_warm"], extra["err"]]),
+               delimiter=",", comments="",
+               header="y,heavy_fraction_heavy_on_top,heavy_fraction_warm,combined_stderr")
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, (ax1, ax4, ax2, ax3) = plt.subplots(1, 4, figsize=(18, 4))
+    for ds, label, key in ((cold, "heavy on top", "heavy_on_top"), (warm, "warm start", "warm")):
+        t = ds["equilibration_time_axis"].values
+        ax1.plot(t, ds["equilibration_kinetic_energy"], label=label)
+        ax4.plot(t, ds["equilibration_separation"], label=label)
+        ax2.semilogy(t, extra["distances"][key], label=label)
+        ds = ds.isel(y=slice(0, n))
+        ax3.errorbar(ds["heavy_fraction"], ds["y"], xerr=ds["heavy_fraction_stderr"], label=label)
+    ax2.axhline(extra["threshold"], color="grey", ls="--", label="2 × segment noise")
+    ax1.set_xlabel("time since θ was set, (d/g)^½")
+    ax1.set_ylabel("kinetic energy per particle, m_L g d")
+    ax4.set_xlabel("time since θ was set, (d/g)^½")
+    ax4.set_ylabel("Δy = ȳ_light − ȳ_heavy, d")
+    ax2.set_xlabel("time since θ was set, (d/g)^½")
+    ax2.set_ylabel("RMS distance of f(y) from the steady profile")
+    ax3.set_xlabel("heavy number fraction f")
+    ax3.set_ylabel("y / d")
+    for ax in (ax1, ax4, ax2, ax3):
+        ax.legend()
+    fig.suptitle(result["case"])
+    fig.tight_layout()
+    fig.savefig(OUTPUT / "warm_start.png", dpi=120)
+    plt.close(fig)
 
 
 def main() -> None:
@@ -53,63 +188,38 @@ def main() -> None:
     parser.add_argument("--mass-ratio", type=float, default=3.0)
     parser.add_argument("--heavy-fraction", type=float, default=0.5)
     parser.add_argument("--spinup", type=float, default=20.0)
-    parser.add_argument("--segment", type=float, default=25.0)
+    parser.add_argument("--segment", type=float, default=20.0)
+    parser.add_argument("--window", type=int, default=8)
     parser.add_argument("--min-time", type=float, default=100.0)
-    parser.add_argument("--max-time", type=float, default=4000.0)
-    parser.add_argument("--production", type=float, default=200.0)
+    parser.add_argument("--max-time", type=float, default=6000.0)
+    parser.add_argument("--production", type=float, default=150.0)
     parser.add_argument("--seed", type=int, default=2013)
+    parser.add_argument("--serial", action="store_true", help="run the two starts one after "
+                        "the other (default: two processes at once)")
+    parser.add_argument("--analyse-only", action="store_true",
+                        help="re-analyse the fields files of the last runs")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    base = generate_base(args.length, args.length, seed=args.seed, settle_time=30.0)
-    results = {name: run(name, args, base["positions"]) for name in ("heavy_on_top", "predicted")}
-    cold, warm = results["heavy_on_top"], results["predicted"]
-    n = min(cold.sizes["y"], warm.sizes["y"])
-    phi = cold["packing_fraction"].values[:n]
-    occupied = np.flatnonzero(phi > 0.4)
-    bulk = occupied[2:-2]
-    f_cold, f_warm = cold["heavy_fraction"].values[:n], warm["heavy_fraction"].values[:n]
-    err = np.hypot(cold["heavy_fraction_stderr"].values[:n], warm["heavy_fraction_stderr"].values[:n])
-    same = bool(np.all(np.abs(f_cold[bulk] - f_warm[bulk]) <= 3 * err[bulk] + 0.02))
-    t_cold = float(cold.attrs["steady_state_time"])
-    t_warm = float(warm.attrs["steady_state_time"])
-    result = {
-        "case": f"{args.length:g}x{args.length:g} H={args.height:g} theta={args.theta:g} "
-                f"m_H={args.mass_ratio:g} f_T={args.heavy_fraction:g}",
-        "steady_time_heavy_on_top": t_cold, "steady_time_warm": t_warm,
-        "status_heavy_on_top": cold.attrs["steady_state_status"],
-        "status_warm": warm.attrs["steady_state_status"],
-        "warm_over_cold": t_warm / t_cold if t_cold > 0 else float("nan"),
-        "same_steady_profile": same,
-        "max_profile_difference": float(np.nanmax(np.abs(f_cold[bulk] - f_warm[bulk]))),
-        "wall_seconds": float(cold.attrs["wall_seconds"] + warm.attrs["wall_seconds"]),
-    }
-    out = Path(__file__).resolve().parent / "output"
-    out.mkdir(exist_ok=True)
-    y = cold["y"].values[:n]
-    np.savetxt(out / "warm_start.csv", np.column_stack([y, f_cold, f_warm, err]), delimiter=",",
-               header="y,heavy_fraction_heavy_on_top,heavy_fraction_warm,combined_stderr",
-               comments="")
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    for ds, label in ((cold, "heavy on top"), (warm, "warm start")):
-        energy = ds["equilibration_kinetic_energy"]
-        ax1.plot(ds["equilibration_time_axis"], energy, label=label)
-        ax2.errorbar(ds["heavy_fraction"], ds["y"], xerr=ds["heavy_fraction_stderr"], label=label)
-    ax1.set_xlabel("time since θ was set, (d/g)^½")
-    ax1.set_ylabel("kinetic energy per particle, m_L g d")
-    ax2.set_xlabel("heavy number fraction f")
-    ax2.set_ylabel("y / d")
-    ax1.legend()
-    ax2.legend()
-    fig.tight_layout()
-    fig.savefig(out / "warm_start.png", dpi=120)
-    print(f"{'start':<14}{'status':<16}{'t_steady':>10}")
-    print(f"{'heavy on top':<14}{result['status_heavy_on_top']:<16}{t_cold:>10.0f}")
-    print(f"{'warm':<14}{result['status_warm']:<16}{t_warm:>10.0f}")
+    OUTPUT.mkdir(exist_ok=True)
+    if not args.analyse_only:
+        base = generate_base(args.length, args.length, seed=args.seed, settle_time=30.0)
+        if args.serial:
+            for name in ARRANGEMENTS:
+                run(name, args, base["positions"])
+        else:
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
+                futures = [pool.submit(run, name, args, base["positions"])
+                           for name in ARRANGEMENTS]
+                for future in futures:
+                    future.result()
+    cold, warm = (xr.load_dataset(fields_path(name)) for name in ARRANGEMENTS)
+    result, extra = analyse(cold, warm)
+    write_outputs(cold, warm, result, extra)
+    print(f"{'start':<14}{'status':<16}{'t_steady':>10}{'t_profile':>11}{'wall s':>9}")
+    for label, key in (("heavy on top", "heavy_on_top"), ("warm", "warm")):
+        print(f"{label:<14}{result['status_' + key]:<16}{result['steady_time_' + key]:>10.0f}"
+              f"{result['profile_time_' + key]:>11.0f}{result['wall_seconds_' + key]:>9.0f}")
     print(json.dumps(result))
 
 

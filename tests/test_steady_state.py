@@ -39,3 +39,68 @@ def test_drifting_profile_is_not_steady():
 def test_window_must_be_long_enough():
     with pytest.raises(ValueError, match="window"):
         ss.assess(np.ones(10), window=2)
+
+
+def test_profile_relaxation_time_matches_an_exponential_approach():
+    """f_k = f_ss + A exp(−t_k/τ) s(y): the RMS distance is A exp(−t/τ) rms(s), so the first
+    segment within a threshold δ is the first t_k ≥ τ ln(A rms(s)/δ)."""
+    y = np.linspace(0.05, 0.95, 10)
+    steady = 0.5 + 0.3 * (0.5 - y)
+    shape = np.cos(np.pi * y)
+    times = np.arange(1, 201) * 5.0
+    tau, amplitude, threshold = 120.0, 0.4, 0.01
+    profiles = steady + amplitude * np.exp(-times[:, None] / tau) * shape
+    rms_shape = np.sqrt(np.mean(shape**2))
+    np.testing.assert_allclose(ss.profile_distance(profiles, steady),
+                               amplitude * np.exp(-times / tau) * rms_shape, rtol=1e-12)
+    crossing = tau * np.log(amplitude * rms_shape / threshold)
+    expected = times[times >= crossing][0]
+    assert ss.profile_relaxation_time(times, profiles, steady, threshold) == expected
+    # a profile that never gets there has no relaxation time; NaN bins are left out
+    assert np.isnan(ss.profile_relaxation_time(times, profiles + 0.1, steady, threshold))
+    holed = profiles.copy()
+    holed[:, 3] = np.nan
+    rms_kept = np.sqrt(np.mean(np.delete(shape, 3) ** 2))
+    crossing = tau * np.log(amplitude * rms_kept / threshold)
+    assert ss.profile_relaxation_time(times, holed, steady, threshold) == times[times >= crossing][0]
+
+
+def test_a_transient_in_the_window_is_not_hidden_by_its_own_scatter():
+    """A relaxation inside the window inflates the scatter within each half; the noise is
+    the scatter about a fitted line, so the transient is still caught (the halves' own
+    variances would call this window steady)."""
+    rng = np.random.default_rng(3)
+    k = np.arange(8.0)
+    energy = 2.0 + 0.001 * rng.standard_normal(8)
+    profiles = 0.5 + 0.3 * (1 - np.exp(-k / 2.0))[:, None] + 0.02 * rng.standard_normal((8, 40))
+    verdict = ss.assess(energy, profiles, window=8, profile_tolerance=1e-6)
+    assert verdict.status == ss.EVOLVING
+    assert verdict.profile_change > 3 * verdict.profile_noise
+    early, late = profiles[:4], profiles[4:]
+    halves_noise = np.sqrt(np.mean(early.var(axis=0, ddof=1) / 4 + late.var(axis=0, ddof=1) / 4))
+    assert verdict.profile_change < 3 * halves_noise  # what the old estimate passed
+
+
+def test_separation_is_the_light_minus_heavy_centre_of_mass_height():
+    y = np.array([0.5, 1.5, 2.5, 3.5])
+    total = np.array([10.0, 10.0, 10.0, 10.0])
+    heavy = np.array([10.0, 10.0, 0.0, 0.0])  # fully segregated: heavy at 1.0, light at 3.0
+    assert ss.separation(y, heavy, total) == pytest.approx(2.0)
+    assert ss.separation(y, total - heavy, total) == pytest.approx(-2.0)  # heavy on top
+    assert ss.separation(y, 0.5 * total, total) == pytest.approx(0.0)  # mixed
+    stacked = ss.separation(y, np.stack([heavy, 0.5 * total]), np.stack([total, total]))
+    np.testing.assert_allclose(stacked, [2.0, 0.0])
+
+
+def test_slow_segregation_is_steady_only_when_the_separation_stops_changing():
+    """f(y) noise hides the late, slow part of a segregation; Δy does not."""
+    rng = np.random.default_rng(4)
+    t = np.arange(60.0)
+    energy = 2.0 + 0.01 * rng.standard_normal(t.size)
+    separation = 4.0 * (1 - np.exp(-t / 15.0)) + 0.01 * rng.standard_normal(t.size)
+    profiles = 0.5 + 0.05 * rng.standard_normal((t.size, 10))  # noise only
+    early = ss.assess(energy[:20], profiles[:20], window=8, separation=separation[:20])
+    assert early.status == ss.EVOLVING and early.separation_change > 3 * early.separation_noise
+    assert ss.assess(energy[:20], profiles[:20], window=8).status == ss.STEADY  # f alone: fooled
+    late = ss.assess(energy, profiles, window=8, separation=separation)
+    assert late.status == ss.STEADY

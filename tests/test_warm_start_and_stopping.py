@@ -64,3 +64,37 @@ def test_production_stops_at_the_target_error_or_the_longest_run(base_positions,
     assert np.isfinite(ds.attrs["production_error"])
     if stopped_by == "target_error":
         assert ds.attrs["production_error"] <= target
+
+
+def test_equilibration_history_of_f_is_recorded_and_starts_heavy_on_top(base_positions):
+    """The fields file keeps f(y) of every equilibration segment (the approach to steady
+    state the warm-start benchmark measures); from a heavy-on-top start the first segment
+    still has the heavy particles in the upper half of the layer."""
+    protocol = Protocol(spinup_time=0.5, segment_time=0.5, steady_window=4,
+                        min_equilibration_time=2.0, max_equilibration_time=2.0,
+                        production_time=1.0, n_blocks=2, sample_interval=0.1,
+                        msd_max_lag=0.3, msd_fit_start=0.1, msd_origin_interval=0.2)
+    case = ChuteCase(name="history", study="mixture", theta_deg=25.0, height=8.0, length_x=6.0,
+                     length_z=6.0, mass_ratio=3.0, heavy_fraction=0.5, protocol=protocol,
+                     seed=5, initial_arrangement="heavy_on_top")
+    sim = ChuteSimulation(case, base_positions=base_positions)
+    try:
+        production, equilibration = sim.execute()
+        ds = sim.fields_dataset(production, equilibration)
+    finally:
+        sim.close()
+    history = ds["equilibration_heavy_fraction"]
+    assert history.dims == ("segment", "y")
+    assert history.sizes["segment"] == ds.sizes["segment"] == 4
+    assert history.attrs["units"] == "1" and "equilibration" in history.attrs["long_name"]
+    first = history.values[0]
+    occupied = np.flatnonzero(ds["packing_fraction"].values > 0.05)  # still dilated here
+    lower, upper = np.array_split(occupied, 2)
+    assert np.nanmean(first[upper]) > 0.75 and np.nanmean(first[lower]) < 0.25
+    separation = ds["equilibration_separation"]
+    assert separation.attrs["units"] == "d" and separation.sizes["segment"] == 4
+    assert separation.values[0] < -1.0  # heavy on top: light centre of mass lower
+    assert ds.attrs["steady_state_separation_change"] == pytest.approx(
+        separation.values[2:].mean() - separation.values[:2].mean())
+    assert np.all((history.values[np.isfinite(history.values)] >= 0)
+                  & (history.values[np.isfinite(history.values)] <= 1))

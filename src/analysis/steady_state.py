@@ -7,12 +7,21 @@ f(y).  Over the last ``window`` segments (split into an early and a late half) t
 
 * ``jammed`` when the kinetic energy per particle has fallen below ``jam_energy``;
 * ``steady`` when the change of the mean kinetic energy between the halves is within three
-  standard errors of the segment scatter *or* below ``energy_tolerance`` (relative), and the
-  RMS change of f(y) between the halves is within three standard errors or below
-  ``profile_tolerance`` (absolute);
+  standard errors *or* below ``energy_tolerance`` (relative), the RMS change of f(y) between
+  the halves is within three standard errors or below ``profile_tolerance`` (absolute), and
+  (mixtures) the change of the segregation order parameter — the centre-of-mass height of
+  the light particles minus that of the heavy ones, Δy — is within three standard errors
+  or below ``separation_tolerance`` (in d);
 * otherwise still evolving; at the end of the longest allowed equilibration an evolving flow
   whose kinetic energy still grows significantly (relative growth above the tolerance and
   above its noise over the window) is ``accelerating``, else ``not_converged``.
+
+The standard errors come from the scatter of the segments about a straight line fitted over
+the window, not about each half's mean: a slow drift inflates the scatter within each half
+and would otherwise hide itself.  Δy averages over all particles, so it resolves a slow
+segregation that the per-bin f(y) (noisy, RMS over bins) cannot: in a 10 d × 10 d, H = 10
+heavy-on-top run, the halves test on f(y) alone passed at 400 (d/g)^½ with the profile still
+0.25 away from its steady state (benchmarks/warm_start.py).
 """
 
 from __future__ import annotations
@@ -35,6 +44,8 @@ class SteadyStateVerdict:
     energy_noise: float = float("nan")
     profile_change: float = float("nan")
     profile_noise: float = float("nan")
+    separation_change: float = float("nan")
+    separation_noise: float = float("nan")
     details: dict = field(default_factory=dict)
 
 
@@ -44,22 +55,33 @@ def _halves(values: np.ndarray):
     return values[:half], values[n - half:]
 
 
-def _change_and_noise(early: np.ndarray, late: np.ndarray):
+def _change_and_noise(values: np.ndarray):
+    """Change of the mean between the halves of ``values`` (segments along axis 0) and its
+    standard error, from the residual scatter about a straight line over all segments."""
+    early, late = _halves(values)
     change = np.mean(late, axis=0) - np.mean(early, axis=0)
-    noise = np.sqrt(np.var(early, axis=0, ddof=1) / len(early)
-                    + np.var(late, axis=0, ddof=1) / len(late))
+    n = len(values)
+    t = np.arange(n, dtype=float)
+    design = np.column_stack([np.ones(n), t])
+    coefficients, *_ = np.linalg.lstsq(design, values.reshape(n, -1), rcond=None)
+    residual = values.reshape(n, -1) - design @ coefficients
+    sigma = np.sqrt(np.sum(residual**2, axis=0) / (n - 2)).reshape(values.shape[1:])
+    noise = sigma * np.sqrt(1.0 / len(early) + 1.0 / len(late))
     return change, noise
 
 
 def assess(kinetic_energy, profiles=None, window: int = 6, energy_tolerance: float = 0.03,
            profile_tolerance: float = 0.03, jam_energy: float = 1e-3,
-           final: bool = False) -> SteadyStateVerdict:
+           final: bool = False, separation=None,
+           separation_tolerance: float = 0.02) -> SteadyStateVerdict:
     """Verdict on the last ``window`` segments of an equilibration run.
 
     Parameters
     ----------
     kinetic_energy : (n_segments,) mean kinetic energy per flowing particle, m_L g d
     profiles : (n_segments, n_bins) heavy number fraction per bin, or None (one species)
+    separation : (n_segments,) segregation order parameter Δy (see :func:`separation`), d,
+        or None
     final : True at the end of the longest allowed equilibration (then an evolving flow is
         classified as ``accelerating`` or ``not_converged``)
     """
@@ -70,8 +92,7 @@ def assess(kinetic_energy, profiles=None, window: int = 6, energy_tolerance: flo
         return SteadyStateVerdict(JAMMED, details={"kinetic_energy": float(energy[-1])})
     if energy.size < window:
         return SteadyStateVerdict(NOT_CONVERGED if final else EVOLVING)
-    early, late = _halves(energy[-window:])
-    change, noise = _change_and_noise(early, late)
+    change, noise = _change_and_noise(energy[-window:])
     relative = abs(change) / max(abs(np.mean(energy[-window:])), 1e-300)
     energy_steady = abs(change) <= 3.0 * noise or relative <= energy_tolerance
     verdict = SteadyStateVerdict(EVOLVING, energy_change=float(change),
@@ -81,15 +102,58 @@ def assess(kinetic_energy, profiles=None, window: int = 6, energy_tolerance: flo
         profiles = np.asarray(profiles, dtype=float)[-window:]
         keep = np.all(np.isfinite(profiles), axis=0)
         if np.any(keep):
-            p_early, p_late = _halves(profiles[:, keep])
-            p_change, p_noise = _change_and_noise(p_early, p_late)
+            p_change, p_noise = _change_and_noise(profiles[:, keep])
             rms_change = float(np.sqrt(np.mean(p_change**2)))
             rms_noise = float(np.sqrt(np.mean(p_noise**2)))
             verdict.profile_change, verdict.profile_noise = rms_change, rms_noise
             profile_steady = rms_change <= 3.0 * rms_noise or rms_change <= profile_tolerance
-    if energy_steady and profile_steady:
+    separation_steady = True
+    if separation is not None:
+        s_change, s_noise = _change_and_noise(np.asarray(separation, dtype=float)[-window:])
+        verdict.separation_change, verdict.separation_noise = float(s_change), float(s_noise)
+        separation_steady = (abs(s_change) <= 3.0 * s_noise
+                             or abs(s_change) <= separation_tolerance)
+    if energy_steady and profile_steady and separation_steady:
         verdict.status = STEADY
     elif final:
         growing = change > 3.0 * noise and relative > energy_tolerance
         verdict.status = ACCELERATING if growing else NOT_CONVERGED
     return verdict
+
+
+def separation(bin_centres, heavy_counts, total_counts) -> np.ndarray:
+    """Segregation order parameter Δy = ȳ_light − ȳ_heavy from binned number densities.
+
+    ``heavy_counts`` and ``total_counts`` are (..., n_bins) (number densities or counts per
+    bin); ȳ_s = Σ y n_s / Σ n_s.  Δy > 0 when the heavy particles lie lower (the segregated
+    state of §4), < 0 for a heavy-on-top start, 0 when mixed.
+    """
+    y = np.asarray(bin_centres, dtype=float)
+    heavy = np.nan_to_num(np.asarray(heavy_counts, dtype=float))
+    light = np.nan_to_num(np.asarray(total_counts, dtype=float)) - heavy
+    return (light @ y) / light.sum(axis=-1) - (heavy @ y) / heavy.sum(axis=-1)
+
+
+def profile_distance(profiles, reference) -> np.ndarray:
+    """RMS distance sqrt(mean_y (f_k(y) − f_ref(y))²) of each profile f_k from ``reference``.
+
+    ``profiles`` is (n_segments, n_bins); bins where the reference or a profile is not
+    finite are left out of that profile's mean.
+    """
+    profiles = np.atleast_2d(np.asarray(profiles, dtype=float))
+    diff = profiles - np.asarray(reference, dtype=float)[None, :]
+    with np.errstate(invalid="ignore"):
+        return np.sqrt(np.nanmean(diff**2, axis=1))
+
+
+def profile_relaxation_time(times, profiles, reference, threshold: float) -> float:
+    """Time at which f(y) first comes within ``threshold`` (RMS) of its steady profile.
+
+    A detector-independent measure of the time to steady state: the first entry of
+    ``times`` whose profile lies within ``threshold`` of ``reference`` (use a threshold
+    of a few times the segment-profile noise, so that only a converged profile passes).
+    NaN if no profile does.
+    """
+    distance = profile_distance(profiles, reference)
+    inside = np.flatnonzero(distance <= threshold)
+    return float(np.asarray(times, dtype=float)[inside[0]]) if inside.size else float("nan")

@@ -92,6 +92,7 @@ $defs:
           max_equilibration_time: {type: number, exclusiveMinimum: 0, description: "longest equilibration; then the case is flagged"}
           energy_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "relative kinetic-energy drift accepted as steady"}
           profile_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "RMS change of f(y) accepted as steady"}
+          separation_tolerance: {type: number, exclusiveMinimum: 0, default: 0.02, description: "change of the light-minus-heavy centre-of-mass height (d) between the window halves accepted as steady"}
           production_time: {type: number, exclusiveMinimum: 0, description: "length of the averaging window (base, mixture)"}
           n_blocks: {type: integer, minimum: 2, description: "blocks of the production window (block-average errors)"}
           sample_interval: {type: number, exclusiveMinimum: 0, description: "interval of per-atom samples (MSD, T_K, contact forces)"}

@@ -49,7 +49,8 @@ LOG = logging.getLogger(__name__)
 LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL = 0, 2
 LMP_TYPE_SCALAR, LMP_TYPE_ARRAY = 0, 2
 LATTICE_SPACING = 1.1
-SPINUP_STATUS_KEYS = ("energy_change", "energy_noise", "profile_change", "profile_noise")
+STEADY_STATE_KEYS = ("energy_change", "energy_noise", "profile_change", "profile_noise",
+                     "separation_change", "separation_noise")
 
 
 @dataclass
@@ -64,6 +65,7 @@ class Protocol:
     max_equilibration_time: float = 300.0
     energy_tolerance: float = 0.03
     profile_tolerance: float = 0.03
+    separation_tolerance: float = 0.02
     jam_energy: float = 1.0e-3
     production_time: float = 100.0
     n_blocks: int = 5
@@ -588,6 +590,8 @@ class ChuteSimulation:
         max_segments = max(p.steady_window, int(math.ceil(p.max_equilibration_time / p.segment_time)))
         min_segments = int(math.ceil(p.min_equilibration_time / p.segment_time))
         energies, profiles = eq["energies"], eq["profiles"]
+        separations = eq.setdefault("separations", [])
+        centres = 0.5 * (edges[:-1] + edges[1:])
         reporter = ProgressReporter(f"{case.name} equilibration (max)", max_segments * seg_steps,
                                     self.timestep, p.progress_seconds)
         reporter.advance(len(energies) * seg_steps)
@@ -604,12 +608,15 @@ class ChuteSimulation:
                 total = self._chunk_array("seg_all", n_bins, 3)[:, 2]
                 with np.errstate(invalid="ignore", divide="ignore"):
                     profiles.append(np.where(total > 0, heavy / total, np.nan))
+                separations.append(float(steady_state.separation(centres, heavy, total)))
             final = segment == max_segments - 1
             if segment + 1 >= min_segments or final:
                 verdict = steady_state.assess(
                     energies, profiles if mixture else None, window=p.steady_window,
                     energy_tolerance=p.energy_tolerance, profile_tolerance=p.profile_tolerance,
-                    jam_energy=p.jam_energy, final=final)
+                    jam_energy=p.jam_energy, final=final,
+                    separation=separations if mixture else None,
+                    separation_tolerance=p.separation_tolerance)
                 if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                     break
             if not final:
@@ -628,7 +635,10 @@ class ChuteSimulation:
             "equilibration_time": equilibration_time,
             "equilibration_segment_time": seg_steps * self.timestep,
             "equilibration_kinetic_energy": np.asarray(energies),
-            **{f"steady_state_{k}": getattr(verdict, k) for k in SPINUP_STATUS_KEYS},
+            **({"equilibration_heavy_fraction": np.asarray(profiles, dtype=float),
+                "equilibration_separation": np.asarray(separations, dtype=float)}
+               if mixture else {}),
+            **{f"steady_state_{k}": getattr(verdict, k) for k in STEADY_STATE_KEYS},
         }
         self.state["equilibration"] = result
         return result
@@ -941,6 +951,16 @@ class ChuteSimulation:
             ds["equilibration_kinetic_energy"] = ("segment", energy, {
                 "units": "m_L g d", "long_name": "kinetic energy per flowing particle, "
                 "segment mean during equilibration"})
+        separation = equilibration.get("equilibration_separation")
+        if separation is not None and np.size(separation) == ds.sizes.get("segment", -1):
+            ds["equilibration_separation"] = ("segment", np.asarray(separation), {
+                "units": "d", "long_name": "segregation order parameter: centre-of-mass height "
+                "of the light minus the heavy particles, segment mean during equilibration"})
+        history = equilibration.get("equilibration_heavy_fraction")
+        if history is not None and np.ndim(history) == 2 and np.shape(history)[1] == ds.sizes["y"]:
+            ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history), {
+                "units": "1", "long_name": "heavy number fraction f(y), segment mean during "
+                "equilibration (the approach to steady state)"})
         return trim_empty_bins(ds)
 
     def write_restart(self, path: str):
