@@ -18,8 +18,8 @@ runs go to two processes (one core each) unless ``--serial``.  Reports
 
 The medium scene's mixture (10 d × 10 d, H = 25, θ = 25°, m_H = 3, f_T = 0.5) needs
 ~5000 (d/g)^½ from heavy-on-top (continuum model, 95 % of the way), many hours on 2 cores;
-``--height 10`` (the medium box, a thinner layer: ~1300 (d/g)^½, about an hour and a half)
-is the demonstration quoted in the README.
+``--height 10`` (the medium box, a thinner layer: heavy-on-top steady after ~1000 (d/g)^½,
+32 min on 2 cores) is the demonstration quoted in the README.
 
     python benchmarks/warm_start.py [--length 10] [--height 25] [--max-time 4000]
     python benchmarks/warm_start.py --analyse-only   # re-analyse the last runs' files

@@ -60,6 +60,11 @@ def test_profile_relaxation_time_matches_an_exponential_approach():
     assert np.isnan(ss.profile_relaxation_time(times, profiles + 0.1, steady, threshold))
     holed = profiles.copy()
     holed[:, 3] = np.nan
+    # a fluctuation that dips inside and comes back out does not count
+    bumped = profiles.copy()
+    dip = np.searchsorted(times, expected) - 10
+    bumped[dip] = steady
+    assert ss.profile_relaxation_time(times, bumped, steady, threshold) == expected
     rms_kept = np.sqrt(np.mean(np.delete(shape, 3) ** 2))
     crossing = tau * np.log(amplitude * rms_kept / threshold)
     assert ss.profile_relaxation_time(times, holed, steady, threshold) == times[times >= crossing][0]

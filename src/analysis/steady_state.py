@@ -147,13 +147,17 @@ def profile_distance(profiles, reference) -> np.ndarray:
 
 
 def profile_relaxation_time(times, profiles, reference, threshold: float) -> float:
-    """Time at which f(y) first comes within ``threshold`` (RMS) of its steady profile.
+    """Time from which f(y) stays within ``threshold`` (RMS) of its steady profile.
 
     A detector-independent measure of the time to steady state: the first entry of
-    ``times`` whose profile lies within ``threshold`` of ``reference`` (use a threshold
-    of a few times the segment-profile noise, so that only a converged profile passes).
-    NaN if no profile does.
+    ``times`` from which this and every later profile lie within ``threshold`` of
+    ``reference`` (a first crossing alone would count a fluctuation that dips below and
+    comes back out; use a threshold of a few times the segment-profile noise, so that only
+    a converged profile passes).  NaN if the last profile is still outside.
     """
     distance = profile_distance(profiles, reference)
-    inside = np.flatnonzero(distance <= threshold)
-    return float(np.asarray(times, dtype=float)[inside[0]]) if inside.size else float("nan")
+    outside = np.flatnonzero(~(distance <= threshold))
+    if outside.size and outside[-1] == distance.size - 1:
+        return float("nan")
+    first = outside[-1] + 1 if outside.size else 0
+    return float(np.asarray(times, dtype=float)[first])
