@@ -25,7 +25,8 @@ The medium scene's mixture (10 d × 10 d, H = 25, θ = 25°, m_H = 3, f_T = 0.5)
     python benchmarks/warm_start.py --analyse-only   # re-analyse the last runs' files
 
 Prints a table and, as its last line, a JSON object; writes benchmarks/output/warm_start.csv,
-warm_start.png and the two runs' fields (warm_start_heavy_on_top.nc, warm_start_predicted.nc).
+warm_start.png and the two runs' fields (warm_start_heavy_on_top.nc, warm_start_predicted.nc)
+(``--output DIR`` for another folder, e.g. for a second seed).
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ OUTPUT = Path(__file__).resolve().parent / "output"
 ARRANGEMENTS = ("heavy_on_top", "predicted")
 
 
-def fields_path(arrangement: str) -> Path:
-    return OUTPUT / f"warm_start_{arrangement}.nc"
+def fields_path(arrangement: str, output: Path = OUTPUT) -> Path:
+    return Path(output) / f"warm_start_{arrangement}.nc"
 
 
 def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) -> str:
@@ -71,8 +72,8 @@ def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) 
         ds = sim.fields_dataset(production, equilibration)
     finally:
         sim.close()
-    write_netcdf_atomic(ds, fields_path(arrangement))
-    return str(fields_path(arrangement))
+    write_netcdf_atomic(ds, fields_path(arrangement, args.output))
+    return str(fields_path(arrangement, args.output))
 
 
 def segment_noise(ds: xr.Dataset, bulk: np.ndarray) -> float:
@@ -143,10 +144,10 @@ def analyse(cold: xr.Dataset, warm: xr.Dataset) -> dict:
                     "err": err, "distances": distances, "threshold": threshold}
 
 
-def write_outputs(cold, warm, result, extra) -> None:
-    OUTPUT.mkdir(exist_ok=True)
+def write_outputs(cold, warm, result, extra, output: Path = OUTPUT) -> None:
+    output.mkdir(parents=True, exist_ok=True)
     n = len(extra["y"])
-    np.savetxt(OUTPUT / "warm_start.csv",
+    np.savetxt(output / "warm_start.csv",
                np.column_stack([extra["y"], extra["f_cold"], extra["f_warm"], extra["err"]]),
                delimiter=",", comments="",
                header="y,heavy_fraction_heavy_on_top,heavy_fraction_warm,combined_stderr")
@@ -176,7 +177,7 @@ def write_outputs(cold, warm, result, extra) -> None:
         ax.legend()
     fig.suptitle(result["case"])
     fig.tight_layout()
-    fig.savefig(OUTPUT / "warm_start.png", dpi=120)
+    fig.savefig(output / "warm_start.png", dpi=120)
     plt.close(fig)
 
 
@@ -196,11 +197,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=2013)
     parser.add_argument("--serial", action="store_true", help="run the two starts one after "
                         "the other (default: two processes at once)")
+    parser.add_argument("--output", type=Path, default=OUTPUT,
+                        help="folder of the tables, plot and fields files")
     parser.add_argument("--analyse-only", action="store_true",
                         help="re-analyse the fields files of the last runs")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    OUTPUT.mkdir(exist_ok=True)
+    args.output.mkdir(parents=True, exist_ok=True)
     if not args.analyse_only:
         base = generate_base(args.length, args.length, seed=args.seed, settle_time=30.0)
         if args.serial:
@@ -213,9 +216,9 @@ def main() -> None:
                            for name in ARRANGEMENTS]
                 for future in futures:
                     future.result()
-    cold, warm = (xr.load_dataset(fields_path(name)) for name in ARRANGEMENTS)
+    cold, warm = (xr.load_dataset(fields_path(name, args.output)) for name in ARRANGEMENTS)
     result, extra = analyse(cold, warm)
-    write_outputs(cold, warm, result, extra)
+    write_outputs(cold, warm, result, extra, args.output)
     print(f"{'start':<14}{'status':<16}{'t_steady':>10}{'t_profile':>11}{'wall s':>9}")
     for label, key in (("heavy on top", "heavy_on_top"), ("warm", "warm")):
         print(f"{label:<14}{result['status_' + key]:<16}{result['steady_time_' + key]:>10.0f}"
