@@ -43,7 +43,7 @@ import xarray as xr
 
 from analysis import steady_state
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.dem.chute import ChuteCase, Protocol, simulate
 from analysis.fields import write_netcdf_atomic
 
 OUTPUT = Path(__file__).resolve().parent / "output"
@@ -66,12 +66,7 @@ def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) 
                      height=args.height, length_x=args.length, length_z=args.length,
                      mass_ratio=args.mass_ratio, heavy_fraction=args.heavy_fraction,
                      protocol=protocol, seed=args.seed, initial_arrangement=arrangement)
-    sim = ChuteSimulation(case, base_positions=base_positions)
-    try:
-        production, equilibration = sim.execute()
-        ds = sim.fields_dataset(production, equilibration)
-    finally:
-        sim.close()
+    ds = simulate(case, base_positions)
     write_netcdf_atomic(ds, fields_path(arrangement, args.output))
     return str(fields_path(arrangement, args.output))
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.dem.chute import ChuteCase, Protocol, simulate
 
 THETA, MASS_RATIO, HEIGHT = 25.0, 3.0, 8.0
 
@@ -22,12 +22,7 @@ def mixture_fields():
     case = ChuteCase(name="tiny", study="mixture", theta_deg=THETA, height=HEIGHT,
                      length_x=6.0, length_z=6.0, mass_ratio=MASS_RATIO, heavy_fraction=0.5,
                      protocol=protocol, seed=3, initial_arrangement="mixed")
-    sim = ChuteSimulation(case, base_positions=base["positions"])
-    try:
-        production, equilibration = sim.execute()
-        return sim.fields_dataset(production, equilibration)
-    finally:
-        sim.close()
+    return simulate(case, base["positions"])
 
 
 def overburden(ds):

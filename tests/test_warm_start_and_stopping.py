@@ -5,7 +5,7 @@ import pytest
 
 from analysis.continuum import predict
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol, simulate
 
 
 @pytest.fixture(scope="module")
@@ -52,12 +52,7 @@ def small_base_case(target_error, max_blocks):
                                                         (1e-9, "max_blocks", 4)])
 def test_production_stops_at_the_target_error_or_the_longest_run(base_positions, target,
                                                                  stopped_by, blocks):
-    sim = ChuteSimulation(small_base_case(target, 4), base_positions=base_positions)
-    try:
-        production, equilibration = sim.execute()
-        ds = sim.fields_dataset(production, equilibration)
-    finally:
-        sim.close()
+    ds = simulate(small_base_case(target, 4), base_positions)
     assert ds.attrs["production_stopped_by"] == stopped_by
     assert ds.sizes["block"] == blocks
     assert ds.attrs["production_time"] == pytest.approx(blocks * ds.attrs["block_duration"])
@@ -77,12 +72,7 @@ def test_equilibration_history_of_f_is_recorded_and_starts_heavy_on_top(base_pos
     case = ChuteCase(name="history", study="mixture", theta_deg=25.0, height=8.0, length_x=6.0,
                      length_z=6.0, mass_ratio=3.0, heavy_fraction=0.5, protocol=protocol,
                      seed=5, initial_arrangement="heavy_on_top")
-    sim = ChuteSimulation(case, base_positions=base_positions)
-    try:
-        production, equilibration = sim.execute()
-        ds = sim.fields_dataset(production, equilibration)
-    finally:
-        sim.close()
+    ds = simulate(case, base_positions)
     history = ds["equilibration_heavy_fraction"]
     assert history.dims == ("segment", "y")
     assert history.sizes["segment"] == ds.sizes["segment"] == 4

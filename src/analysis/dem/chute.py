@@ -973,3 +973,14 @@ class ChuteSimulation:
 
     def close(self):
         self.lmp.close()
+
+
+def simulate(case: ChuteCase, base_positions: np.ndarray):
+    """Run ``case`` on a fresh layer over ``base_positions`` through every phase and
+    return its fields Dataset (LAMMPS is closed afterwards, also on error)."""
+    sim = ChuteSimulation(case, base_positions=base_positions)
+    try:
+        production, equilibration = sim.execute()
+        return sim.fields_dataset(production, equilibration)
+    finally:
+        sim.close()
