@@ -25,3 +25,8 @@ rule all:
     input:
         all_targets(),
     default_target: True
+
+
+onstart:
+    # the cost of the pending DEM jobs, before they start (real runs only: not -n or --lint)
+    print_estimate(workflow)

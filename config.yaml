@@ -221,6 +221,7 @@ scenes:
           - {theta_deg: [25.0]}
       mixture:
         height: 8.0
+        initial_arrangement: predicted  # exercises the warm start (continuum b and c below)
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:

@@ -65,7 +65,9 @@ def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) 
     case = ChuteCase(name=f"warm_start_{arrangement}", study="mixture", theta_deg=args.theta,
                      height=args.height, length_x=args.length, length_z=args.length,
                      mass_ratio=args.mass_ratio, heavy_fraction=args.heavy_fraction,
-                     protocol=protocol, seed=args.seed, initial_arrangement=arrangement)
+                     protocol=protocol, seed=args.seed, initial_arrangement=arrangement,
+                     **(dict(warm_start_b=args.b, warm_start_c=args.c)
+                        if arrangement == "predicted" else {}))
     ds = simulate(case, base_positions)
     write_netcdf_atomic(ds, fields_path(arrangement, args.output))
     return str(fields_path(arrangement, args.output))
@@ -190,6 +192,10 @@ def main() -> None:
     parser.add_argument("--max-time", type=float, default=6000.0)
     parser.add_argument("--production", type=float, default=150.0)
     parser.add_argument("--seed", type=int, default=2013)
+    parser.add_argument("--b", type=float, default=0.041,
+                        help="continuum b of the warm start's prediction (paper 0.041)")
+    parser.add_argument("--c", type=float, default=3.0,
+                        help="continuum c of the warm start's prediction (paper ~3)")
     parser.add_argument("--serial", action="store_true", help="run the two starts one after "
                         "the other (default: two processes at once)")
     parser.add_argument("--output", type=Path, default=OUTPUT,

@@ -1,13 +1,12 @@
 """Guards during a run: refused time steps, NaN positions, overlaps, exploding energy and
 lost atoms stop the run with a clear error and leave no output behind."""
 
-import copy
 import math
 
 import numpy as np
 import pytest
-import yaml
 
+from analysis.campaign import CaseSpec, case_config, load_config
 from analysis.contact import ContactModel
 from analysis.dem.base import generate_base
 from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol, SimulationError
@@ -81,16 +80,15 @@ def test_lost_atoms_stop_the_run(simulation):
 
 
 def test_too_soft_particles_fail_without_output(tmp_path, base_positions):
-    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
-    scene = copy.deepcopy(config["scenes"]["test"])
+    scene = load_config(PROJECT / "config.yaml")["scenes"]["test"]
     scene["contact"]["normal_stiffness"] = 50.0  # overlaps of ~0.1 d under the layer's weight
     base_file = tmp_path / "base.npz"
     from analysis.dem.base import save_base
     save_base({"positions": base_positions, "pile_packing_fraction": 0.63}, base_file)
     fields = tmp_path / "out" / "fields.nc"
-    spec = dict(study="base", theta_deg=25.0, friction=0.5)
+    case = case_config(scene, CaseSpec("base", theta_deg=25.0, friction=0.5))
     with pytest.raises(SimulationError, match="overlap"):
-        run_case(scene, spec, str(base_file), str(fields),
+        run_case(case, str(base_file), str(fields),
                  restart_out=str(tmp_path / "out" / "steady.restart"))
     assert not fields.exists()
     assert not (tmp_path / "out" / "steady.restart").exists()

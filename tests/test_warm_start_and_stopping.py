@@ -16,7 +16,8 @@ def base_positions():
 def test_predicted_start_places_heavy_particles_as_the_model_does(base_positions):
     case = ChuteCase(name="warm", study="mixture", theta_deg=25.0, height=10.0, length_x=6.0,
                      length_z=6.0, mass_ratio=3.0, heavy_fraction=0.5,
-                     initial_arrangement="predicted", seed=4)
+                     initial_arrangement="predicted", seed=4, warm_start_b=0.041,
+                     warm_start_c=3.0)
     sim = ChuteSimulation(case, base_positions=base_positions)
     try:
         x = sim._gather("x", count=3)
@@ -30,7 +31,7 @@ def test_predicted_start_places_heavy_particles_as_the_model_does(base_positions
     order = np.argsort(x[flow, 1])
     quarters = np.array_split(heavy[order], 4)
     measured = np.array([q.mean() for q in quarters])
-    prediction = predict(25.0, 3.0, 0.5, 10.0)
+    prediction = predict(25.0, 3.0, 0.5, 10.0, b=0.041, c=3.0)
     y = prediction["y"].values
     f = prediction["heavy_fraction"].values
     expected = np.array([f[(y >= 2.5 * k) & (y < 2.5 * (k + 1))].mean() for k in range(4)])

@@ -15,17 +15,32 @@ sweeps through θ = 25°, m_H = 3, f_T = 0.5).  Case names encode the parameters
 :func:`validate_scene` checks everything a JSON schema cannot (ranges that depend on each
 other, tracer heights inside the layer, tracer cases having their base flow) and reports
 every problem at once.
+
+:func:`case_config` is the one representation of a DEM case from the configuration to the
+driver: the slice of the scene that determines the case's trajectory and nothing else (so
+that Snakemake reruns a finished case only when its own physics changes).  The simulate
+rules pass it as their only physics parameter, ``python -m analysis.dem.cli --case`` reads
+it, and :func:`analysis.dem.run.chute_case` turns it into the driver's case.
+:func:`load_config` reads and checks ``config.yaml`` and fills the schema's defaults: the
+schema is the only home of the configuration's defaults.
 """
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from .continuum import flowing_range
 
 STUDIES = ("base", "mixture", "tracer")
+PROJECT = Path(__file__).resolve().parents[2]
+SCHEMA = PROJECT / "workflow" / "schemas" / "config.schema.yaml"
+#: Scene keys that change how a case runs, never what it computes: they are not part of a
+#: case's configuration (changing them does not rerun a finished case).
+RUN_ONLY_KEYS = ("checkpoint_seconds", "progress_seconds", "mpi_ranks")
 _RANGE = flowing_range()
 #: Inclinations of steady dense flow in the rheology of table 2: μ(θ) = tanθ/(1 − a tanθ)
 #: strictly between μs and μm and φ(I) > 0 (about 19.7° to 34.9°).
@@ -79,6 +94,74 @@ def get_scene(config: dict, name: str | None = None) -> tuple[str, dict]:
         raise SceneError([f"scene: unknown scene '{name}'; defined scenes are "
                           f"{', '.join(sorted(scenes)) or '(none)'}"])
     return name, scenes[name]
+
+
+def load_config(path="config.yaml", overrides: dict | None = None,
+                schema_path=SCHEMA) -> dict:
+    """``config.yaml`` read, checked (every problem at once, :class:`SceneError`) and with
+    every default of the schema filled in (the workflow does the same in ``common.smk``)."""
+    import yaml  # noqa: PLC0415
+
+    with open(path) as handle:
+        config = yaml.safe_load(handle)
+    config.update(overrides or {})
+    with open(schema_path) as handle:
+        schema = yaml.safe_load(handle)
+    return checked_config(config, schema, schema_path)
+
+
+def checked_config(config: dict, schema: dict, schema_path) -> dict:
+    """``config`` checked against ``schema`` and the physics, with the schema's defaults
+    filled in place (Snakemake's validator sets them); raises :class:`SceneError`."""
+    from snakemake.utils import validate  # noqa: PLC0415 - only when checking
+
+    problems = config_problems(config, schema)
+    if problems:
+        raise SceneError(problems)
+    validate(config, schema=str(schema_path))
+    return config
+
+
+def case_config(scene: dict, spec: "CaseSpec") -> dict:
+    """The slice of ``scene`` (defaults filled) that determines the trajectory of ``spec``.
+
+    It holds the case's sweep point, the box, base thickness, seed, bins, contact model
+    (with the case's μp), protocol, the layer height, the mixture's initial arrangement
+    (and the continuum b and c its warm start is drawn from, only when it is ``predicted``)
+    and a tracer case's protocol.  Nothing else: analysis settings, descriptions, the
+    stability study, other cases and :data:`RUN_ONLY_KEYS` are left out.
+    """
+    studies = scene["studies"]
+    contact = {**scene["contact"], "friction": spec.friction}
+    config = {
+        "case": {k: v for k, v in asdict(spec).items() if v is not None},
+        "name": spec.name,
+        "box": dict(scene["box"]),
+        "base_thickness": scene["base_thickness"],
+        "seed": scene["seed"],
+        "bin_width": scene["bin_width"],
+        "contact": contact,
+        "protocol": dict(scene["protocol"]),
+    }
+    if spec.study == "tracer":
+        config["height"] = studies["base"]["height"]
+        tracer = {k: v for k, v in studies["tracer"].items() if k != "sweeps"}
+        tracer["per_run"] = tracers_per_run(scene)
+        config["tracer"] = tracer
+    else:
+        config["height"] = studies[spec.study]["height"]
+    if spec.study == "mixture":
+        arrangement = studies["mixture"]["initial_arrangement"]
+        config["initial_arrangement"] = arrangement
+        if arrangement == "predicted":
+            config["continuum"] = {"b": scene["continuum"]["b"], "c": scene["continuum"]["c"]}
+    return copy.deepcopy(config)
+
+
+def case_configs(scene: dict) -> dict[str, dict[str, dict]]:
+    """Every case of the scene: ``{study: {case name: case_config}}``."""
+    return {study: {spec.name: case_config(scene, spec) for spec in specs}
+            for study, specs in scene_cases(scene).items()}
 
 
 def _sweep_points(block: dict, keys: tuple[str, ...]):
@@ -246,3 +329,56 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 problems.append(f"{where}.box: {area:g} d² holds less than half a tracer at the "
                                 f"paper's dilution; set studies.tracer.per_run explicitly")
     return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m analysis.campaign estimate|case``: the cost of a scene before launch, or
+    the configuration of one case (what its simulate job receives)."""
+    import argparse  # noqa: PLC0415
+    import json  # noqa: PLC0415
+    import os  # noqa: PLC0415
+
+    parser = argparse.ArgumentParser(prog="python -m analysis.campaign")
+    parser.add_argument("--config", default="config.yaml", help="the configuration file")
+    sub = parser.add_subparsers(dest="command", required=True)
+    est = sub.add_parser("estimate", help="atoms, steps by phase and wall time of every "
+                                          "pending DEM job, and the campaign's wall time")
+    est.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    est.add_argument("--cores", type=int, default=os.cpu_count() or 1,
+                     help="cores the campaign runs on (default: this machine's)")
+    est.add_argument("--results", default="results", help="results folder (default results)")
+    est.add_argument("--all", action="store_true",
+                     help="every case of the scene, finished or not")
+    est.add_argument("--recalibrate", action="store_true",
+                     help="measure this machine's throughput again")
+    one = sub.add_parser("case", help="print the configuration of one case as JSON")
+    one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    one.add_argument("--study", required=True, choices=STUDIES)
+    one.add_argument("--case", required=True, help="case name, e.g. theta25_mu0.5")
+    args = parser.parse_args(argv)
+    if args.command == "estimate" and args.cores < 1:
+        parser.error(f"--cores must be at least 1, got {args.cores}")
+    try:
+        config = load_config(args.config)
+        name, scene = get_scene(config, args.scene)
+    except SceneError as error:
+        parser.exit(2, f"{error}\n")
+    if args.command == "case":
+        cases = case_configs(scene).get(args.study, {})
+        if args.case not in cases:
+            parser.exit(2, f"scene {name} has no {args.study} case {args.case!r}; its "
+                           f"{args.study} cases are {', '.join(cases) or '(none)'}\n")
+        print(json.dumps(cases[args.case], indent=1, sort_keys=True))
+        return 0
+    from .cost_estimate import calibration, estimate, format_estimate  # noqa: PLC0415
+
+    result = estimate(config, name, args.cores, Path(args.results), everything=args.all,
+                      calib=calibration(refresh=args.recalibrate))
+    print(format_estimate(result))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys  # noqa: PLC0415
+
+    sys.exit(main())

@@ -52,9 +52,12 @@ def dem_inertial_number(dem: xr.Dataset):
     return np.where(pressure > 0, value, np.nan), np.where(pressure > 0, err, np.nan)
 
 
-def predict_for_case(dem: xr.Dataset, theta_deg: float, mass_ratio: float, heavy_fraction: float,
-                     nominal_height: float, b: float, drag_model) -> xr.Dataset:
-    """Predictor at the case's parameters with H matched to the DEM inventory."""
+def predict_for_case(dem: xr.Dataset, b: float, drag_model) -> xr.Dataset:
+    """Predictor at the DEM case's θ, m_H, f_T (its fields' attributes) with H matched to
+    the DEM inventory."""
+    theta_deg, mass_ratio = float(dem.attrs["theta_deg"]), float(dem.attrs["mass_ratio"])
+    heavy_fraction = float(dem.attrs["heavy_fraction_total"])
+    nominal_height = float(dem.attrs["layer_height_nominal"])
     solid_height = float((dem["packing_fraction"].fillna(0.0) * dem.attrs["bin_width"]).sum())
     first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=drag_model)
     height = solid_height / float(first["packing_fraction"].mean())

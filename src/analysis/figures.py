@@ -10,15 +10,15 @@ status; they are never left out silently.  Bins above the free surface (φ < ½ 
 the one-sided difference with the empty bin above.
 
 Each ``plot_*`` function writes one PNG and returns its path.  The mixture cases are grouped
-into the paper's three sweeps through the reference point θ = 25°, m_H = 3, f_T = 0.5 (or
-the most common values where the scene has no such case): over θ (figs 6, 8, 9, 13, 15),
+into the scene's sweeps as configured (``studies.mixture.sweeps``; the paper's are three
+one-parameter sweeps through θ = 25°, m_H = 3, f_T = 0.5): over θ (figs 6, 8, 9, 13, 15),
 over m_H (figs 10, 11, 14, 16) and over f_T (fig 17) — :func:`sweep_groups`.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections import Counter
 from pathlib import Path
 
 import matplotlib
@@ -36,7 +36,6 @@ from .diffusivity_fit import PAPER_DIFFUSIVITY_SLOPE  # noqa: E402
 from .drag import PAPER_DRAG_COEFFICIENT  # noqa: E402
 from .effective_temperature import PAPER_TEMPERATURE_RATIO_RANGE  # noqa: E402
 
-REFERENCE = {"theta_deg": 25.0, "mass_ratio": 3.0, "heavy_fraction_total": 0.5}
 LABEL = {
     "y": r"$y$ [$d$]",
     "velocity_x": r"$v_x$ [$(gd)^{1/2}$]",
@@ -144,35 +143,45 @@ def _profile(ax, ds, name, colour, label=None, marker="o", filled=True, line=Tru
                 lw=0.9, label=label)
 
 
-def _most_common(values):
-    return Counter(values).most_common(1)[0][0]
+#: attribute of a mixture's fields file for each parameter of the mixture sweeps
+SWEEP_ATTRIBUTES = {"theta_deg": "theta_deg", "mass_ratio": "mass_ratio",
+                    "heavy_fraction": "heavy_fraction_total"}
 
 
-def sweep_groups(datasets) -> dict[str, list[xr.Dataset]]:
-    """Mixture cases of the three sweeps through the reference point (see module docstring)."""
-    if not datasets:
-        return {"theta_deg": [], "mass_ratio": [], "heavy_fraction_total": []}
-    keys = tuple(REFERENCE)
-    params = [tuple(float(ds.attrs[k]) for k in keys) for ds in datasets]
-    reference = {}
-    for i, key in enumerate(keys):
-        values = [p[i] for p in params]
-        reference[key] = REFERENCE[key] if REFERENCE[key] in values else _most_common(values)
+def _point(ds) -> tuple[float, float, float]:
+    return tuple(float(ds.attrs[attr]) for attr in SWEEP_ATTRIBUTES.values())
+
+
+def sweep_groups(datasets, sweeps) -> dict[str, list[xr.Dataset]]:
+    """Mixture cases of the scene's sweeps over θ, m_H and f_T (module docstring).
+
+    ``sweeps`` are the scene's ``studies.mixture.sweeps`` blocks.  The sweep over a
+    parameter is the union of the blocks in which that parameter takes several values and
+    the other two one value each; a scene without such a block shows, for that parameter,
+    all its cases.  Cases are matched to sweep points by their fields' attributes; each group
+    is sorted by the parameter it varies.  Keys: ``theta_deg``, ``mass_ratio``,
+    ``heavy_fraction_total`` (the attribute names).
+    """
     groups = {}
-    for i, key in enumerate(keys):
-        others = [j for j in range(len(keys)) if j != i]
-        members = [ds for ds, p in zip(datasets, params)
-                   if all(p[j] == reference[keys[j]] for j in others)]
-        if not members:  # no case on this sweep line: take the cases sharing most parameters
-            members = datasets
-        groups[key] = sorted(members, key=lambda ds: float(ds.attrs[key]))
+    for key, attr in SWEEP_ATTRIBUTES.items():
+        others = [k for k in SWEEP_ATTRIBUTES if k != key]
+        points = set()
+        for block in sweeps:
+            if len(block[key]) > 1 and all(len(block[k]) == 1 for k in others):
+                points.update(tuple(float(v) for v in p) for p in itertools.product(
+                    *(block[k] for k in SWEEP_ATTRIBUTES)))
+        members = [ds for ds in datasets if not points or _point(ds) in points]
+        groups[attr] = sorted(members, key=lambda ds: float(ds.attrs[attr]))
     return groups
 
 
-def reference_case(datasets):
-    groups = sweep_groups(datasets)
+def reference_case(datasets, sweeps):
+    """The case common to the scene's sweeps (the paper's θ = 25°, m_H = 3, f_T = 0.5), or the
+    middle case of the θ sweep where the sweeps share no case."""
+    groups = sweep_groups(datasets, sweeps)
+    common = set.intersection(*({id(ds) for ds in group} for group in groups.values()))
     for ds in groups["theta_deg"]:
-        if all(float(ds.attrs[k]) == v for k, v in REFERENCE.items()):
+        if id(ds) in common:
             return ds
     return groups["theta_deg"][len(groups["theta_deg"]) // 2] if groups["theta_deg"] else None
 

@@ -1,17 +1,22 @@
 # Configuration checks, case tables and input functions shared by the rule files.
+import json
+import sys
+
 import yaml
-from snakemake.utils import validate
+from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
-from analysis.campaign import SceneError, config_problems, fmt, get_scene, scene_cases
+from analysis.campaign import case_configs, checked_config, fmt, get_scene, scene_cases
+from analysis.dem.cli import mpi_launcher, mpiexec_beside
 
-# every problem at once (schema and semantics), before any job is scheduled
-with open(workflow.source_path("../schemas/config.schema.yaml")) as _schema:
-    _problems = config_problems(config, yaml.safe_load(_schema))
-if _problems:
-    raise SceneError(_problems)
-validate(config, schema="../schemas/config.schema.yaml")  # fills the schema's defaults
+# every problem at once (schema and semantics) before any job is scheduled; then the
+# schema's defaults are filled in (the schema is their only home)
+_SCHEMA = workflow.source_path("../schemas/config.schema.yaml")
+with open(_SCHEMA) as _schema:
+    checked_config(config, yaml.safe_load(_schema), _SCHEMA)
 SCENE_NAME, SCENE = get_scene(config)
 CASES = {study: {case.name: case for case in cases} for study, cases in scene_cases(SCENE).items()}
+#: the configuration slice of every DEM case: all that its trajectory depends on
+CASE_CONFIGS = case_configs(SCENE)
 RESULTS = f"results/{SCENE_NAME}"
 
 
@@ -19,23 +24,59 @@ wildcard_constraints:
     case=r"theta[0-9.]+_[A-Za-z0-9._]+",
 
 
+class RunOnly:
+    """A rule parameter that changes how a job runs but not what it computes (interpreter,
+    MPI launcher, checkpoint and progress intervals).
+
+    Snakemake records a job's parameters and reruns the job when they change, but only
+    values of built-in types (str, numbers, containers) are recorded; an instance of this
+    class is not, so editing such a setting never reruns a finished case
+    (tests/test_incremental.py checks it).  In a shell command it formats as its value.
+    """
+
+    def __init__(self, value):
+        self.value = value
+
+    def __str__(self):
+        return str(self.value)
+
+    def __format__(self, spec):
+        return format(str(self.value), spec)
+
+
+# ----------------------------------------------------------------------------- DEM jobs
+_CONDA = DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method
+PYTHON = "python" if _CONDA else sys.executable
+MPIEXEC = "mpiexec" if _CONDA else mpiexec_beside(sys.executable)
+MPI_RANKS = int(SCENE["mpi_ranks"])
+MPI_RESOURCES = {"tasks": MPI_RANKS, **({"mpi": MPIEXEC} if MPI_RANKS > 1 else {})}
+DEM_COMMAND = (
+    "OMP_NUM_THREADS=1 {params.launcher} {params.python} -m analysis.dem.cli"
+    " --case {params.case:q} --base {input.base:q} --fields {output.fields:q}"
+    " --lammps-log {params.lammps_log:q} --checkpoint-dir {params.checkpoint_dir:q}"
+    " --checkpoint-seconds {params.checkpoint_seconds} --progress-seconds {params.progress_seconds}"
+)
+
+
+def dem_params(study):
+    """Parameters of the DEM job of ``study``. The case configuration is recorded (a change
+    reruns the case); how it runs is RunOnly (not recorded)."""
+    return dict(
+        case=lambda w: json.dumps(CASE_CONFIGS[study][w.case], sort_keys=True),
+        lammps_log=lambda w: f"{RESULTS}/logs/{study}/{w.case}.lammps.log",
+        # not an output: Snakemake keeps it when a job fails, so a rerun resumes from it
+        checkpoint_dir=lambda w: f"{RESULTS}/checkpoints/{study}/{w.case}",
+        checkpoint_seconds=RunOnly(SCENE["checkpoint_seconds"]),
+        progress_seconds=RunOnly(SCENE["progress_seconds"]),
+        python=RunOnly(PYTHON),
+        launcher=lambda w, resources: RunOnly(mpi_launcher(resources)),
+    )
+
+
 def base_packing_file(wildcards=None):
     box = SCENE["box"]
-    thickness = SCENE.get("base_thickness", 1.2)
     return (f"resources/base/base_Lx{fmt(box['length_x'])}_Lz{fmt(box['length_z'])}"
-            f"_t{fmt(thickness)}_seed{SCENE['seed']}.npz")
-
-
-def case_spec(study):
-    """Params function: the CaseSpec of a case as a plain dict."""
-
-    def spec(wildcards):
-        case = CASES[study][wildcards.case]
-        return dict(study=case.study, theta_deg=case.theta_deg, friction=case.friction,
-                    mass_ratio=case.mass_ratio, heavy_fraction=case.heavy_fraction,
-                    tracer_height=case.tracer_height)
-
-    return spec
+            f"_t{fmt(SCENE['base_thickness'])}_seed{SCENE['seed']}.npz")
 
 
 def tracer_base_case(wildcards):
@@ -52,3 +93,25 @@ def all_targets():
         targets.append(f"{RESULTS}/stability/stability.nc")
     targets += analysis_targets()  # fits, comparison, figures (workflow/rules/analysis_inputs.smk)
     return targets
+
+
+def print_estimate(workflow):
+    """Print the cost estimate of the DEM jobs this run will execute (the onstart hook)."""
+    from snakemake.logging import logger
+
+    from analysis.cost_estimate import calibration, estimate, format_estimate
+
+    dem_rules = {"simulate_base", "simulate_mixture", "simulate_tracer"}
+    jobs = list(workflow.dag.needrun_jobs())
+    pending = {f"{job.rule.name.removeprefix('simulate_')}/{job.wildcards.case}"
+               for job in jobs if job.rule.name in dem_rules}
+    pending |= {"stability" for job in jobs if job.rule.name == "stability_study"}
+    if not pending:
+        return
+    try:
+        result = estimate(config, SCENE_NAME, workflow.cores, pending=pending,
+                          calib=calibration())
+    except Exception as error:  # an estimate must never stop a run
+        logger.warning(f"cost estimate unavailable: {error}")
+        return
+    logger.info(format_estimate(result))

@@ -1,5 +1,6 @@
 # Continuum predictor (§3.3, §4.3) for every DEM mixture case, with the fitted b and c(phi)
-# of coefficients.json, and its comparison with the DEM fields (figs 15-17).
+# of coefficients.json, and its comparison with the DEM fields (figs 15-17).  The case's
+# theta, m_H, f_T and nominal height are read from the DEM fields file, not from config.
 
 
 rule predict_continuum:
@@ -14,11 +15,6 @@ rule predict_continuum:
     benchmark:
         f"{RESULTS}/benchmarks/continuum/{{case}}.tsv"
     params:
-        case=lambda w: w.case,
-        theta_deg=lambda w: CASES["mixture"][w.case].theta_deg,
-        mass_ratio=lambda w: CASES["mixture"][w.case].mass_ratio,
-        heavy_fraction=lambda w: CASES["mixture"][w.case].heavy_fraction,
-        height=SCENE["studies"].get("mixture", {}).get("height", 25.0),
         analysis=ANALYSIS,
     threads: 1
     conda:

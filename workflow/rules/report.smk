@@ -2,6 +2,8 @@
 # of the paper's figures 3-17 and tables 3-4, error against run time, and the headline table.
 # Captions are in workflow/report/.
 
+#: the mixture sweeps as configured: the figures group the cases by them
+MIXTURE_SWEEPS = SCENE["studies"].get("mixture", {}).get("sweeps", [])
 CATEGORY = {
     "headline": "1. Headline: paper against measured",
     "base": "2. Base flow and buoyancy (section 4.1)",
@@ -106,6 +108,8 @@ rule plot_mixtures:
         f"{RESULTS}/logs/report/mixtures.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/mixtures.tsv"
+    params:
+        sweeps=MIXTURE_SWEEPS,
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -132,6 +136,8 @@ rule plot_prediction:
         f"{RESULTS}/logs/report/prediction.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/prediction.tsv"
+    params:
+        sweeps=MIXTURE_SWEEPS,
     threads: 1
     conda:
         "../envs/campaign.yaml"

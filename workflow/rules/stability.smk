@@ -20,7 +20,7 @@ rule stability_study:
         box_length=SCENE["box"]["length_x"],
         restitution=SCENE["contact"]["restitution"],
         default_stiffness=SCENE["contact"]["normal_stiffness"],
-        default_fraction=SCENE["contact"].get("timestep_fraction", 0.02),
+        default_fraction=SCENE["contact"]["timestep_fraction"],
     threads: 1
     conda:
         "../envs/campaign.yaml"

@@ -64,8 +64,9 @@ $defs:
             properties:
               height: {type: number, exclusiveMinimum: 1, description: "layer height, d"}
               duration: {type: number, exclusiveMinimum: 0, description: "spin-up time, (d/g)^0.5"}
-      checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case"}
-      mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec)"}
+      checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case; how a case runs, not what it computes (changing it reruns nothing)"}
+      progress_seconds: {type: number, exclusiveMinimum: 0, default: 30, description: "wall seconds between progress lines (step, simulated time, ETA) in a case's log; changing it reruns nothing"}
+      mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec); changing it reruns nothing"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
       contact:
         type: object
@@ -166,6 +167,7 @@ $defs:
                     tracer_height: {type: array, minItems: 1, items: {type: number}, description: "tracer slab height y0, d"}
       continuum:
         type: object
+        default: {}
         additionalProperties: false
         description: >
           configured coefficients of the continuum predictor (section 3.3); the fitted b and
@@ -176,6 +178,7 @@ $defs:
           c: {type: number, exclusiveMinimum: 0, default: 3.0, description: "Stokes drag coefficient (paper ~3)"}
       analysis:
         type: object
+        default: {}
         additionalProperties: false
         description: fits of b and c, predictor-vs-DEM comparison and report (section 4)
         properties:

@@ -7,13 +7,13 @@ from analysis import figures
 from analysis.cases import open_cases
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out = snakemake.input, snakemake.output  # noqa: F821
+inp, out, sweeps = snakemake.input, snakemake.output, snakemake.params.sweeps  # noqa: F821
 cases = open_cases(inp.fields)
-groups = figures.sweep_groups(cases)
+groups = figures.sweep_groups(cases, sweeps)
 temperatures = xr.load_dataset(inp.temperature)
 check = xr.load_dataset(inp.segregation)
 figures.plot_mixture_profiles(groups["theta_deg"], out.fig06_mixture_profiles, "theta_deg")
-figures.plot_mean_square_displacement(figures.reference_case(cases), out.fig07_mean_square_displacement)
+figures.plot_mean_square_displacement(figures.reference_case(cases, sweeps), out.fig07_mean_square_displacement)
 figures.plot_diffusivity_profiles(groups["theta_deg"], out.fig08_diffusivity_profiles, "theta_deg")
 figures.plot_effective_temperature(temperatures, groups["theta_deg"],
                                    out.fig09_effective_temperature_inclination, "theta_deg", "9")

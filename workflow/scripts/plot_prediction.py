@@ -5,11 +5,11 @@ from analysis import figures
 from analysis.cases import open_cases
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out = snakemake.input, snakemake.output  # noqa: F821
+inp, out, sweeps = snakemake.input, snakemake.output, snakemake.params.sweeps  # noqa: F821
 cases = open_cases(inp.fields)
 predictions = {ds.attrs["dem_case"]: ds for ds in open_cases(inp.predictions)}
 comparisons = {ds.attrs["case"]: ds for ds in open_cases(inp.comparisons)}
-groups = figures.sweep_groups(cases)
+groups = figures.sweep_groups(cases, sweeps)
 for vary, name, number in (("theta_deg", "fig15_prediction_inclination", "15"),
                            ("mass_ratio", "fig16_prediction_mass_ratio", "16"),
                            ("heavy_fraction_total", "fig17_prediction_heavy_fraction", "17")):

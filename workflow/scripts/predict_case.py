@@ -17,12 +17,11 @@ inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 dem = xr.load_dataset(inp.fields)
-prediction = predict_for_case(dem, p.theta_deg, p.mass_ratio, p.heavy_fraction, p.height,
-                              coefficients["b_used"], drag_model)
+prediction = predict_for_case(dem, coefficients["b_used"], drag_model)
 prediction.attrs["b_source"] = coefficients["b_source"]
 comparison = compare(dem, prediction, AnalysisSettings(**p.analysis))
 comparison.attrs["b_source"] = coefficients["b_source"]
-logging.info("prediction for %s: H = %.3f d, b = %.4g (%s), c = %.4g (%s)", p.case,
+logging.info("prediction for %s: H = %.3f d, b = %.4g (%s), c = %.4g (%s)", dem.attrs["case"],
              prediction.attrs["height"], prediction.attrs["b"], coefficients["b_source"],
              prediction.attrs["c"], drag_model.description)
 for name, rms, worst in zip(comparison["variable"].values, comparison["rms_difference"].values,

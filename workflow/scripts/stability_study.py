@@ -10,7 +10,7 @@ logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 p = snakemake.params  # noqa: F821
 base = load_base(snakemake.input.base)  # noqa: F821
 study = stability_study(p.settings["normal_stiffness"], p.settings["timestep_fraction"],
-                        p.settings.get("mass_ratios", [3.0, 20.0, 50.0]), base["positions"],
+                        p.settings["mass_ratios"], base["positions"],
                         p.box_length, gas=p.settings.get("gas"), chute=p.settings.get("chute"),
                         restitution=p.restitution, default_stiffness=p.default_stiffness,
                         default_fraction=p.default_fraction)

@@ -29,6 +29,23 @@ def packing_fraction_of_slab(y_centres: np.ndarray, y_low: float, y_high: float,
     return inside * PARTICLE_VOLUME / (area * (y_high - y_low))
 
 
+#: time step of the settling pile, (d/g)^½ (its particles are softer than the flow's)
+PILE_TIMESTEP = 2.0e-4
+
+
+def pile_work(length_x: float, length_z: float, pile_depth: float = 7.0,
+              settle_time: float = 40.0) -> tuple[int, int]:
+    """Particles and steps of the settling pile of :func:`generate_base`."""
+    n_atoms = int(math.ceil(RANDOM_CLOSE_PACKING * length_x * length_z * pile_depth
+                            / PARTICLE_VOLUME))
+    return n_atoms, int(settle_time / PILE_TIMESTEP)
+
+
+def expected_slab_particles(length_x: float, length_z: float, thickness: float) -> int:
+    """Particles of a base slab at random close packing (before it is cut)."""
+    return int(round(RANDOM_CLOSE_PACKING * length_x * length_z * thickness / PARTICLE_VOLUME))
+
+
 def generate_base(length_x: float, length_z: float, seed: int, thickness: float = 1.2,
                   pile_depth: float = 7.0, settle_time: float = 40.0) -> dict:
     """Make a random close packing and cut the base slab from it.
@@ -42,16 +59,15 @@ def generate_base(length_x: float, length_z: float, seed: int, thickness: float 
     if not 0 < thickness < pile_depth - 3.0:
         raise ValueError(f"thickness must be in (0, pile_depth - 3), got {thickness}")
     area = length_x * length_z
-    n_atoms = int(math.ceil(RANDOM_CLOSE_PACKING * area * pile_depth / PARTICLE_VOLUME))
+    n_atoms, n_steps = pile_work(length_x, length_z, pile_depth, settle_time)
     pour_height = 0.5 + n_atoms * PARTICLE_VOLUME / (0.2 * area)  # loose: φ ≈ 0.2
-    timestep = 2.0e-4
+    timestep = PILE_TIMESTEP
     lmp = new_lammps()
     try:
         lmp.commands_string(render(
             "base_packing", length_x=float(length_x), length_z=float(length_z),
             box_height=float(pour_height + 2.0), pour_height=float(pour_height),
             n_atoms=n_atoms, seed=int(seed), drag=0.5, timestep=timestep))
-        n_steps = int(settle_time / timestep)
         lmp.command(f"run {n_steps}")
         nlocal = lmp.extract_global("nlocal")
         if lmp.get_natoms() != n_atoms or nlocal != n_atoms:

@@ -75,7 +75,6 @@ class Protocol:
     msd_fit_start: float = 0.5
     msd_origin_interval: float = 1.0
     nominal_packing_fraction: float = 0.58
-    progress_seconds: float = 30.0
     #: convergence-aware stopping: after ``n_blocks`` blocks, production goes on block by
     #: block until the relative standard error of the bulk mean velocity (and, in
     #: mixtures, the RMS standard error of f over the bulk bins) is below ``target_error``,
@@ -115,6 +114,19 @@ class ChuteCase:
     #: mixtures: "heavy_on_top" (the paper's start, §2), "mixed" (heavy sites at random) or
     #: "predicted" (warm start: heavy sites drawn from the continuum model's f(y))
     initial_arrangement: str = "heavy_on_top"
+    #: continuum coefficients of the warm start's predicted f(y) (``predicted`` only):
+    #: D = b γ̇ (eq. 3.31) and the Stokes drag coefficient c (eq. 3.28)
+    warm_start_b: float | None = None
+    warm_start_c: float | None = None
+
+    def __post_init__(self):
+        if self.warm_started and (self.warm_start_b is None or self.warm_start_c is None):
+            raise ValueError(f"case {self.name}: the predicted warm start needs the continuum "
+                             f"coefficients b and c (warm_start_b, warm_start_c)")
+
+    @property
+    def warm_started(self) -> bool:
+        return self.study == "mixture" and self.initial_arrangement == "predicted"
 
     @property
     def masses(self):
@@ -140,6 +152,8 @@ class ChuteCase:
             "timestep": self.timestep, "timestep_over_collision_time": self.contact.timestep_fraction,
             "initial_arrangement": self.initial_arrangement if self.study == "mixture" else "",
         }
+        if self.warm_started:
+            attrs.update(warm_start_b=self.warm_start_b, warm_start_c=self.warm_start_c)
         attrs.update({f"protocol_{k}": v for k, v in asdict(self.protocol).items()})
         if self.tracer is not None:
             attrs.update({f"tracer_{k}": v for k, v in asdict(self.tracer).items()})
@@ -190,6 +204,51 @@ def lattice_sites(length_x: float, length_z: float, n_atoms: int, y_first: float
     keep_last = n_atoms - (n_layers - 1) * per_layer
     chosen = rng.choice(per_layer, size=keep_last, replace=False)
     return np.concatenate([sites[: (n_layers - 1) * per_layer], last_layer[np.sort(chosen)]])
+
+
+def flowing_particle_count(case: ChuteCase) -> int:
+    """N = φ_nominal L_x L_z H / V_p flowing particles of a new layer."""
+    return int(round(case.protocol.nominal_packing_fraction * case.length_x * case.length_z
+                     * case.height / PARTICLE_VOLUME))
+
+
+def segment_steps(protocol: Protocol, timestep: float) -> tuple[int, int]:
+    """Steps of one equilibration segment (a multiple of the sampling interval) and the
+    sampling interval of its averages, in steps."""
+    seg_steps = max(1, int(round(protocol.segment_time / timestep)))
+    every = max(1, min(protocol.average_every_steps, seg_steps))
+    return every * max(1, seg_steps // every), every
+
+
+def equilibration_segments(protocol: Protocol) -> tuple[int, int]:
+    """Segments before the first steady-state test and the most segments run."""
+    max_segments = max(protocol.steady_window,
+                       int(math.ceil(protocol.max_equilibration_time / protocol.segment_time)))
+    return int(math.ceil(protocol.min_equilibration_time / protocol.segment_time)), max_segments
+
+
+def production_plan(case: ChuteCase, timestep: float) -> dict:
+    """Steps per sample and per block, number of blocks, MSD lags (deterministic)."""
+    p, tracer = case.protocol, case.tracer
+    every = max(1, p.average_every_steps)
+    sample_steps = every * max(1, int(round(p.sample_interval / timestep / every)))
+    if tracer is not None:
+        block_time = tracer.separation_time + tracer.discard_time + tracer.record_time
+    else:
+        block_time = p.production_time / p.n_blocks
+    samples_per_block = max(1, int(round(block_time / (sample_steps * timestep))))
+    sample_time = sample_steps * timestep
+    max_blocks = p.n_blocks
+    if p.target_error is not None and tracer is None:
+        max_blocks = max(p.n_blocks, p.max_blocks or 4 * p.n_blocks)
+    return {
+        "every": every, "sample_steps": sample_steps, "n_blocks": p.n_blocks,
+        "max_blocks": max_blocks,
+        "samples_per_block": samples_per_block,
+        "block_steps": samples_per_block * sample_steps,
+        "max_lag": max(2, int(round(p.msd_max_lag / sample_time))),
+        "origin_every": max(1, int(round(p.msd_origin_interval / sample_time))),
+    }
 
 
 def case_fingerprint(case: ChuteCase) -> str:
@@ -297,7 +356,8 @@ class ChuteSimulation:
 
     def __init__(self, case: ChuteCase, base_positions: np.ndarray | None = None,
                  restart_file: str | None = None, lammps_log: str | None = None,
-                 checkpoint_dir: str | None = None, checkpoint_seconds: float = 300.0):
+                 checkpoint_dir: str | None = None, checkpoint_seconds: float = math.inf,
+                 progress_seconds: float = math.inf):
         if (base_positions is None) == (restart_file is None):
             raise ValueError("give either base_positions (new layer) or restart_file (tracer)")
         check_timestep(case.contact, case.masses)
@@ -312,6 +372,7 @@ class ChuteSimulation:
         self.checkpoints = (Checkpointer(checkpoint_dir, case_fingerprint(case), self.rank)
                             if checkpoint_dir else None)
         self.checkpoint_seconds = checkpoint_seconds
+        self.progress_seconds = progress_seconds
         self._last_checkpoint = time.perf_counter()
         saved = self.checkpoints.load() if self.checkpoints else None
         if saved is not None:
@@ -338,8 +399,7 @@ class ChuteSimulation:
 
     def _build_new_layer(self, base_positions):
         case = self.case
-        n_flow = int(round(case.protocol.nominal_packing_fraction * case.length_x
-                           * case.length_z * case.height / PARTICLE_VOLUME))
+        n_flow = flowing_particle_count(case)
         if n_flow < 1:
             raise ValueError(f"case {case.name}: the layer holds no particles")
         sites = lattice_sites(case.length_x, case.length_z, n_flow, 1.1, self.rng)
@@ -393,7 +453,8 @@ class ChuteSimulation:
         n = len(sites)
         if n_heavy == 0 or n_heavy == n:
             return self.rng.permutation(n)
-        prediction = predict(case.theta_deg, case.mass_ratio, case.heavy_fraction, case.height)
+        prediction = predict(case.theta_deg, case.mass_ratio, case.heavy_fraction, case.height,
+                             b=case.warm_start_b, c=case.warm_start_c)
         by_height = np.lexsort((self.rng.random(n), sites[:, 1]))
         settled = case.height * (np.arange(n) + 0.5) / n
         weights = np.interp(settled, prediction["y"].values, prediction["heavy_fraction"].values)
@@ -548,7 +609,7 @@ class ChuteSimulation:
         steps = int(round(p.spinup_time / self.timestep))
         LOG.info("%s: spin-up at %.1f deg for %d steps", self.case.name, p.spinup_theta_deg, steps)
         reporter = ProgressReporter(f"{self.case.name} spin-up", steps, self.timestep,
-                                    p.progress_seconds)
+                                    self.progress_seconds)
         chunk = max(1, steps // 20)
         done = 0
         while done < steps:
@@ -560,10 +621,7 @@ class ChuteSimulation:
         self.set_inclination(self.case.theta_deg)
 
     def _segment_steps(self):
-        p = self.case.protocol
-        seg_steps = max(1, int(round(p.segment_time / self.timestep)))
-        every = max(1, min(p.average_every_steps, seg_steps))
-        return every * max(1, seg_steps // every), every
+        return segment_steps(self.case.protocol, self.timestep)
 
     def equilibrate(self) -> dict:
         """Run segments until steady (or flagged); the verdict goes to state['equilibration']."""
@@ -587,13 +645,12 @@ class ChuteSimulation:
             self.lmp.command(f"fix seg_all flow ave/chunk {every} {seg_steps // every} "
                              f"{seg_steps} seg_bins density/number")
         self.run(0)
-        max_segments = max(p.steady_window, int(math.ceil(p.max_equilibration_time / p.segment_time)))
-        min_segments = int(math.ceil(p.min_equilibration_time / p.segment_time))
+        min_segments, max_segments = equilibration_segments(p)
         energies, profiles = eq["energies"], eq["profiles"]
         separations = eq.setdefault("separations", [])
         centres = 0.5 * (edges[:-1] + edges[1:])
         reporter = ProgressReporter(f"{case.name} equilibration (max)", max_segments * seg_steps,
-                                    self.timestep, p.progress_seconds)
+                                    self.timestep, self.progress_seconds)
         reporter.advance(len(energies) * seg_steps)
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
         n_bins = len(edges) - 1
@@ -650,27 +707,7 @@ class ChuteSimulation:
         return np.arange(n_bins + 1) * w
 
     def production_plan(self) -> dict:
-        """Steps per sample and per block, number of blocks, MSD lags (deterministic)."""
-        p, tracer = self.case.protocol, self.case.tracer
-        every = max(1, p.average_every_steps)
-        sample_steps = every * max(1, int(round(p.sample_interval / self.timestep / every)))
-        if tracer is not None:
-            block_time = tracer.separation_time + tracer.discard_time + tracer.record_time
-        else:
-            block_time = p.production_time / p.n_blocks
-        samples_per_block = max(1, int(round(block_time / (sample_steps * self.timestep))))
-        sample_time = sample_steps * self.timestep
-        max_blocks = p.n_blocks
-        if p.target_error is not None and tracer is None:
-            max_blocks = max(p.n_blocks, p.max_blocks or 4 * p.n_blocks)
-        return {
-            "every": every, "sample_steps": sample_steps, "n_blocks": p.n_blocks,
-            "max_blocks": max_blocks,
-            "samples_per_block": samples_per_block,
-            "block_steps": samples_per_block * sample_steps,
-            "max_lag": max(2, int(round(p.msd_max_lag / sample_time))),
-            "origin_every": max(1, int(round(p.msd_origin_interval / sample_time))),
-        }
+        return production_plan(self.case, self.timestep)
 
     def produce(self) -> dict:
         """Production window: block means from LAMMPS, per-atom samples in Python."""
@@ -714,8 +751,11 @@ class ChuteSimulation:
         msd, fluct, forces = prod["msd"], prod["fluct"], prod["forces"]
         flow_mask, species = prod["flow_mask"], prod["species"]
         reporter = ProgressReporter(f"{case.name} production", n_blocks * block_steps,
-                                    self.timestep, case.protocol.progress_seconds)
+                                    self.timestep, self.progress_seconds)
         reporter.advance(prod["block"] * block_steps)
+        LOG.info("%s: production %s at block %d: %d to %d blocks of %.3g (d/g)^0.5 (%d steps "
+                 "each)", case.name, "starts" if prod["block"] == 0 else "resumes",
+                 prod["block"], min_blocks, n_blocks, block_steps * self.timestep, block_steps)
         attempt_start = time.perf_counter()
         for block in range(prod["block"], n_blocks):
             if tracer is None:

@@ -1,9 +1,11 @@
 """Command line of one DEM case: ``python -m analysis.dem.cli`` (what the simulate rules run).
 
-The same arguments as :func:`analysis.dem.run.run_case`.  The scene and the case are given
-as JSON text or as the path of a JSON file::
+The same arguments as :func:`analysis.dem.run.run_case`.  The case is its configuration
+(:func:`analysis.campaign.case_config`: the slice of a scene that determines the case), as
+JSON text or as the path of a JSON file::
 
-    python -m analysis.dem.cli --scene scene.json --case '{"study": "base", "theta_deg": 25}' \\
+    python -m analysis.campaign case --scene test --study base --case theta25_mu0.5 > case.json
+    python -m analysis.dem.cli --case case.json \\
         --base resources/base/base_Lx6_Lz6_t1.2_seed7.npz --fields fields.nc
 
 On several MPI ranks every rank runs this module (``mpiexec -n 2 python -m analysis.dem.cli
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 from pathlib import Path
 
@@ -38,11 +41,9 @@ def load_json(text: str) -> dict:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m analysis.dem.cli",
                                 description="Run one DEM case (base, mixture or tracer).")
-    p.add_argument("--scene", type=load_json, required=True,
-                   help="the scene (a value of config.yaml's `scenes`): JSON text or a JSON file")
     p.add_argument("--case", type=load_json, required=True,
-                   help="the case: JSON text or file with study, theta_deg, friction, "
-                        "mass_ratio, heavy_fraction, tracer_height")
+                   help="the case configuration (analysis.campaign.case_config): JSON text "
+                        "or a JSON file")
     p.add_argument("--base", required=True, help="rough base packing (.npz)")
     p.add_argument("--fields", required=True, help="output fields.nc")
     p.add_argument("--restart-in", help="steady state of the base flow (tracer cases)")
@@ -51,8 +52,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--base-fields", help="fields.nc of the base case (tracer cases)")
     p.add_argument("--lammps-log", help="LAMMPS' own log file")
     p.add_argument("--checkpoint-dir", help="checkpoint here and resume from the latest one")
-    p.add_argument("--checkpoint-seconds", type=float, default=300.0,
-                   help="wall seconds between checkpoints (default 300)")
+    p.add_argument("--checkpoint-seconds", type=float, default=math.inf,
+                   help="wall seconds between checkpoints (default: only at the end of the "
+                        "spin-up and of equilibration)")
+    p.add_argument("--progress-seconds", type=float, default=math.inf,
+                   help="wall seconds between progress lines (default: none)")
     return p
 
 
@@ -94,15 +98,17 @@ def main(argv: list[str] | None = None) -> int:
     prefix = f"[rank {rank}/{size}] " if size > 1 else ""
     logging.basicConfig(stream=sys.stderr, level=logging.INFO if rank == 0 else logging.WARNING,
                         format=f"%(asctime)s %(levelname)s {prefix}%(message)s")
-    LOG.info("DEM case %s on %d MPI rank(s)", args.case, size)
+    LOG.info("DEM case %s on %d MPI rank(s): %s", args.case.get("name"), size,
+             json.dumps(args.case, sort_keys=True))
     from .run import run_case  # noqa: PLC0415 - after logging is set up
 
     try:
-        run_case(args.scene, args.case, args.base, args.fields, restart_in=args.restart_in,
+        run_case(args.case, args.base, args.fields, restart_in=args.restart_in,
                  restart_out=args.restart_out, tracers_out=args.tracers_out,
                  base_fields=args.base_fields, lammps_log=args.lammps_log,
                  checkpoint_dir=args.checkpoint_dir,
-                 checkpoint_seconds=args.checkpoint_seconds)
+                 checkpoint_seconds=args.checkpoint_seconds,
+                 progress_seconds=args.progress_seconds)
     except BaseException:
         if size > 1:
             LOG.exception("aborting all %d ranks", size)

@@ -7,6 +7,7 @@ truncated file under its final name.
 from __future__ import annotations
 
 import logging
+import math
 import os
 from dataclasses import fields as dataclass_fields
 from pathlib import Path
@@ -14,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..campaign import CaseSpec, tracers_per_run
 from ..contact import ContactModel
 from ..fields import netcdf_safe, write_netcdf_atomic
 from .base import load_base
@@ -28,27 +28,27 @@ def _pick(cls, values: dict):
     return cls(**{k: v for k, v in values.items() if k in names})
 
 
-def chute_case(scene: dict, spec: CaseSpec) -> ChuteCase:
-    """The :class:`ChuteCase` of a case of a scene."""
-    contact = _pick(ContactModel, {**scene["contact"], "friction": spec.friction})
-    protocol = _pick(Protocol, scene["protocol"])
-    studies = scene["studies"]
+def chute_case(config: dict) -> ChuteCase:
+    """The :class:`ChuteCase` of a case configuration (:func:`analysis.campaign.case_config`)."""
+    point = config["case"]
+    study = point["study"]
+    protocol = _pick(Protocol, config["protocol"])
     tracer = None
-    if spec.study == "tracer":
-        settings = studies["tracer"]
-        tracer = _pick(TracerSetup, {**settings, "height": spec.tracer_height,
-                                     "per_run": tracers_per_run(scene)})
+    if study == "tracer":
+        settings = config["tracer"]
+        tracer = _pick(TracerSetup, {**settings, "height": point["tracer_height"]})
         protocol.n_blocks = int(settings["runs"])
-        height = studies["base"]["height"]
-    else:
-        height = studies[spec.study]["height"]
+    warm_start = config.get("continuum") or {}
     return ChuteCase(
-        name=spec.name, study=spec.study, theta_deg=spec.theta_deg, height=float(height),
-        length_x=float(scene["box"]["length_x"]), length_z=float(scene["box"]["length_z"]),
-        mass_ratio=spec.mass_ratio, heavy_fraction=spec.heavy_fraction,
-        seed=int(scene["seed"]), bin_width=float(scene["bin_width"]), contact=contact,
-        protocol=protocol, tracer=tracer,
-        initial_arrangement=studies.get("mixture", {}).get("initial_arrangement", "heavy_on_top"))
+        name=config["name"], study=study, theta_deg=float(point["theta_deg"]),
+        height=float(config["height"]), length_x=float(config["box"]["length_x"]),
+        length_z=float(config["box"]["length_z"]),
+        mass_ratio=float(point.get("mass_ratio", 1.0)),
+        heavy_fraction=float(point.get("heavy_fraction", 0.0)),
+        seed=int(config["seed"]), bin_width=float(config["bin_width"]),
+        contact=_pick(ContactModel, config["contact"]), protocol=protocol, tracer=tracer,
+        initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
+        warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"))
 
 
 def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
@@ -77,32 +77,33 @@ def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
     return ds
 
 
-def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,
+def run_case(config: dict, base_file: str, fields_out: str,
              restart_in: str | None = None, restart_out: str | None = None,
              tracers_out: str | None = None, base_fields: str | None = None,
              lammps_log: str | None = None, checkpoint_dir: str | None = None,
-             checkpoint_seconds: float = 300.0) -> None:
-    """Run one case; with ``checkpoint_dir`` it resumes from the latest checkpoint there."""
-    spec = CaseSpec(**spec)
-    case = chute_case(scene, spec)
+             checkpoint_seconds: float = math.inf, progress_seconds: float = math.inf) -> None:
+    """Run one case (``config`` from :func:`analysis.campaign.case_config`) and write its
+    outputs; with ``checkpoint_dir`` it checkpoints every ``checkpoint_seconds`` of wall
+    time and resumes from the latest checkpoint there."""
+    case = chute_case(config)
+    study = case.study
     LOG.info("case %s: theta %.2f deg, m_H %g, f_T %g, dt %.4g (t_c/%g)", case.name,
              case.theta_deg, case.mass_ratio, case.heavy_fraction, case.timestep,
              1 / case.contact.timestep_fraction)
     base = load_base(base_file)
-    if spec.study == "tracer":
-        sim = ChuteSimulation(case, restart_file=restart_in, lammps_log=lammps_log,
-                              checkpoint_dir=checkpoint_dir, checkpoint_seconds=checkpoint_seconds)
-    else:
-        sim = ChuteSimulation(case, base_positions=base["positions"], lammps_log=lammps_log,
-                              checkpoint_dir=checkpoint_dir, checkpoint_seconds=checkpoint_seconds)
+    start = dict(restart_file=restart_in) if study == "tracer" else dict(
+        base_positions=base["positions"])
+    sim = ChuteSimulation(case, lammps_log=lammps_log, checkpoint_dir=checkpoint_dir,
+                          checkpoint_seconds=checkpoint_seconds,
+                          progress_seconds=progress_seconds, **start)
     try:
         production, equilibration = sim.execute()
-        if spec.study == "tracer":
+        if study == "tracer":
             with xr.open_dataset(base_fields) as base_ds:
                 equilibration = {k: base_ds.attrs[k] for k in (
                     "steady_state_status", "steady_state_time", "equilibration_time")
                     if k in base_ds.attrs}
-            equilibration["steady_state_source"] = f"base case {spec.base_case}"
+            equilibration["steady_state_source"] = f"base case {Path(base_fields).parent.name}"
         ds = sim.fields_dataset(production, equilibration)
         ds.attrs["base_file"] = os.path.basename(base_file)
         ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
@@ -117,5 +118,9 @@ def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,
                 write_netcdf_atomic(tracer_dataset(production["tracers"], case), tracers_out)
             write_netcdf_atomic(ds, fields_out)
         sim.discard_checkpoints()
+        LOG.info("case %s finished: %s, %.1f (d/g)^0.5 simulated (%.1f of production) in "
+                 "%.0f s of wall time; fields in %s", case.name,
+                 ds.attrs.get("steady_state_status", "unknown"), ds.attrs["simulated_time"],
+                 ds.attrs["production_time"], ds.attrs["wall_seconds"], fields_out)
     finally:
         sim.close()

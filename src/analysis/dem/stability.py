@@ -17,6 +17,7 @@ A setting is *stable* when |e_n − e_target| ≤ 0.01, |t_contact/t_c − 1| �
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 import xarray as xr
@@ -57,10 +58,48 @@ def collision_errors(model: ContactModel, mass_ratios, impact_speed: float = 1.0
     return rows
 
 
-def elastic_gas_drift(normal_stiffness: float, timestep_fraction: float, n_atoms: int = 100,
-                      packing_fraction: float = 0.3, speed: float = 10.0,
-                      collisions_per_particle: float = 1000.0, seed: int = 1) -> dict:
-    """Relative energy drift of an elastic frictionless gas after the given collisions."""
+#: the elastic gas of :func:`elastic_gas_drift` unless the scene's ``stability.gas`` says
+GAS_DEFAULTS = dict(n_atoms=100, packing_fraction=0.3, speed=10.0, collisions_per_particle=1000.0,
+                    seed=1)
+#: the chute spin-up of :func:`chute_overlap` (height d, duration (d/g)^½) unless configured
+CHUTE_DEFAULTS = dict(height=6.0, duration=2.0)
+#: longest simulated time of one gas run, (d/g)^½, whatever its collision count
+GAS_MAX_TIME = 1.0e4
+
+
+def enskog_collision_frequency(packing_fraction: float, speed: float) -> float:
+    """Collisions per particle per unit time of a hard-sphere gas of diameter 1 (Enskog):
+    ν = 4 n g0 √(π T/m), n = φ/V_p, T/m = speed²/3 (rms speed), g0 = (1 − φ/2)/(1 − φ)³."""
+    g0 = (1.0 - 0.5 * packing_fraction) / (1.0 - packing_fraction) ** 3
+    return 4.0 * packing_fraction / PARTICLE_VOLUME * g0 * math.sqrt(math.pi * speed**2 / 3.0)
+
+
+def study_work(normal_stiffness, timestep_fractions, box_length: float, n_base: int,
+               gas: dict | None = None, chute: dict | None = None) -> list[tuple[int, int]]:
+    """(atoms, steps) of the LAMMPS runs of :func:`stability_study`, before it runs: the gas
+    runs from the Enskog collision frequency, the chute spin-ups from their duration (the
+    two-sphere collisions are negligible)."""
+    gas, chute = {**GAS_DEFAULTS, **(gas or {})}, {**CHUTE_DEFAULTS, **(chute or {})}
+    work = []
+    gas_time = min(GAS_MAX_TIME, gas["collisions_per_particle"]
+                   / enskog_collision_frequency(gas["packing_fraction"], gas["speed"]))
+    n_flow = int(round(Protocol().nominal_packing_fraction * box_length**2 * chute["height"]
+                       / PARTICLE_VOLUME))
+    for kn in normal_stiffness:
+        for fraction in timestep_fractions:
+            work.append((int(gas["n_atoms"]), int(math.ceil(
+                gas_time / (fraction * collision_time(kn, 1.0, 0.5))))))
+            model = ContactModel(normal_stiffness=kn, timestep_fraction=fraction)
+            work.append((n_base + n_flow, int(round(chute["duration"] / model.timestep((1.0,))))))
+    return work
+
+
+def elastic_gas_drift(normal_stiffness: float, timestep_fraction: float, **gas) -> dict:
+    """Relative energy drift of an elastic frictionless gas after the given collisions
+    (settings: :data:`GAS_DEFAULTS`)."""
+    gas = {**GAS_DEFAULTS, **gas}
+    n_atoms, packing_fraction, speed = gas["n_atoms"], gas["packing_fraction"], gas["speed"]
+    collisions_per_particle, seed = gas["collisions_per_particle"], gas["seed"]
     t_c = collision_time(normal_stiffness, 1.0, 0.5)
     dt = timestep_fraction * t_c
     length = (n_atoms * PARTICLE_VOLUME / packing_fraction) ** (1.0 / 3.0)
@@ -95,7 +134,7 @@ def elastic_gas_drift(normal_stiffness: float, timestep_fraction: float, n_atoms
             contacts_time += contact_sum / n_sample / 2.0 * 10 * (chunk // 10) * dt
             collisions = 2.0 * contacts_time / t_c / n_atoms
             worst = max(worst, abs(energy() - e0) / e0)
-            if steps * dt > 1e4:
+            if steps * dt > GAS_MAX_TIME:
                 break
         drift = (energy() - e0) / e0
     finally:
@@ -106,7 +145,8 @@ def elastic_gas_drift(normal_stiffness: float, timestep_fraction: float, n_atoms
 
 
 def chute_overlap(normal_stiffness: float, timestep_fraction: float, base_positions,
-                  length: float, height: float = 6.0, duration: float = 2.0) -> dict:
+                  length: float, height: float = CHUTE_DEFAULTS["height"],
+                  duration: float = CHUTE_DEFAULTS["duration"]) -> dict:
     """Largest overlap while a lattice-started layer spins up at 30° for ``duration``."""
     model = ContactModel(normal_stiffness=normal_stiffness, timestep_fraction=timestep_fraction)
     case = ChuteCase(name=f"stability_kn{normal_stiffness:g}_dt{timestep_fraction:g}",
