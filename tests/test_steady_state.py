@@ -109,3 +109,59 @@ def test_slow_segregation_is_steady_only_when_the_separation_stops_changing():
     assert ss.assess(energy[:20], profiles[:20], window=8).status == ss.STEADY  # f alone: fooled
     late = ss.assess(energy, profiles, window=8, separation=separation)
     assert late.status == ss.STEADY
+
+
+# ----------------------------------------------------------------------------- the bracket
+def _approach(start_offset, n_segments, tau=10.0, noise=0.01, offset=0.0, seed=0):
+    """Segment histories of f(y) (8 bulk bins) and Δy relaxing exponentially from
+    ``start_offset`` away from a steady state (shifted by ``offset``), with noise."""
+    rng = np.random.default_rng(seed)
+    y = np.arange(8) + 0.5
+    steady_f = 1.0 / (1.0 + np.exp(y - 4.0)) + offset
+    steady_dy = 2.0 + 10 * offset
+    t = np.arange(1, n_segments + 1, dtype=float)[:, None]
+    decay = np.exp(-t / tau)
+    f = steady_f + start_offset * (0.5 - steady_f) * decay + rng.normal(0, noise, (n_segments, 8))
+    dy = steady_dy + start_offset * (-steady_dy) * decay[:, 0] + rng.normal(0, noise, n_segments)
+    return f, dy
+
+
+def test_bracket_certifies_two_starts_that_meet_from_opposite_sides():
+    below = _approach(+1.0, 80, seed=1)   # from mixed: Δy rises to the steady value
+    above = _approach(-0.6, 80, seed=2)   # from over-segregated: Δy falls to it
+    verdict = ss.certify_bracket(*below, *above, window=8)
+    assert verdict.bracketed and verdict.precise and verdict.agree
+    assert verdict.status == ss.STEADY
+    assert verdict.separation[0] == pytest.approx(2.0, abs=0.02)
+
+
+def test_bracket_is_not_met_while_the_sides_still_approach():
+    below, above = _approach(+1.0, 15, seed=1), _approach(-0.6, 15, seed=2)
+    verdict = ss.certify_bracket(*below, *above, window=8)
+    assert not verdict.agree and verdict.status == ss.EVOLVING
+
+
+def test_two_noisy_short_runs_cannot_agree_by_being_noisy():
+    below = _approach(+1.0, 80, noise=0.12, seed=3)
+    above = _approach(-0.6, 80, noise=0.12, seed=4)
+    verdict = ss.certify_bracket(*below, *above, window=4)
+    assert verdict.agree  # they do agree, within their large errors
+    assert not verdict.precise and verdict.status == ss.EVOLVING
+
+
+def test_two_different_states_are_never_certified():
+    below = _approach(+1.0, 120, seed=5)
+    above = _approach(-0.6, 120, offset=0.04, seed=6)
+    for n in (40, 80, 120):
+        verdict = ss.certify_bracket(below[0][:n], below[1][:n], above[0][:n],
+                                               above[1][:n], window=8)
+        assert verdict.status == ss.EVOLVING and not verdict.agree
+
+
+def test_two_starts_from_the_same_side_are_not_a_bracket():
+    """Both from below, converged and in agreement: still no bracket, so not certified."""
+    first = _approach(+1.0, 100, seed=7)
+    second = _approach(+0.5, 100, tau=12.0, seed=8)
+    verdict = ss.certify_bracket(*first, *second, window=8)
+    assert verdict.agree and verdict.precise
+    assert not verdict.bracketed and verdict.status == ss.EVOLVING

@@ -161,3 +161,96 @@ def profile_relaxation_time(times, profiles, reference, threshold: float) -> flo
         return float("nan")
     first = outside[-1] + 1 if outside.size else 0
     return float(np.asarray(times, dtype=float)[first])
+
+
+# ----------------------------------------------------------------------------- the bracket
+ONE_SIDED = "steady_one_sided"
+
+
+@dataclass
+class BracketVerdict:
+    """Two starts on opposite sides of the steady state compared over their last segments.
+
+    ``status`` is :data:`STEADY` (certified: the two agree within their errors, each is
+    precise enough, and their starts lie on opposite sides of the common state) or
+    :data:`EVOLVING`.  A caller that runs out of time reports a side that passed its own
+    drift test (:func:`assess`) as :data:`ONE_SIDED`, never as certified.
+    """
+
+    status: str
+    separation: tuple = (float("nan"), float("nan"))
+    separation_error: tuple = (float("nan"), float("nan"))
+    separation_z: float = float("nan")
+    profile_error: tuple = (float("nan"), float("nan"))
+    profile_z: float = float("nan")
+    bracketed: bool = False
+    precise: bool = False
+    agree: bool = False
+
+
+def window_mean(values, window: int):
+    """Mean over the last ``window`` segments (axis 0) and its standard error, from the
+    scatter of the segments about a straight line fitted over the window (a drift does not
+    count as noise)."""
+    values = np.asarray(values, dtype=float)[-window:]
+    n = len(values)
+    t = np.arange(n, dtype=float)
+    design = np.column_stack([np.ones(n), t])
+    flat = values.reshape(n, -1)
+    coefficients, *_ = np.linalg.lstsq(design, flat, rcond=None)
+    sigma = np.sqrt(np.sum((flat - design @ coefficients) ** 2, axis=0) / (n - 2))
+    return values.mean(axis=0), (sigma / np.sqrt(n)).reshape(values.shape[1:])
+
+
+def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: int,
+                    precision: float = 0.02, separation_precision: float = 0.05,
+                    z_max: float = 3.0, profile_z_max: float = 2.0) -> BracketVerdict:
+    """Certify a steady state from two starts on opposite sides of it (the bracket).
+
+    Each side gives its segment history of f(y) over the bulk bins (``profiles_*``,
+    (n_segments, n_bins)) and of Δy (``separation_*``, (n_segments,)).  Over the last
+    ``window`` segments of each side (:func:`window_mean`) the state is certified when
+
+    * both sides are precise: the RMS standard error of the bulk f(y) is at most
+      ``precision`` and that of Δy at most ``separation_precision`` (d), so that two short
+      noisy runs cannot agree by being noisy;
+    * they agree: |Δy_a − Δy_b| ≤ ``z_max`` combined errors, and the RMS over the bulk bins of
+      (f_a − f_b)/σ is at most ``profile_z_max`` (about 1 for two samples of one profile);
+    * they bracket it: the first segment's Δy of one side lies below the common Δy and of the
+      other above (two starts from the same side may agree while both still approach).
+    """
+    if window < 4:
+        raise ValueError(f"bracket window must span at least 4 segments, got {window}")
+    histories = [(np.asarray(profiles_a, dtype=float), np.asarray(separation_a, dtype=float)),
+                 (np.asarray(profiles_b, dtype=float), np.asarray(separation_b, dtype=float))]
+    if any(len(s) < window for _, s in histories):
+        return BracketVerdict(EVOLVING)
+    means, errors, f_means, f_errors = [], [], [], []
+    for profiles, separations in histories:
+        m, e = window_mean(separations, window)
+        means.append(float(m))
+        errors.append(float(e))
+        fm, fe = window_mean(profiles, window)
+        f_means.append(fm)
+        f_errors.append(fe)
+    keep = np.isfinite(f_means[0]) & np.isfinite(f_means[1])
+    keep &= np.isfinite(f_errors[0]) & np.isfinite(f_errors[1])
+    profile_error = tuple(float(np.sqrt(np.mean(fe[keep] ** 2))) if keep.any() else float("inf")
+                          for fe in f_errors)
+    combined = np.hypot(errors[0], errors[1])
+    separation_z = abs(means[0] - means[1]) / combined if combined > 0 else float("inf")
+    sigma = np.hypot(f_errors[0][keep], f_errors[1][keep])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = (f_means[0][keep] - f_means[1][keep]) / sigma
+    profile_z = float(np.sqrt(np.mean(z**2))) if keep.any() else float("inf")
+    common = 0.5 * (means[0] + means[1])
+    starts = [s[0] - common for _, s in histories]
+    verdict = BracketVerdict(
+        EVOLVING, separation=tuple(means), separation_error=tuple(errors),
+        separation_z=float(separation_z), profile_error=profile_error, profile_z=profile_z,
+        bracketed=bool(starts[0] * starts[1] < 0),
+        precise=bool(max(profile_error) <= precision and max(errors) <= separation_precision),
+        agree=bool(separation_z <= z_max and profile_z <= profile_z_max))
+    if verdict.bracketed and verdict.precise and verdict.agree:
+        verdict.status = STEADY
+    return verdict
