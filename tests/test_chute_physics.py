@@ -89,3 +89,37 @@ def test_flow_profiles_are_those_of_a_dense_chute_flow(mixture_fields):
     for name in ("diffusivity_light", "diffusivity_heavy", "granular_temperature", "viscosity"):
         assert np.all(ds[name].values[inside] > 0), name
     assert ds.attrs["steady_state_status"] in ("steady", "not_converged")
+
+
+def test_normal_and_tangential_parts_add_up_to_the_contact_force_on_each_atom():
+    """At one instant of a sheared mixture layer, the per-atom y contact force from the
+    normal/tangential split (pair/local) equals LAMMPS' total force on the atom minus its
+    weight m g_y = -m cos(theta), for every flowing atom; the tangential part is not
+    negligible (friction is mobilised in the flow)."""
+    from analysis.dem.chute import ChuteSimulation  # noqa: PLC0415
+
+    base = generate_base(6.0, 6.0, seed=5, settle_time=15.0)
+    case = ChuteCase(name="split", study="mixture", theta_deg=THETA, height=6.0, length_x=6.0,
+                     length_z=6.0, mass_ratio=MASS_RATIO, heavy_fraction=0.5, seed=9,
+                     protocol=Protocol(spinup_time=5.0), initial_arrangement="mixed")
+    sim = ChuteSimulation(case, base_positions=base["positions"])
+    try:
+        sim.spin_up()  # at 30 degrees, then the gravity is set to theta
+        sim.run(2000)
+        # pair/local evaluates the contacts with the end-of-step velocities, while the step's
+        # forces used the half-step ones (velocity Verlet; measured: 0.3 % apart in the
+        # damping-dominated impacts of the spin-up); `run 0` recomputes the forces from the
+        # same state (contact histories are not advanced during set-up)
+        sim.run(0)
+        normal, tangential = sim.contact_force_split()
+        force = sim._gather("f", count=3)
+        types = sim._gather("type", integer=True)
+    finally:
+        sim.close()
+    flow = types != 3
+    mass = np.where(types == 2, MASS_RATIO, 1.0)
+    contact = force[:, 1] + mass * math.cos(math.radians(THETA))
+    np.testing.assert_allclose((normal + tangential)[flow], contact[flow], rtol=1e-9, atol=1e-9)
+    loaded = flow & (np.abs(contact) > 0.1)
+    assert loaded.sum() > 0.25 * flow.sum()  # a non-trivial instant: many atoms in contact
+    assert np.median(np.abs(tangential[loaded]) / np.abs(contact[loaded])) > 0.01
