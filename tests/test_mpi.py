@@ -47,7 +47,7 @@ def prepare(tmp_path, name, ranks):
 def runs(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("mpi")
     two = prepare(tmp_path, "two_ranks", 2)
-    state = two / "results" / "test" / "checkpoints" / "base" / CASE / "state.pkl"
+    state = two / "results" / "test" / "checkpoints" / "base" / CASE / "state.json"
     process = subprocess.Popen(command(two), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, start_new_session=True)
     deadline = time.time() + 300

@@ -2,8 +2,8 @@
 run again: the averaging window is complete, nothing is double-counted, and the result
 agrees statistically with an uninterrupted run."""
 
+import json
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -54,14 +54,11 @@ def job_processes(workdir):
 
 
 def checkpointed_block(state):
-    """Production block reached by the checkpoint ``state`` (a state.pkl path), or None."""
-    if not state.exists():
-        return None
+    """Production block reached by the checkpoint ``state`` (a state.json path), or None."""
     try:
-        with open(state, "rb") as handle:
-            saved = pickle.load(handle)
-    except (EOFError, pickle.UnpicklingError):
-        return None  # being replaced right now
+        saved = json.loads(state.read_text())["state"]
+    except (OSError, ValueError):
+        return None  # not written yet (it is replaced by a rename, never rewritten in place)
     if saved["phase"] == "production" and saved["production"]:
         return saved["production"]["block"]
     return None
@@ -78,7 +75,7 @@ def prepare(tmp_path, name):
 def runs(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("resume")
     killed = prepare(tmp_path, "killed")
-    state = killed / "results" / "test" / "checkpoints" / "base" / CASE / "state.pkl"
+    state = killed / "results" / "test" / "checkpoints" / "base" / CASE / "state.json"
     process = subprocess.Popen(command(killed), stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 300

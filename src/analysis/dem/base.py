@@ -11,6 +11,7 @@ a given seed and box, and is cached by the workflow as ``resources/base/<box>_se
 from __future__ import annotations
 
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,13 @@ from .lammps_loader import new_lammps
 from .scripts import render
 
 RANDOM_CLOSE_PACKING = 0.64
+#: what every base file holds (see :func:`generate_base`)
+BASE_KEYS = ("positions", "pile_packing_fraction", "slab_packing_fraction", "thickness",
+             "length_x", "length_z", "seed")
+
+
+class BaseCacheError(ValueError):
+    """A base-packing file that cannot be read: the message names it and says what to do."""
 
 
 def packing_fraction_of_slab(y_centres: np.ndarray, y_low: float, y_high: float,
@@ -91,9 +99,35 @@ def save_base(base: dict, path: str | Path) -> None:
 
 
 def load_base(path: str | Path) -> dict:
-    with np.load(path) as data:
-        out = {k: data[k] for k in data.files}
+    """The base written by :func:`save_base`.
+
+    A damaged file (truncated, overwritten, not an npz of a base) raises
+    :class:`BaseCacheError` naming it: the file is an input shared by every case of its
+    box and seed, made by its own workflow rule, so a case does not rebuild it behind
+    Snakemake's back (other jobs may be reading it); deleting it makes the next run rebuild
+    the same packing from the same seed.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            out = {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise BaseCacheError(_damaged(path, f"unreadable ({error})")) from error
+    missing = [k for k in BASE_KEYS if k not in out]
+    if missing:
+        raise BaseCacheError(_damaged(path, f"no {', '.join(missing)}"))
+    positions = out["positions"]
+    if positions.ndim != 2 or positions.shape[1] != 3 or not np.all(np.isfinite(positions)):
+        raise BaseCacheError(_damaged(path, f"positions of shape {positions.shape} are not "
+                                            "finite (N, 3) coordinates"))
     for key in list(out):
         if out[key].ndim == 0:
             out[key] = out[key].item()
     return out
+
+
+def _damaged(path: Path, reason: str) -> str:
+    return (f"base packing {path} is damaged: {reason}. Delete it and run again: the workflow "
+            "rebuilds it (the same packing, from the same seed)")

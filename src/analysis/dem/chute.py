@@ -24,13 +24,9 @@ The time step is ``timestep_fraction`` × t_c of the lightest pair (never typed 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import math
-import os
-import pickle
-import shutil
+import signal
 import time
 from pathlib import Path
 from dataclasses import asdict, dataclass, field
@@ -42,6 +38,8 @@ from ..contact import PARTICLE_VOLUME, ContactModel
 from ..fields import (ContactForceAccumulator, FluctuationAccumulator, build_fields,
                       trim_empty_bins)
 from ..msd import MSDByStartingBin
+from . import signals
+from .checkpoint import Checkpointer, case_fingerprint
 from .lammps_loader import mpi_communicator, new_lammps
 from .scripts import render
 
@@ -192,75 +190,6 @@ def lattice_sites(length_x: float, length_z: float, n_atoms: int, y_first: float
     return np.concatenate([sites[: (n_layers - 1) * per_layer], last_layer[np.sort(chosen)]])
 
 
-def case_fingerprint(case: ChuteCase) -> str:
-    """Hash of every parameter of a case: a checkpoint only resumes the very same case."""
-    text = json.dumps(case.attributes(), sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-class Checkpointer:
-    """Restart file + pickled Python state of a running case, written atomically.
-
-    ``<directory>/state-<generation>.restart`` is LAMMPS' restart file (positions,
-    velocities, masses, contact history); ``<directory>/state.pkl`` the driver's state
-    naming the generation it belongs to.  The pickle is renamed into place only after the
-    restart file exists, so the pair on disk is always consistent.
-    """
-
-    def __init__(self, directory, fingerprint: str, rank: int = 0):
-        self.directory = Path(directory)
-        self.fingerprint = fingerprint
-        self.rank = rank
-
-    @property
-    def state_file(self) -> Path:
-        return self.directory / "state.pkl"
-
-    def restart_path(self, generation: int) -> Path:
-        return self.directory / f"state-{generation}.restart"
-
-    def load(self) -> dict | None:
-        if not self.state_file.exists():
-            return None
-        with open(self.state_file, "rb") as handle:
-            state = pickle.load(handle)
-        if state.get("fingerprint") != self.fingerprint:
-            LOG.warning("checkpoint in %s belongs to other case parameters; starting over",
-                        self.directory)
-            self.clear()
-            return None
-        if not self.restart_path(state["generation"]).exists():
-            LOG.warning("checkpoint restart file missing in %s; starting over", self.directory)
-            return None
-        return state
-
-    def save(self, lmp, state: dict) -> None:
-        generation = state.get("generation", 0) + 1
-        if self.rank == 0:
-            self.directory.mkdir(parents=True, exist_ok=True)
-        path = self.restart_path(generation)
-        tmp = path.with_name(path.name + ".tmp")
-        lmp.command(f"write_restart {tmp}")
-        if self.rank != 0:
-            state["generation"] = generation
-            return
-        os.replace(tmp, path)
-        state["generation"] = generation
-        state["fingerprint"] = self.fingerprint
-        pickled = self.state_file.with_name("state.pkl.tmp")
-        with open(pickled, "wb") as handle:
-            pickle.dump(state, handle)
-        os.replace(pickled, self.state_file)
-        for old in self.directory.glob("state-*.restart"):
-            if old != path:
-                old.unlink()
-        LOG.info("checkpoint %d written to %s", generation, self.directory)
-
-    def clear(self) -> None:
-        if self.rank == 0 and self.directory.exists():
-            shutil.rmtree(self.directory)
-
-
 class SimulationError(RuntimeError):
     """The run became unphysical or numerically unstable; no output is written."""
 
@@ -271,6 +200,21 @@ MAX_TIMESTEP_FRACTION = 1.0 / 20.0
 MAX_OVERLAP = 0.05
 #: Kinetic energy per flowing particle (m_L g d) above which the run is considered exploded.
 MAX_KINETIC_ENERGY = 1.0e3
+#: Wall seconds of one chunk of a LAMMPS run: between chunks the driver looks for a stop
+#: signal, so a SIGTERM is answered within about this time plus one checkpoint write
+#: (SLURM's default grace before SIGKILL is 30 s; the campaign promises 60 s).
+CHUNK_SECONDS = 5.0
+#: Steps of the first chunk, before the wall time per step has been measured.
+FIRST_CHUNK_STEPS = 200
+#: Largest growth of the chunk from one to the next (a slow start must not make it huge).
+CHUNK_GROWTH = 4
+
+
+def signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
 
 
 def check_timestep(contact: ContactModel, masses) -> None:
@@ -309,10 +253,16 @@ class ChuteSimulation:
         self.timestep = case.timestep
         self.steps_done = 0
         self.wall_start = time.perf_counter()
-        self.checkpoints = (Checkpointer(checkpoint_dir, case_fingerprint(case), self.rank)
+        self.checkpoints = (Checkpointer(checkpoint_dir, case_fingerprint(case), self.comm)
                             if checkpoint_dir else None)
         self.checkpoint_seconds = checkpoint_seconds
         self._last_checkpoint = time.perf_counter()
+        #: staged checkpoint at the start of the current segment or block (None: the last
+        #: committed checkpoint is that start); committed when a signal stops the run
+        self._staged = None
+        #: True in the spin-up: no averaging in flight, any chunk boundary can be saved
+        self._resume_anywhere = False
+        self._chunk_steps = FIRST_CHUNK_STEPS
         saved = self.checkpoints.load() if self.checkpoints else None
         if saved is not None:
             self.state = saved
@@ -502,29 +452,93 @@ class ChuteSimulation:
 
     # ----------------------------------------------------------------- running
     def run(self, n_steps: int, pre: bool = True):
+        """Advance ``n_steps`` steps in chunks of about :data:`CHUNK_SECONDS` of wall time.
+
+        The chunks are one LAMMPS run (``run N start S stop E``, ``pre no post no`` after the
+        first): forces, contact history and the averaging fixes (keyed to the time step,
+        not to the run) evolve exactly as in a single ``run N``.  After each chunk the
+        ranks agree on whether a signal asked to stop (:mod:`.signals`); if so the
+        checkpoint of the last safe boundary is written and :class:`signals.StoppedBySignal`
+        raised.
+        """
         if n_steps < 0:
             raise ValueError(f"cannot run {n_steps} steps")
+        n_steps = int(n_steps)
+        if n_steps == 0:
+            self._lammps_run("run 0" + ("" if pre else " pre no post no"))
+            return
+        first = int(self.lmp.extract_global("ntimestep"))
+        done = 0
+        while done < n_steps:
+            n = min(self._chunk_steps, n_steps - done)
+            options = "" if pre and done == 0 else " pre no post no"
+            tic = time.perf_counter()
+            self._lammps_run(f"run {n} start {first} stop {first + n_steps}{options}")
+            done += n
+            self.steps_done += n
+            signum, seconds = signals.agreed(self.comm, time.perf_counter() - tic)
+            if n == self._chunk_steps:  # a full chunk measures the pace
+                pace = CHUNK_SECONDS * n / max(seconds, 1e-9)
+                self._chunk_steps = max(1, min(int(pace), CHUNK_GROWTH * n))
+            if signum:
+                self._stop_on_signal(signum)
+
+    def _lammps_run(self, command: str):
         try:
-            self.lmp.command(f"run {int(n_steps)}" + ("" if pre else " pre no post no"))
+            self.lmp.command(command)
         except Exception as error:  # LAMMPS raises a plain Exception with its message
             if "Lost atoms" in str(error):
                 raise SimulationError(f"{self.case.name}: LAMMPS lost atoms at step "
                                       f"{self.steps_done} ({error})") from error
             raise
-        self.steps_done += int(n_steps)
 
-    def _save_checkpoint(self, force: bool = False):
-        if self.checkpoints is None:
-            return
+    def _update_state(self) -> dict:
+        """Bring the resumable part of ``self.state`` up to the current step."""
         now = time.perf_counter()
-        if not force and now - self._last_checkpoint < self.checkpoint_seconds:
-            return
         self.state["steps_done"] = self.steps_done
         self.state["rng"] = self.rng.bit_generator.state
         self.state["wall_seconds"] += now - self.wall_start
         self.wall_start = now
-        self.checkpoints.save(self.lmp, self.state)
+        return self.state
+
+    def _save_checkpoint(self, force: bool = False):
+        if self.checkpoints is None:
+            return
+        if not force and time.perf_counter() - self._last_checkpoint < self.checkpoint_seconds:
+            return
+        self.checkpoints.save(self.lmp, self._update_state())
+        self._staged = None
         self._last_checkpoint = time.perf_counter()
+
+    def _safe_point(self):
+        """Start of an equilibration segment or production block: the periodic checkpoint
+        when it is due, else a staged one that a stop on a signal commits (the averaging
+        fixes cannot be saved part-way, so a stopped segment or block is rerun whole)."""
+        if self.checkpoints is None:
+            return
+        if time.perf_counter() - self._last_checkpoint >= self.checkpoint_seconds:
+            self._save_checkpoint(force=True)
+        else:
+            self._staged = self.checkpoints.stage(self.lmp, self._update_state())
+
+    def _stop_on_signal(self, signum: int):
+        name = signal_name(signum)
+        if self.checkpoints is None:
+            raise signals.StoppedBySignal(signum, f"{self.case.name}: stopped by {name} at "
+                                          f"step {self.steps_done}; no checkpoint folder was "
+                                          "given, so a rerun starts over")
+        if self._resume_anywhere:
+            self._save_checkpoint(force=True)
+        elif self._staged is not None:
+            self.checkpoints.commit(self._staged, self.state)
+        saved = self.state.get("generation")
+        kept = "the start of the current segment or block" if not self._resume_anywhere \
+            else "this step"
+        raise signals.StoppedBySignal(signum, (
+            f"{self.case.name}: stopped by {name} at step {self.steps_done}; checkpointed on "
+            f"the signal: checkpoint {saved} in {self.checkpoints.directory} holds {kept}. "
+            "To resume, run the same command again (for the workflow: the same snakemake "
+            "command line); the case continues from that checkpoint"))
 
     def execute(self) -> tuple[dict, dict]:
         """Run every remaining phase; return (production, equilibration) results."""
@@ -550,13 +564,18 @@ class ChuteSimulation:
         reporter = ProgressReporter(f"{self.case.name} spin-up", steps, self.timestep,
                                     p.progress_seconds)
         chunk = max(1, steps // 20)
-        done = 0
-        while done < steps:
-            n = min(chunk, steps - done)
-            self.run(n)
-            done += n
-            reporter.advance(n)
-            self.check_health("during the spin-up")
+        done = self.steps_done  # the spin-up is the first phase: > 0 only when resumed
+        reporter.advance(done)
+        self._resume_anywhere = True  # no averaging in flight: a stop saves where it is
+        try:
+            while done < steps:
+                n = min(chunk - done % chunk, steps - done)
+                self.run(n)
+                done += n
+                reporter.advance(n)
+                self.check_health("during the spin-up")
+        finally:
+            self._resume_anywhere = False
         self.set_inclination(self.case.theta_deg)
 
     def _segment_steps(self):
@@ -598,6 +617,7 @@ class ChuteSimulation:
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
         n_bins = len(edges) - 1
         for segment in range(len(energies), max_segments):
+            self._safe_point()
             self.run(seg_steps, pre=False)
             reporter.advance(seg_steps)
             self.check_health("during equilibration")
@@ -619,8 +639,6 @@ class ChuteSimulation:
                     separation_tolerance=p.separation_tolerance)
                 if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                     break
-            if not final:
-                self._save_checkpoint()
         for fix_id in ("seg_ke", "seg_heavy", "seg_all"):
             if self._has_fix(fix_id):
                 self.lmp.command(f"unfix {fix_id}")
@@ -718,6 +736,7 @@ class ChuteSimulation:
         reporter.advance(prod["block"] * block_steps)
         attempt_start = time.perf_counter()
         for block in range(prod["block"], n_blocks):
+            self._safe_point()
             if tracer is None:
                 for _ in range(samples_per_block):
                     self.run(sample_steps, pre=False)
@@ -748,7 +767,6 @@ class ChuteSimulation:
             if block < n_blocks - 1:
                 prod["wall_so_far"] = prod["block_wall"][block]
                 attempt_start = time.perf_counter()
-                self._save_checkpoint()
         # close the MSD origins that started in the last block (their lags run past it)
         for _ in range(max_lag):
             self.run(sample_steps, pre=False)

@@ -11,6 +11,11 @@ On several MPI ranks every rank runs this module (``mpiexec -n 2 python -m analy
 to stderr at INFO level, the other ranks only warnings and errors.  An exception on any rank
 aborts the whole MPI job (``MPI_Abort``), so that no rank is left waiting in a collective
 call.
+
+SIGTERM or SIGINT (SLURM's warning signal or time limit, Snakemake's shutdown, Ctrl-C) stop
+the case at the next chunk boundary of its LAMMPS run with a checkpoint in
+``--checkpoint-dir`` (:mod:`analysis.dem.signals`); the process exits with 128 + the
+signal number and the same command resumes the case.
 """
 
 from __future__ import annotations
@@ -95,14 +100,19 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(stream=sys.stderr, level=logging.INFO if rank == 0 else logging.WARNING,
                         format=f"%(asctime)s %(levelname)s {prefix}%(message)s")
     LOG.info("DEM case %s on %d MPI rank(s)", args.case, size)
-    from .run import run_case  # noqa: PLC0415 - after logging is set up
+    from . import signals  # noqa: PLC0415 - after logging is set up
+    from .run import run_case  # noqa: PLC0415
 
+    signals.install()
     try:
         run_case(args.scene, args.case, args.base, args.fields, restart_in=args.restart_in,
                  restart_out=args.restart_out, tracers_out=args.tracers_out,
                  base_fields=args.base_fields, lammps_log=args.lammps_log,
                  checkpoint_dir=args.checkpoint_dir,
                  checkpoint_seconds=args.checkpoint_seconds)
+    except signals.StoppedBySignal as stop:  # every rank stopped at the same step
+        LOG.error("%s", stop)
+        return stop.exit_status
     except BaseException:
         if size > 1:
             LOG.exception("aborting all %d ranks", size)

@@ -1,0 +1,303 @@
+"""Checkpoints of a running DEM case: LAMMPS' restart file and the driver's state, as data.
+
+A checkpoint directory holds one generation *g* of three files:
+
+``state-<g>.restart``
+    LAMMPS' ``write_restart`` (positions, velocities, masses, contact history, time step).
+``state-<g>.npz``
+    every numpy array of the driver's state (accumulators, samples), read back with
+    ``allow_pickle=False``.
+``state.json``
+    the commit point: format name and version, the case fingerprint, the generation, the
+    sha256 of the two files above and the driver's state as a JSON tree in which arrays
+    are references into the npz file, plus the sha256 of that tree itself.
+
+Nothing in the three files can carry code: JSON and npz hold only numbers, strings and
+the few classes of :data:`STATE_CLASSES`, rebuilt by setting their attributes.  Files are
+written under temporary names and renamed into place, the restart and npz files first and
+``state.json`` last, so a crash at any moment leaves either the previous checkpoint or the
+new one.  On load every check (JSON syntax, format, version, fingerprint, checksums, npz
+readability) must pass; a checkpoint that fails one is reported in the log, naming the
+file and the reason, and discarded: the case starts over from its beginning, which gives
+the same result, so a damaged checkpoint costs time but never a wrong output or a case
+that fails for good.
+
+A *staged* checkpoint (:meth:`Checkpointer.stage`) is written except for ``state.json``: it
+is the state at the start of an equilibration segment or production block, kept so that a
+stop on a signal part-way through the segment or block can commit it (the averaging fixes
+of LAMMPS cannot be saved mid-window) and the rerun repeats that segment or block.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import logging
+import os
+import shutil
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..fields import ContactForceAccumulator, FluctuationAccumulator
+from ..msd import MSDByStartingBin
+
+LOG = logging.getLogger(__name__)
+
+#: name written into every state.json: a file of another kind is refused
+FORMAT = "analysis.dem.checkpoint"
+#: bump when the layout of the state changes; a checkpoint of another version is discarded
+FORMAT_VERSION = 1
+#: classes whose instances may appear in the state (rebuilt from their attributes)
+STATE_CLASSES = {cls.__name__: cls for cls in (
+    MSDByStartingBin, FluctuationAccumulator, ContactForceAccumulator)}
+#: bytes read at a time when hashing a file (restart files reach hundreds of MB)
+HASH_BLOCK_BYTES = 1 << 20
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be used, with the file and the reason."""
+
+    def __init__(self, path, reason: str):
+        super().__init__(f"{path}: {reason}")
+        self.path, self.reason = Path(path), reason
+
+
+def case_fingerprint(case) -> str:
+    """Hash of every parameter of a case (its ``attributes()``): a checkpoint only resumes
+    the very same case."""
+    text = json.dumps(case.attributes(), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def file_sha256(path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        while block := handle.read(HASH_BLOCK_BYTES):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_bytes_atomic(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary name, flushed to disk before the rename."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------ state <-> JSON + arrays
+def encode_state(value, arrays: dict):
+    """JSON-able tree of ``value``; numpy arrays and scalars go into ``arrays`` (name → array).
+
+    Tuples, deques and the classes of :data:`STATE_CLASSES` are tagged so that
+    :func:`decode_state` rebuilds them exactly; dict keys must be strings not starting with
+    ``__`` (the tags)."""
+    if isinstance(value, (np.ndarray, np.generic)):  # first: np.float64 is a float
+        array = np.asarray(value)
+        if array.dtype.hasobject:
+            raise TypeError("object arrays cannot be stored in a checkpoint")
+        name = f"a{len(arrays)}"
+        arrays[name] = array
+        return {"__array__" if isinstance(value, np.ndarray) else "__scalar__": name}
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, list):
+        return [encode_state(v, arrays) for v in value]
+    if isinstance(value, tuple):
+        return {"__tuple__": [encode_state(v, arrays) for v in value]}
+    if isinstance(value, deque):
+        return {"__deque__": [encode_state(v, arrays) for v in value]}
+    if isinstance(value, dict):
+        for key in value:
+            if not isinstance(key, str) or key.startswith("__"):
+                raise TypeError(f"checkpoint state key {key!r} is not a plain string")
+        return {k: encode_state(v, arrays) for k, v in value.items()}
+    name = type(value).__name__
+    if STATE_CLASSES.get(name) is type(value):
+        return {"__object__": name, "attributes": encode_state(vars(value), arrays)}
+    raise TypeError(f"cannot store a {type(value).__qualname__} in a checkpoint")
+
+
+def decode_state(tree, arrays):
+    """Inverse of :func:`encode_state` (``arrays``: the npz file's arrays by name)."""
+    if isinstance(tree, list):
+        return [decode_state(v, arrays) for v in tree]
+    if not isinstance(tree, dict):
+        return tree
+    if "__array__" in tree:
+        return np.array(arrays[tree["__array__"]])
+    if "__scalar__" in tree:
+        return np.asarray(arrays[tree["__scalar__"]])[()]
+    if "__tuple__" in tree:
+        return tuple(decode_state(v, arrays) for v in tree["__tuple__"])
+    if "__deque__" in tree:
+        return deque(decode_state(v, arrays) for v in tree["__deque__"])
+    if "__object__" in tree:
+        cls = STATE_CLASSES[tree["__object__"]]
+        obj = cls.__new__(cls)
+        obj.__dict__.update(decode_state(tree["attributes"], arrays))
+        return obj
+    return {k: decode_state(v, arrays) for k, v in tree.items()}
+
+
+def _tree_sha256(tree) -> str:
+    return hashlib.sha256(json.dumps(tree, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass
+class StagedCheckpoint:
+    """A checkpoint on disk but for its ``state.json`` (see :meth:`Checkpointer.stage`)."""
+
+    generation: int
+    document: dict | None  # the state.json contents (rank 0; None elsewhere)
+
+
+class Checkpointer:
+    """Writes and reads the checkpoints of one case in ``directory`` (see the module)."""
+
+    def __init__(self, directory, fingerprint: str, comm=None):
+        self.directory = Path(directory)
+        self.fingerprint = fingerprint
+        self.comm = comm
+        self.rank = 0 if comm is None else comm.Get_rank()
+
+    @property
+    def state_file(self) -> Path:
+        return self.directory / "state.json"
+
+    def restart_path(self, generation: int) -> Path:
+        return self.directory / f"state-{generation}.restart"
+
+    def arrays_path(self, generation: int) -> Path:
+        return self.directory / f"state-{generation}.npz"
+
+    # ----------------------------------------------------------------- reading
+    def load(self) -> dict | None:
+        """The saved state (with ``generation``), or None: no checkpoint, or one that failed
+        a check and was discarded (logged with the file and the reason).  Rank 0 reads and
+        checks; every rank gets the same answer."""
+        state, problem = None, None
+        if self.rank == 0:
+            try:
+                state = self._read()
+            except CheckpointError as error:
+                problem = str(error)
+        if self.comm is not None:
+            state, problem = self.comm.bcast((state, problem), root=0)
+        if problem is not None:
+            if self.rank == 0:
+                LOG.warning("checkpoint discarded, the case starts over: %s (the whole folder "
+                            "%s is removed)", problem, self.directory)
+            self.clear()
+        return state
+
+    def _read(self) -> dict | None:
+        path = self.state_file
+        if not path.exists():
+            return None
+        try:
+            document = json.loads(path.read_bytes())
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise CheckpointError(path, f"not valid JSON ({error}): truncated or "
+                                        "overwritten") from error
+        if not isinstance(document, dict) or document.get("format") != FORMAT:
+            raise CheckpointError(path, f"not a checkpoint of {FORMAT}")
+        if document.get("version") != FORMAT_VERSION:
+            raise CheckpointError(path, f"format version {document.get('version')!r}, this "
+                                        f"driver reads version {FORMAT_VERSION}")
+        if document.get("fingerprint") != self.fingerprint:
+            raise CheckpointError(path, "written for other case parameters")
+        tree = document.get("state")
+        if document.get("state_sha256") != _tree_sha256(tree):
+            raise CheckpointError(path, "checksum of the state does not match: damaged")
+        generation = document.get("generation")
+        if not isinstance(generation, int):
+            raise CheckpointError(path, f"generation {generation!r} is not a number")
+        for file, key in ((self.restart_path(generation), "restart_sha256"),
+                          (self.arrays_path(generation), "arrays_sha256")):
+            if not file.exists():
+                raise CheckpointError(file, "missing")
+            if file_sha256(file) != document.get(key):
+                raise CheckpointError(file, "checksum does not match state.json: truncated "
+                                            "or overwritten")
+        try:
+            with np.load(self.arrays_path(generation), allow_pickle=False) as npz:
+                arrays = {name: npz[name] for name in npz.files}
+            state = decode_state(tree, arrays)
+        except (OSError, ValueError, KeyError) as error:
+            raise CheckpointError(self.arrays_path(generation), f"unreadable ({error})") from error
+        state["generation"] = generation
+        for stale in self._generation_files(exclude={generation}):
+            stale.unlink()  # staged after this checkpoint and never committed
+        return state
+
+    # ----------------------------------------------------------------- writing
+    def stage(self, lmp, state: dict) -> StagedCheckpoint:
+        """Write the restart and npz files of the next generation (collective: every rank
+        calls it); the state is encoded now, so later changes to ``state`` do not touch it."""
+        generation = state.get("generation", 0) + 1
+        if self.rank == 0:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            for stale in self._generation_files(exclude={self._committed_generation()}):
+                stale.unlink()  # an earlier staged one that was never committed
+        if self.comm is not None:
+            self.comm.Barrier()  # the folder exists before LAMMPS writes into it
+        restart = self.restart_path(generation)
+        tmp = restart.with_name(restart.name + ".tmp")
+        lmp.command(f"write_restart {tmp}")
+        if self.rank != 0:
+            return StagedCheckpoint(generation, None)
+        os.replace(tmp, restart)
+        arrays: dict = {}
+        tree = encode_state({k: v for k, v in state.items() if k != "generation"}, arrays)
+        buffer = io.BytesIO()
+        np.savez(buffer, **arrays)
+        write_bytes_atomic(self.arrays_path(generation), buffer.getvalue())
+        document = {
+            "format": FORMAT, "version": FORMAT_VERSION, "fingerprint": self.fingerprint,
+            "generation": generation, "restart_sha256": file_sha256(restart),
+            "arrays_sha256": hashlib.sha256(buffer.getvalue()).hexdigest(),
+            "state_sha256": _tree_sha256(tree), "state": tree,
+        }
+        return StagedCheckpoint(generation, document)
+
+    def commit(self, staged: StagedCheckpoint, state: dict | None = None) -> None:
+        """Make ``staged`` the checkpoint (write state.json, remove the older generation);
+        ``state``, if given, gets the new generation number."""
+        if state is not None:
+            state["generation"] = staged.generation
+        if self.rank != 0:
+            return
+        write_bytes_atomic(self.state_file, json.dumps(staged.document).encode())
+        for old in self._generation_files(exclude={staged.generation}):
+            old.unlink()
+        LOG.info("checkpoint %d written to %s", staged.generation, self.directory)
+
+    def save(self, lmp, state: dict) -> None:
+        """Stage and commit a checkpoint of ``state`` (collective)."""
+        self.commit(self.stage(lmp, state), state)
+
+    def _committed_generation(self) -> int | None:
+        try:
+            return json.loads(self.state_file.read_bytes())["generation"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
+    def _generation_files(self, exclude: set) -> list[Path]:
+        keep = {f"state-{g}" for g in exclude}
+        return [path for path in self.directory.glob("state-*")
+                if path.name.split(".")[0] not in keep]
+
+    def clear(self) -> None:
+        """Remove the checkpoint folder (rank 0; the others wait for it)."""
+        if self.rank == 0 and self.directory.exists():
+            shutil.rmtree(self.directory)
+        if self.comm is not None:
+            self.comm.Barrier()
