@@ -190,3 +190,47 @@ def test_damaged_base_packing_names_the_file_and_the_fix(tmp_path, how):
         load_base(path)
     message = str(error.value)
     assert str(path) in message and "Delete it" in message and "rebuilds it" in message
+
+
+#: (phase, health check after which the signal arrives, how many such checks first)
+EARLIER_STOPS = {"spinup": ("during the spin-up", 3), "equilibration": ("during equilibration", 2)}
+
+
+@pytest.mark.parametrize("phase", sorted(EARLIER_STOPS))
+def test_signal_in_spinup_or_equilibration_resumes_to_the_same_steps(
+        phase, base, straight, tmp_path):
+    """The spin-up is saved at the chunk where the signal was seen; an equilibration
+    segment is rolled back to its start; either way the resumed case runs the steps and
+    segments of the uninterrupted one."""
+    where, after = EARLIER_STOPS[phase]
+    directory = tmp_path / "checkpoints"
+    sim = ChuteSimulation(tiny_case(), base_positions=base, checkpoint_dir=directory,
+                          checkpoint_seconds=1e9)
+    seen, check_health = [], sim.check_health
+
+    def signal_after(where_now, *args, **kwargs):
+        check_health(where_now, *args, **kwargs)
+        seen.append(where_now)
+        if seen.count(where) == after:
+            signals._note(signal.SIGTERM, None)
+
+    sim.check_health = signal_after
+    try:
+        with pytest.raises(signals.StoppedBySignal):
+            sim.execute()
+        steps_at_stop = sim.steps_done
+    finally:
+        signals._received.clear()
+        sim.close()
+    saved = Checkpointer(directory, case_fingerprint(tiny_case())).load()
+    assert saved["phase"] == phase
+    if phase == "spinup":  # saved where it stopped: one chunk after the 3rd health check
+        assert saved["steps_done"] == steps_at_stop
+    else:  # rolled back to the start of the segment the signal interrupted
+        assert len(saved["equilibration"]["energies"]) == after
+        assert saved["steps_done"] < steps_at_stop
+    ds, resumes = run(base, directory)
+    assert resumes == 1
+    assert ds.attrs["steps"] == straight.attrs["steps"]
+    assert ds.sizes["segment"] == straight.sizes["segment"]
+    np.testing.assert_array_equal(ds["block_samples"].values, straight["block_samples"].values)

@@ -8,8 +8,12 @@
   and resumes from its checkpoint on 2 ranks; the averaging window is complete, nothing is
   double-counted, and the case has the atoms and production window of the same case
   on 1 rank.
+* SIGTERM to rank 0 alone: both ranks stop at the same step (the decision is collective; a
+  rank left behind would wait forever in the next collective call), the checkpoint is
+  written, and the case resumes on 2 ranks to the 1-rank case's steps.
 """
 
+import json
 import os
 import shutil
 import signal
@@ -23,7 +27,9 @@ import xarray as xr
 import yaml
 
 from conftest import PROJECT, SNAKEMAKE
-from test_resume import CASE, checkpointed_block, job_processes, scene_config
+from test_resume import (CASE, NO_PERIODIC_CHECKPOINTS, SIGTERM_DEADLINE, SIGTERM_DELAY,
+                         SIGTERM_IN_BLOCK, case_pythons, checkpointed_block, job_processes,
+                         scene_config, staged_versions)
 
 pytestmark = pytest.mark.slow
 FIELDS = f"results/test/base/{CASE}/fields.nc"
@@ -34,10 +40,10 @@ def command(workdir):
                         "--cores", "2", "-p", FIELDS]
 
 
-def prepare(tmp_path, name, ranks):
+def prepare(tmp_path, name, ranks, checkpoint_seconds=0.0):
     workdir = tmp_path / name
     workdir.mkdir()
-    config = scene_config()
+    config = scene_config(checkpoint_seconds)
     config["scenes"]["test"]["mpi_ranks"] = ranks
     (workdir / "config.yaml").write_text(yaml.safe_dump(config))
     return workdir
@@ -142,3 +148,65 @@ def test_two_ranks_follow_the_one_rank_trajectory(trajectories):
     assert np.abs(one["normal3000"]).max() > 1.0  # contacts carry load by then
     # the layer has moved: the comparison is not one of two frozen states
     assert np.abs(one["x3000"] - one["x500"]).max() > 0.05
+
+
+def mpi_rank(pid):
+    """The MPI rank of process ``pid`` (PMI_RANK in its environment), or None."""
+    try:
+        with open(f"/proc/{pid}/environ", "rb") as handle:
+            environ = dict(item.split(b"=", 1) for item in handle.read().split(b"\0") if b"=" in item)
+    except OSError:
+        return None
+    rank = environ.get(b"PMI_RANK")
+    return None if rank is None else int(rank)
+
+
+@pytest.fixture(scope="module")
+def terminated(runs, tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("mpi_sigterm")
+    two = prepare(tmp_path, "two_ranks", 2, NO_PERIODIC_CHECKPOINTS)
+    shutil.copytree(runs["workdir"] / "resources", two / "resources")  # same base packing
+    checkpoints = two / "results" / "test" / "checkpoints" / "base" / CASE
+    process = subprocess.Popen(command(two), stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    sent_at, ranks, staged = None, {}, set()
+    while time.time() < deadline and process.poll() is None:
+        if len(staged_versions(checkpoints, staged)) >= SIGTERM_IN_BLOCK:
+            time.sleep(SIGTERM_DELAY)
+            ranks = {mpi_rank(pid): pid for pid in case_pythons(two)}
+            sent_at = time.perf_counter()
+            os.kill(ranks[0], signal.SIGTERM)  # rank 0 only
+            break
+        time.sleep(0.05)
+    assert sent_at is not None and sorted(ranks) == [0, 1], ranks
+    while case_pythons(two) and time.perf_counter() - sent_at < 2 * SIGTERM_DEADLINE:
+        time.sleep(0.05)
+    exit_seconds = time.perf_counter() - sent_at
+    left = case_pythons(two)
+    for pid in left:  # a rank left waiting in a collective call: end it, the test fails
+        os.kill(pid, signal.SIGKILL)
+    status = process.wait(timeout=120)
+    saved = json.loads((checkpoints / "state.json").read_text())["state"]
+    log = (two / "results" / "test" / "logs" / "base" / f"{CASE}.log").read_text()
+    resumed = subprocess.run(command(two), capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-3000:]
+    return {"exit_seconds": exit_seconds, "left": left, "status": status, "saved": saved,
+            "log": log, "resumed": xr.load_dataset(two / FIELDS)}
+
+
+def test_sigterm_to_rank_0_stops_both_ranks_with_a_checkpoint(terminated):
+    assert not terminated["left"], "a rank did not stop"
+    assert terminated["exit_seconds"] < SIGTERM_DEADLINE, terminated["exit_seconds"]
+    assert terminated["status"] != 0
+    assert terminated["saved"]["phase"] == "production"
+    assert terminated["saved"]["production"]["block"] >= SIGTERM_IN_BLOCK - 1
+    assert "checkpointed on the signal" in terminated["log"]
+
+
+def test_sigterm_two_rank_case_resumes_to_the_full_window(terminated, runs):
+    ds, one = terminated["resumed"], runs["one"]
+    assert ds.attrs["mpi_ranks"] == 2 and ds.attrs["resumed_from_checkpoint"] == 1
+    assert ds.attrs["steps"] == one.attrs["steps"]
+    np.testing.assert_array_equal(ds["block_samples"].values,
+                                  ds.attrs["production_samples_per_block"])

@@ -1,6 +1,11 @@
-"""A case killed with SIGKILL part-way resumes from its checkpoint when the same command is
-run again: the averaging window is complete, nothing is double-counted, and the result
-agrees statistically with an uninterrupted run."""
+"""A case killed with SIGKILL part-way, or stopped with SIGTERM, resumes from its checkpoint
+when the same command is run again: the averaging window is complete, nothing is
+double-counted, and the result agrees statistically with an uninterrupted run.
+
+SIGTERM (what SLURM and `kill` send) is sent to the case's Python process only, as SLURM
+sends it to the processes of a job step; with periodic checkpoints switched off, the
+checkpoint found afterwards can only have been written on the signal.
+"""
 
 import json
 import os
@@ -19,11 +24,21 @@ from conftest import PROJECT, SNAKEMAKE
 CASE = "theta25_mu0.5"
 
 
-def scene_config():
+#: the SIGTERM'd case must be gone within this many seconds (the driver's promise)
+SIGTERM_DEADLINE = 60.0
+#: no periodic checkpoint in the SIGTERM run: only the phase ends and the signal write one
+NO_PERIODIC_CHECKPOINTS = 1.0e6
+#: the SIGTERM is sent once this many production blocks have started ...
+SIGTERM_IN_BLOCK = 3
+#: ... and this many wall seconds later: part-way through that block
+SIGTERM_DELAY = 0.3
+
+
+def scene_config(checkpoint_seconds=0.0):
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
     config["scene"] = "test"
     scene = config["scenes"]["test"]
-    scene["checkpoint_seconds"] = 0.0  # checkpoint at every segment and block
+    scene["checkpoint_seconds"] = checkpoint_seconds  # 0: at every segment and block
     scene["protocol"].update(production_time=16.0, n_blocks=8)
     scene["studies"] = {"base": scene["studies"]["base"]}
     return config
@@ -64,17 +79,119 @@ def checkpointed_block(state):
     return None
 
 
-def prepare(tmp_path, name):
+def prepare(tmp_path, name, checkpoint_seconds=0.0):
     workdir = tmp_path / name
     workdir.mkdir()
-    (workdir / "config.yaml").write_text(yaml.safe_dump(scene_config()))
+    (workdir / "config.yaml").write_text(yaml.safe_dump(scene_config(checkpoint_seconds)))
     return workdir
 
 
+def staged_versions(checkpoints, seen):
+    """Add to ``seen`` the version (inode, mtime) of the restart file staged at the start of
+    each production block, once the end of equilibration has been checkpointed."""
+    try:
+        saved = json.loads((checkpoints / "state.json").read_text())
+        staged = checkpoints / f"state-{saved['generation'] + 1}.restart"
+        if saved["state"]["phase"] == "production":
+            info = staged.stat()
+            seen.add((info.st_ino, info.st_mtime_ns))
+    except (OSError, ValueError):
+        pass  # not written yet, or being replaced
+    return seen
+
+
+def case_pythons(workdir):
+    """The Python process(es) of the case (not its shell or MPI launcher)."""
+    found = []
+    for pid in job_processes(workdir):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as handle:
+                argv0 = handle.read().split(b"\0")[0].decode()
+        except OSError:
+            continue
+        if "python" in os.path.basename(argv0):
+            found.append(pid)
+    return found
+
+
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def straight(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("straight")
+    workdir = prepare(tmp_path, "straight")
+    result = subprocess.run(command(workdir), capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return {"workdir": workdir,
+            "fields": xr.load_dataset(workdir / "results" / "test" / "base" / CASE / "fields.nc")}
+
+
+@pytest.fixture(scope="module")
+def terminated(tmp_path_factory, straight):
+    tmp_path = tmp_path_factory.mktemp("sigterm")
+    workdir = prepare(tmp_path, "terminated", NO_PERIODIC_CHECKPOINTS)
+    shutil.copytree(straight["workdir"] / "resources", workdir / "resources")  # same base
+    checkpoints = workdir / "results" / "test" / "checkpoints" / "base" / CASE
+    log = workdir / "results" / "test" / "logs" / "base" / f"{CASE}.log"
+    process = subprocess.Popen(command(workdir), stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    sent_at, pythons, staged = None, [], set()
+    while time.time() < deadline and process.poll() is None:
+        if len(staged_versions(checkpoints, staged)) >= SIGTERM_IN_BLOCK:
+            time.sleep(SIGTERM_DELAY)
+            pythons = case_pythons(workdir)
+            sent_at = time.perf_counter()
+            for pid in pythons:
+                os.kill(pid, signal.SIGTERM)
+            break
+        time.sleep(0.05)
+    assert sent_at is not None and pythons, "the run finished before it could be signalled"
+    while case_pythons(workdir) and time.perf_counter() - sent_at < 2 * SIGTERM_DEADLINE:
+        time.sleep(0.05)
+    exit_seconds = time.perf_counter() - sent_at
+    snakemake_status = process.wait(timeout=120)
+    saved = json.loads((checkpoints / "state.json").read_text())
+    fields = workdir / "results" / "test" / "base" / CASE / "fields.nc"
+    stopped = {"exit_seconds": exit_seconds, "snakemake_status": snakemake_status,
+               "saved": saved, "log": log.read_text(), "fields_after_stop": fields.exists()}
+    resumed = subprocess.run(command(workdir), capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    stopped.update(resumed=xr.load_dataset(fields), checkpoints=checkpoints,
+                   resumed_log=log.read_text())
+    return stopped
+
+
+def test_sigterm_checkpoints_and_exits_nonzero_within_a_minute(terminated):
+    print(f"SIGTERM to exit: {terminated['exit_seconds']:.2f} s")
+    assert terminated["exit_seconds"] < SIGTERM_DEADLINE, terminated["exit_seconds"]
+    assert terminated["snakemake_status"] != 0  # the job failed: Snakemake reruns it
+    assert not terminated["fields_after_stop"]
+    saved = terminated["saved"]["state"]
+    # with periodic checkpoints off, a production checkpoint past block 0 was written on
+    # the signal: the start of the block that was running (a partial block is rerun)
+    assert saved["phase"] == "production"
+    assert saved["production"]["block"] >= SIGTERM_IN_BLOCK - 1
+    log = terminated["log"]
+    assert "stopped by SIGTERM" in log and "checkpointed on the signal" in log
+    assert "run the same command again" in log
+
+
+def test_sigterm_run_resumes_to_the_uninterrupted_result(terminated, straight):
+    ds, reference = terminated["resumed"], straight["fields"]
+    assert ds.attrs["resumed_from_checkpoint"] == 1
+    assert "resuming from checkpoint" in terminated["resumed_log"]
+    assert ds.attrs["steps"] == reference.attrs["steps"]
+    assert ds.sizes["block"] == reference.sizes["block"]
+    np.testing.assert_array_equal(ds["block_samples"].values,
+                                  ds.attrs["production_samples_per_block"])
+    assert_agree(ds, reference)
+    assert not terminated["checkpoints"].exists()
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, straight):
     tmp_path = tmp_path_factory.mktemp("resume")
     killed = prepare(tmp_path, "killed")
+    shutil.copytree(straight["workdir"] / "resources", killed / "resources")  # same base
     state = killed / "results" / "test" / "checkpoints" / "base" / CASE / "state.json"
     process = subprocess.Popen(command(killed), stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL, start_new_session=True)
@@ -95,12 +212,8 @@ def runs(tmp_path_factory):
     assert not fields.exists()  # nothing under the final name after the kill
     resumed = subprocess.run(command(killed), capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
-    straight = prepare(tmp_path, "straight")
-    shutil.copytree(killed / "resources", straight / "resources")  # same base packing
-    result = subprocess.run(command(straight), capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr[-3000:]
     return {"killed_in_block": killed_in, "resumed": xr.load_dataset(fields),
-            "straight": xr.load_dataset(straight / "results" / "test" / "base" / CASE / "fields.nc"),
+            "straight": straight["fields"],
             "checkpoints": killed / "results" / "test" / "checkpoints" / "base" / CASE}
 
 
@@ -119,7 +232,11 @@ def test_resumed_run_completes_its_window_once(runs):
 
 
 def test_resumed_run_agrees_with_an_uninterrupted_one(runs):
-    a, b = runs["resumed"], runs["straight"]
+    assert_agree(runs["resumed"], runs["straight"])
+
+
+def assert_agree(a, b):
+    """Bulk fields within 4 combined standard errors (+2 %), bulk velocity within 30 %."""
     bulk = slice(1.0, 4.0)
     for name in ("packing_fraction", "shear_stress", "normal_stress_yy"):
         diff = a[name].sel(y=bulk) - b[name].sel(y=bulk)

@@ -23,3 +23,17 @@ rerun-incomplete: true
 default-resources:
   mem_mb: 1000
   runtime: 60
+# DEM cases: SIGTERM 180 s before the time limit (SLURM may send it up to 60 s earlier),
+# so that the case checkpoints and exits (it answers within ~5 s plus one checkpoint write)
+# long before SLURM's SIGTERM + KillWait (30 s) + SIGKILL at the limit.  No "B:": the
+# signal goes to every process of the job steps, the case's Python (or its MPI ranks)
+# included; with B: it would reach only the batch shell, which does not pass it on.
+# A job stopped this way fails; running the same snakemake command again resumes the case
+# from its checkpoint.  Keep these entries when overriding set-resources.
+set-resources:
+  simulate_base:
+    slurm_extra: "'--signal=TERM@180'"
+  simulate_mixture:
+    slurm_extra: "'--signal=TERM@180'"
+  simulate_tracer:
+    slurm_extra: "'--signal=TERM@180'"

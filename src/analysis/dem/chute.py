@@ -26,9 +26,7 @@ from __future__ import annotations
 
 import logging
 import math
-import signal
 import time
-from pathlib import Path
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -210,13 +208,6 @@ FIRST_CHUNK_STEPS = 200
 CHUNK_GROWTH = 4
 
 
-def signal_name(signum: int) -> str:
-    try:
-        return signal.Signals(signum).name
-    except ValueError:
-        return f"signal {signum}"
-
-
 def check_timestep(contact: ContactModel, masses) -> None:
     """Refuse a time step above t_c/20 of the lightest pair."""
     t_c = contact.lightest_pair_collision_time(masses)
@@ -236,7 +227,10 @@ class ChuteSimulation:
     and the state of the Python-side averaging at the end of the spin-up, of every
     equilibration segment and of every production block (at most every
     ``checkpoint_seconds`` of wall time); a new ``ChuteSimulation`` on the same directory
-    resumes from the latest checkpoint instead of starting over.
+    resumes from the latest checkpoint instead of starting over.  On SIGTERM/SIGINT (with
+    :func:`signals.install`) it stops at the next chunk boundary of its run, commits the
+    checkpoint of the spin-up step or of the start of the segment or block it is in, and
+    raises :class:`signals.StoppedBySignal` (see :meth:`run`).
     """
 
     def __init__(self, case: ChuteCase, base_positions: np.ndarray | None = None,
@@ -522,7 +516,7 @@ class ChuteSimulation:
             self._staged = self.checkpoints.stage(self.lmp, self._update_state())
 
     def _stop_on_signal(self, signum: int):
-        name = signal_name(signum)
+        name = signals.signal_name(signum)
         if self.checkpoints is None:
             raise signals.StoppedBySignal(signum, f"{self.case.name}: stopped by {name} at "
                                           f"step {self.steps_done}; no checkpoint folder was "

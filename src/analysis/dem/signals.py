@@ -48,6 +48,14 @@ def agreed(comm, seconds: float) -> tuple[int, float]:
     return int(local[0]), float(local[1])
 
 
+def signal_name(signum: int) -> str:
+    """``SIGTERM`` for 15, and so on."""
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
 class StoppedBySignal(Exception):
     """The case stopped on a signal after writing a checkpoint (or without one: no
     checkpoint folder); the process should exit with :attr:`exit_status`."""
