@@ -234,3 +234,16 @@ def test_signal_in_spinup_or_equilibration_resumes_to_the_same_steps(
     assert ds.attrs["steps"] == straight.attrs["steps"]
     assert ds.sizes["segment"] == straight.sizes["segment"]
     np.testing.assert_array_equal(ds["block_samples"].values, straight["block_samples"].values)
+
+
+def test_an_old_pickle_checkpoint_is_never_loaded(tmp_path, caplog):
+    directory = tmp_path / "checkpoints"
+    directory.mkdir()
+    marker = tmp_path / "pwned"
+    # a pickle that runs `touch <marker>` when loaded
+    (directory / "state.pkl").write_bytes(f"cos\nsystem\n(S'touch {marker}'\ntR.".encode())
+    (directory / "state-1.restart").write_bytes(b"restart")
+    with caplog.at_level(logging.WARNING, logger="analysis.dem.checkpoint"):
+        assert Checkpointer(directory, case_fingerprint(tiny_case())).load() is None
+    assert "state.pkl" in caplog.text and "never loaded" in caplog.text
+    assert not directory.exists() and not marker.exists()

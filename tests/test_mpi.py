@@ -196,6 +196,7 @@ def terminated(runs, tmp_path_factory):
 
 
 def test_sigterm_to_rank_0_stops_both_ranks_with_a_checkpoint(terminated):
+    print(f"SIGTERM to rank 0 until both ranks exited: {terminated['exit_seconds']:.2f} s")
     assert not terminated["left"], "a rank did not stop"
     assert terminated["exit_seconds"] < SIGTERM_DEADLINE, terminated["exit_seconds"]
     assert terminated["status"] != 0

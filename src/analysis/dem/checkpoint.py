@@ -56,6 +56,8 @@ STATE_CLASSES = {cls.__name__: cls for cls in (
     MSDByStartingBin, FluctuationAccumulator, ContactForceAccumulator)}
 #: bytes read at a time when hashing a file (restart files reach hundreds of MB)
 HASH_BLOCK_BYTES = 1 << 20
+#: the driver state of checkpoints written before this format: a pickle, never loaded
+LEGACY_PICKLE = "state.pkl"
 
 
 class CheckpointError(ValueError):
@@ -200,6 +202,10 @@ class Checkpointer:
 
     def _read(self) -> dict | None:
         path = self.state_file
+        legacy = self.directory / LEGACY_PICKLE
+        if legacy.exists() and not path.exists():
+            raise CheckpointError(legacy, "a pickle written by an older version of the driver; "
+                                          "pickles are never loaded (they can run code)")
         if not path.exists():
             return None
         try:
