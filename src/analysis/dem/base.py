@@ -21,9 +21,8 @@ from .lammps_loader import new_lammps
 from .scripts import render
 
 RANDOM_CLOSE_PACKING = 0.64
-#: what every base file holds (see :func:`generate_base`)
-BASE_KEYS = ("positions", "pile_packing_fraction", "slab_packing_fraction", "thickness",
-             "length_x", "length_z", "seed")
+#: what a base file must hold for the cases that read it (see :func:`generate_base`)
+BASE_KEYS = ("positions", "pile_packing_fraction")
 
 
 class BaseCacheError(ValueError):
