@@ -8,7 +8,7 @@ scenes:
   quick:
     description: >
       Small box, short runs: every rule of the pipeline in a few minutes on 2 cores.
-      Qualitative only (the mixture is far from its ~3000 (d/g)^0.5 steady state).
+      Qualitative only (too short for its mixture's bracket to meet: reported one-sided).
     box: {length_x: 8.0, length_z: 8.0}
     bin_width: 1.0
     seed: 2013
@@ -43,6 +43,8 @@ scenes:
           - {theta_deg: [24.0, 26.0]}
       mixture:
         height: 12.0
+        certification: bracket
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:
@@ -89,10 +91,11 @@ scenes:
           - {theta_deg: [25.0], friction: [1.0, 2.0]}
       mixture:
         height: 25.0
-        # heavy-on-top (the paper's start) needs ~3000 (d/g)^0.5 to segregate at H = 25; the
-        # warm start (heavy sites drawn from the continuum f(y)) reaches the same steady f(y)
-        # 4x sooner by the steady-state test (benchmarks/warm_start.py, 10d x 10d, H = 10)
-        initial_arrangement: predicted
+        # heavy-on-top (the paper's start) needs ~3000 (d/g)^0.5 to segregate at H = 25:
+        # certified instead by a bracket of two flowing warm starts, heavy particles drawn
+        # from the continuum f(y) shifted 1 d down and up (2 cores per mixture)
+        certification: bracket
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
@@ -137,6 +140,9 @@ scenes:
           - {theta_deg: [25.0], friction: [1.0, 2.0]}
       mixture:
         height: 25.0
+        # the paper's heavy-on-top start, certified against a heavy-on-bottom start
+        certification: bracket
+        bracket: {starts: [heavy_on_top, heavy_on_bottom]}
         sweeps:
           - {theta_deg: [22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
@@ -221,7 +227,8 @@ scenes:
           - {theta_deg: [25.0]}
       mixture:
         height: 8.0
-        initial_arrangement: predicted  # exercises the warm start (continuum b and c below)
+        # exercises the bracket and the flowing warm start (continuum b and c below)
+        certification: bracket
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:

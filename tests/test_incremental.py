@@ -1,8 +1,9 @@
 """Sweeps that keep finished work: after a completed run of the `test` scene, an edit of
 config.yaml reruns exactly the DEM cases whose own configuration changed (dry runs).
 
-The test scene's mixture is warm-started (``initial_arrangement: predicted``), so its
-configuration carries the continuum b and c; the base and tracer cases do not.
+The test scene's mixture is a bracket of two warm starts drawn from the continuum prediction
+(``predicted_below``, ``predicted_above``), so its configuration carries the continuum b and
+c; the base and tracer cases do not.
 """
 
 import copy
@@ -97,7 +98,9 @@ def test_changed_friction_reruns_every_case(finished):
 
 
 def test_changed_continuum_b_reruns_exactly_the_warm_started_mixtures(finished):
-    assert SCENE["studies"]["mixture"]["initial_arrangement"] == "predicted"
+    mixture = SCENE["studies"]["mixture"]
+    assert mixture["certification"] == "bracket"
+    assert all(start.startswith("predicted") for start in mixture["bracket"]["starts"])
     jobs = scheduled(finished, lambda s: s["continuum"].update(b=0.05))
     assert dem_jobs(jobs) == {"simulate_base": 0, "simulate_mixture": 1, "simulate_tracer": 0}
 
@@ -278,3 +281,12 @@ def test_case_command_prints_what_the_job_receives(tmp_path):
                          capture_output=True, text=True, cwd=tmp_path)
     assert bad.returncode == 2 and "unknown scene 'nope'" in bad.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_a_bracket_takes_two_cores_in_the_schedule():
+    from analysis.cost_estimate import schedule  # noqa: PLC0415
+
+    durations = {"mixture/m": 10.0, "base/a": 4.0, "base/b": 4.0}
+    # the bracket holds both cores; the base flows run after it, side by side
+    assert schedule(durations, {}, cores=2, processes={"mixture/m": 2}) == 14.0
+    assert schedule(durations, {}, cores=2) == 10.0

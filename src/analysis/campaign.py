@@ -151,9 +151,17 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
     else:
         config["height"] = studies[spec.study]["height"]
     if spec.study == "mixture":
-        arrangement = studies["mixture"]["initial_arrangement"]
-        config["initial_arrangement"] = arrangement
-        if arrangement == "predicted":
+        mixture = studies["mixture"]
+        if mixture["certification"] == "bracket":
+            config["certification"] = "bracket"
+            config["bracket"] = dict(mixture["bracket"])
+            arrangements = list(mixture["bracket"]["starts"])
+        else:
+            arrangements = [mixture["initial_arrangement"]]
+            config["initial_arrangement"] = arrangements[0]
+            if arrangements[0] in ("predicted_below", "predicted_above"):
+                config["warm_start_shift"] = mixture["bracket"]["shift"]
+        if any(a.startswith("predicted") for a in arrangements):
             config["continuum"] = {"b": scene["continuum"]["b"], "c": scene["continuum"]["c"]}
     return copy.deepcopy(config)
 
@@ -299,6 +307,12 @@ def validate_scene(name: str, scene: dict) -> list[str]:
         if protocol.get("msd_max_lag", 0) > block_time:
             problems.append(f"{where}.protocol.msd_max_lag: {protocol['msd_max_lag']} is longer "
                             f"than one averaging block ({block_time:g} (d/g)^0.5)")
+    mixture = studies.get("mixture") or {}
+    if mixture.get("certification") == "bracket":
+        starts = (mixture.get("bracket") or {}).get("starts", ["predicted_below", "predicted_above"])
+        if len(set(starts)) != len(starts):
+            problems.append(f"{where}.studies.mixture.bracket.starts: {starts} are the same "
+                            f"start twice; a bracket needs two different starts")
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")

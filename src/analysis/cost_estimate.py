@@ -21,6 +21,8 @@ and friends):
   ``fields.nc``), where there are any, else the upper bound;
 * production: ``n_blocks`` blocks (with ``target_error``: up to ``max_blocks``, the upper
   bound) plus the MSD tail; tracer cases: ``runs`` × (separation + discard + record).
+* a bracketed mixture runs these steps in each of its two starts at once (two cores; the
+  second start stops at the verdict, counted here as running through production).
 
 The rough base (rule ``base_packing``, when its cache file is missing) is its settling pile
 (:func:`analysis.dem.base.pile_work`) at the same per-step cost, the stability study its
@@ -174,6 +176,7 @@ class JobEstimate:
     wall_max: float = 0.0
     wall_expected: float = 0.0
     after: str | None = None  # the job this one needs first (a tracer's base flow)
+    processes: int = 1  # 2 for a bracketed mixture (its two starts at once)
     expected_from: str = "upper bound (no earlier run)"
     notes: list[str] = field(default_factory=list)
 
@@ -275,15 +278,17 @@ def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
     from .campaign import CaseSpec  # noqa: PLC0415
 
     after = f"base/{CaseSpec(**config['case']).base_case}" if case.study == "tracer" else None
+    processes = 2 if config.get("certification") == "bracket" else 1
     return JobEstimate(case.study, config["name"], n_base + n_flow, spinup, eq_max,
                        eq_expected, production_max, production, after=after,
-                       expected_from=expected_from)
+                       expected_from=expected_from, processes=processes)
 
 
 def schedule(durations: dict[str, float], after: dict[str, str | None], cores: int,
-             start: float = 0.0) -> float:
+             start: float = 0.0, processes: dict[str, int] | None = None) -> float:
     """Finish time of jobs run longest first on ``cores`` slots, each after its prerequisite
-    (a prerequisite that is not pending counts as done)."""
+    (a prerequisite that is not pending counts as done); a job of ``processes[k]`` > 1
+    takes that many slots at once."""
     slots = [start] * max(1, cores)
     finish: dict[str, float] = {}
     pending = sorted(durations, key=lambda k: -durations[k])
@@ -291,9 +296,12 @@ def schedule(durations: dict[str, float], after: dict[str, str | None], cores: i
         ready = [k for k in pending if after.get(k) not in durations or after[k] in finish]
         job = ready[0]
         pending.remove(job)
-        slot = min(range(len(slots)), key=lambda i: slots[i])
-        begin = max(slots[slot], finish.get(after.get(job), start))
-        slots[slot] = finish[job] = begin + durations[job]
+        width = min(len(slots), (processes or {}).get(job, 1))
+        chosen = sorted(range(len(slots)), key=lambda i: slots[i])[:width]
+        begin = max(max(slots[i] for i in chosen), finish.get(after.get(job), start))
+        finish[job] = begin + durations[job]
+        for i in chosen:
+            slots[i] = finish[job]
     return max(slots)
 
 
@@ -361,14 +369,15 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
         durations = {k: getattr(j, f"wall_{kind}") for k, j in zip(keys, jobs)}
         if stability_seconds:
             durations["stability"] = stability_seconds
-        dem_end = schedule(durations, after, cores, start=base_seconds)
+        dem_end = schedule(durations, after, cores, start=base_seconds,
+                           processes={k: j.processes for k, j in zip(keys, jobs)})
         totals[kind] = dem_end + analysis_seconds / max(1, min(cores, 2))
     return {"scene": name, "cores": cores, "jobs": jobs, "base_packing_seconds": base_seconds,
             "stability_seconds": stability_seconds,
             "analysis_jobs": n_analysis, "analysis_seconds": analysis_seconds,
             "total_seconds_max": totals["max"], "total_seconds_expected": totals["expected"],
-            "core_seconds_max": (sum(j.wall_max for j in jobs) + base_seconds + stability_seconds
-                                 + analysis_seconds),
+            "core_seconds_max": (sum(j.wall_max * j.processes for j in jobs) + base_seconds
+                                 + stability_seconds + analysis_seconds),
             "calibration": calib, "throughput_correction": factor,
             "corrected_from_cases": n_measured}
 
@@ -417,7 +426,8 @@ def format_estimate(result: dict) -> str:
                   f"{'equil. exp':>11s} {'production':>11s} {'wall max':>9s} {'expected':>9s}")
         lines += [header, "  " + "-" * (len(header) - 2)]
         for j in jobs:
-            lines.append(f"  {j.study + '/' + j.case:34s} {j.atoms:6d} {j.spinup_steps:9d} "
+            label = j.study + "/" + j.case + (f" (x{j.processes})" if j.processes > 1 else "")
+            lines.append(f"  {label:34s} {j.atoms:6d} {j.spinup_steps:9d} "
                          f"{j.equilibration_steps_max:11d} {j.equilibration_steps_expected:11d} "
                          f"{j.production_steps_max:11d} {_duration(j.wall_max):>9s} "
                          f"{_duration(j.wall_expected):>9s}")

@@ -204,7 +204,8 @@ def window_mean(values, window: int):
 
 def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: int,
                     precision: float = 0.02, separation_precision: float = 0.05,
-                    z_max: float = 3.0, profile_z_max: float = 2.0) -> BracketVerdict:
+                    z_max: float = 3.0, profile_z_max: float = 2.0, heights_a=None,
+                    heights_b=None) -> BracketVerdict:
     """Certify a steady state from two starts on opposite sides of it (the bracket).
 
     Each side gives its segment history of f(y) over the bulk bins (``profiles_*``,
@@ -218,6 +219,9 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
       (f_a − f_b)/σ is at most ``profile_z_max`` (about 1 for two samples of one profile);
     * they bracket it: the first segment's Δy of one side lies below the common Δy and of the
       other above (two starts from the same side may agree while both still approach).
+      With ``heights_*`` (the mean height of all flowing particles per segment) the test
+      uses Δy/ȳ, which a dilated early layer (a spin-up at a steeper angle) does not
+      change.
     """
     if window < 4:
         raise ValueError(f"bracket window must span at least 4 segments, got {window}")
@@ -243,8 +247,13 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
     with np.errstate(divide="ignore", invalid="ignore"):
         z = (f_means[0][keep] - f_means[1][keep]) / sigma
     profile_z = float(np.sqrt(np.mean(z**2))) if keep.any() else float("inf")
-    common = 0.5 * (means[0] + means[1])
-    starts = [s[0] - common for _, s in histories]
+    if heights_a is not None and heights_b is not None:
+        scaled = [s / np.asarray(h, dtype=float)
+                  for (_, s), h in zip(histories, (heights_a, heights_b))]
+    else:
+        scaled = [s for _, s in histories]
+    common = 0.5 * (np.mean(scaled[0][-window:]) + np.mean(scaled[1][-window:]))
+    starts = [s[0] - common for s in scaled]
     verdict = BracketVerdict(
         EVOLVING, separation=tuple(means), separation_error=tuple(errors),
         separation_z=float(separation_z), profile_error=profile_error, profile_z=profile_z,

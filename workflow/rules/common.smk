@@ -49,7 +49,6 @@ _CONDA = DeploymentMethod.CONDA in workflow.deployment_settings.deployment_metho
 PYTHON = "python" if _CONDA else sys.executable
 MPIEXEC = "mpiexec" if _CONDA else mpiexec_beside(sys.executable)
 MPI_RANKS = int(SCENE["mpi_ranks"])
-MPI_RESOURCES = {"tasks": MPI_RANKS, **({"mpi": MPIEXEC} if MPI_RANKS > 1 else {})}
 DEM_COMMAND = (
     "OMP_NUM_THREADS=1 {params.launcher} {params.python} -m analysis.dem.cli"
     " --case {params.case:q} --base {input.base:q} --fields {output.fields:q}"
@@ -70,6 +69,26 @@ def dem_params(study):
         progress_seconds=RunOnly(SCENE["progress_seconds"]),
         python=RunOnly(PYTHON),
         launcher=lambda w, resources: RunOnly(mpi_launcher(resources)),
+    )
+
+
+def dem_processes(study, case):
+    """Processes of a DEM job: 2 for a bracketed mixture (its two starts at once), else 1."""
+    return 2 if CASE_CONFIGS[study][case].get("certification") == "bracket" else 1
+
+
+def dem_threads(study):
+    """Cores of the DEM jobs of ``study``: its MPI ranks, or a bracket's two processes."""
+    return lambda w: 2 if dem_processes(study, w.case) > 1 else MPI_RANKS
+
+
+def dem_resources(study):
+    """MPI ranks (``tasks``), launcher (``mpi``) and cores of the DEM jobs of ``study``: a
+    bracketed mixture runs its two starts as one process each, whatever ``mpi_ranks``."""
+    return dict(
+        tasks=lambda w: 1 if dem_processes(study, w.case) > 1 else MPI_RANKS,
+        cpus_per_task=lambda w: dem_processes(study, w.case),  # per MPI rank (SLURM)
+        **({"mpi": MPIEXEC} if MPI_RANKS > 1 else {}),
     )
 
 

@@ -7,7 +7,7 @@
 # launcher and the checkpoint and progress intervals are RunOnly parameters (not recorded
 # by Snakemake: changing them reruns nothing).
 #
-# MPI_RANKS, MPI_RESOURCES, DEM_COMMAND and dem_params are in common.smk.
+# MPI_RANKS, DEM_COMMAND, dem_params, dem_threads and dem_resources are in common.smk.
 #
 # MPI: a scene's `mpi_ranks` (default 1) ranks per case, requested through the resources
 # `tasks` (the ranks) and `mpi` (the launcher, by default mpiexec of the mpich wheel next to
@@ -28,14 +28,13 @@ rule simulate_base:
         f"{RESULTS}/benchmarks/base/{{case}}.tsv"
     params:
         **dem_params("base"),
-    threads: MPI_RANKS
+    threads: dem_threads("base")
     conda:
         "../envs/campaign.yaml"
     resources:
         mem_mb=2000,
         runtime=24 * 60,
-        cpus_per_task=1,  # per MPI rank (SLURM)
-        **MPI_RESOURCES,
+        **dem_resources("base"),
     shell:
         f"{DEM_COMMAND} --restart-out {{output.restart:q}} > {{log:q}} 2>&1"
 
@@ -51,14 +50,13 @@ rule simulate_mixture:
         f"{RESULTS}/benchmarks/mixture/{{case}}.tsv"
     params:
         **dem_params("mixture"),
-    threads: MPI_RANKS
+    threads: dem_threads("mixture")
     conda:
         "../envs/campaign.yaml"
     resources:
         mem_mb=2000,
         runtime=72 * 60,
-        cpus_per_task=1,  # per MPI rank (SLURM)
-        **MPI_RESOURCES,
+        **dem_resources("mixture"),
     shell:
         f"{DEM_COMMAND} > {{log:q}} 2>&1"
 
@@ -77,14 +75,13 @@ rule simulate_tracer:
         f"{RESULTS}/benchmarks/tracer/{{case}}.tsv"
     params:
         **dem_params("tracer"),
-    threads: MPI_RANKS
+    threads: dem_threads("tracer")
     conda:
         "../envs/campaign.yaml"
     resources:
         mem_mb=2000,
         runtime=12 * 60,
-        cpus_per_task=1,  # per MPI rank (SLURM)
-        **MPI_RESOURCES,
+        **dem_resources("tracer"),
     shell:
         f"{DEM_COMMAND} --restart-in {{input.restart:q}} --base-fields {{input.base_fields:q}}"
         " --tracers-out {output.tracers:q} > {log:q} 2>&1"

@@ -131,7 +131,22 @@ $defs:
             required: [height, sweeps]
             properties:
               height: {type: number, exclusiveMinimum: 2, description: "layer height H of the mixture, d (paper 25)"}
-              initial_arrangement: {type: string, enum: [heavy_on_top, mixed, predicted], default: heavy_on_top, description: "initial placement of heavy particles: heavy_on_top (paper), mixed (random) or predicted (warm start from the continuum model's f(y))"}
+              initial_arrangement: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above], default: heavy_on_top, description: "initial placement of heavy particles (one-sided certification): heavy_on_top (paper), heavy_on_bottom, mixed (random), predicted (heavy lattice sites drawn from the continuum model's f(y)), predicted_flowing (light-only spin-up, then heavy masses drawn by height from the prediction), predicted_below / predicted_above (the same from the prediction shifted down / up by bracket.shift)"}
+              certification:
+                type: string
+                enum: [one_sided, bracket]
+                default: one_sided
+                description: "how a mixture's steady state is certified: one_sided (one run from initial_arrangement, steady when its own drift is within its noise or tolerances) or bracket (two runs at once from bracket.starts, on opposite sides of the steady state, steady only when they agree within their errors; needs 2 cores per case)"
+              bracket:
+                type: object
+                default: {}
+                additionalProperties: false
+                description: the two starts of a bracketed mixture and the precision they must reach
+                properties:
+                  starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
+                  shift: {type: number, minimum: 0, default: 2.0, description: "d by which predicted_below / predicted_above shift the predicted f(y) down / up"}
+                  precision: {type: number, exclusiveMinimum: 0, default: 0.02, description: "largest RMS standard error of each start's bulk f(y) over the test window"}
+                  separation_precision: {type: number, exclusiveMinimum: 0, default: 0.05, description: "largest standard error of each start's segregation order parameter over the test window, d"}
               sweeps:
                 type: array
                 minItems: 1

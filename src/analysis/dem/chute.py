@@ -45,6 +45,9 @@ LOG = logging.getLogger(__name__)
 LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL = 0, 2
 LMP_TYPE_SCALAR, LMP_TYPE_ARRAY = 0, 2
 LATTICE_SPACING = 1.1
+#: initial arrangements of a mixture (:class:`ChuteCase`)
+FLOWING_ARRANGEMENTS = ("predicted_flowing", "predicted_below", "predicted_above")
+ARRANGEMENTS = ("heavy_on_top", "heavy_on_bottom", "mixed", "predicted", *FLOWING_ARRANGEMENTS)
 STEADY_STATE_KEYS = ("energy_change", "energy_noise", "profile_change", "profile_noise",
                      "separation_change", "separation_noise")
 
@@ -107,22 +110,42 @@ class ChuteCase:
     contact: ContactModel = field(default_factory=ContactModel)
     protocol: Protocol = field(default_factory=Protocol)
     tracer: TracerSetup | None = None
-    #: mixtures: "heavy_on_top" (the paper's start, §2), "mixed" (heavy sites at random) or
-    #: "predicted" (warm start: heavy sites drawn from the continuum model's f(y))
+    #: mixtures (see :data:`ARRANGEMENTS`): "heavy_on_top" (the paper's start, §2),
+    #: "heavy_on_bottom", "mixed" (heavy sites at random), "predicted" (warm start: heavy
+    #: lattice sites drawn from the continuum model's f(y)), or a flowing warm start: the
+    #: layer spins up light only and heavy masses are then drawn by height from the
+    #: prediction ("predicted_flowing"), from it shifted down by ``warm_start_shift``
+    #: (heavier below than predicted: "predicted_below") or up ("predicted_above")
     initial_arrangement: str = "heavy_on_top"
     #: continuum coefficients of the warm start's predicted f(y) (``predicted`` only):
     #: D = b γ̇ (eq. 3.31) and the Stokes drag coefficient c (eq. 3.28)
     warm_start_b: float | None = None
     warm_start_c: float | None = None
+    #: d by which "predicted_below" / "predicted_above" shift the predicted f(y) down / up
+    warm_start_shift: float = 0.0
 
     def __post_init__(self):
+        if self.initial_arrangement not in ARRANGEMENTS:
+            raise ValueError(f"case {self.name}: initial_arrangement must be one of "
+                             f"{', '.join(ARRANGEMENTS)}, got {self.initial_arrangement!r}")
         if self.warm_started and (self.warm_start_b is None or self.warm_start_c is None):
             raise ValueError(f"case {self.name}: the predicted warm start needs the continuum "
                              f"coefficients b and c (warm_start_b, warm_start_c)")
 
     @property
     def warm_started(self) -> bool:
-        return self.study == "mixture" and self.initial_arrangement == "predicted"
+        return self.study == "mixture" and self.initial_arrangement.startswith("predicted")
+
+    @property
+    def flowing_start(self) -> bool:
+        """Heavy masses are assigned after a light-only spin-up (a flowing warm start)."""
+        return self.study == "mixture" and self.initial_arrangement in FLOWING_ARRANGEMENTS
+
+    @property
+    def profile_shift(self) -> float:
+        """d by which the drawn heavy profile lies below (> 0) the predicted one."""
+        return {"predicted_below": 1.0, "predicted_above": -1.0}.get(
+            self.initial_arrangement, 0.0) * self.warm_start_shift
 
     @property
     def masses(self):
@@ -150,6 +173,8 @@ class ChuteCase:
         }
         if self.warm_started:
             attrs.update(warm_start_b=self.warm_start_b, warm_start_c=self.warm_start_c)
+        if self.profile_shift:
+            attrs.update(warm_start_shift=self.profile_shift)
         attrs.update({f"protocol_{k}": v for k, v in asdict(self.protocol).items()})
         if self.tracer is not None:
             attrs.update({f"tracer_{k}": v for k, v in asdict(self.tracer).items()})
@@ -351,15 +376,14 @@ class ChuteSimulation:
         n_heavy = int(round(case.heavy_fraction * n_flow)) if case.study == "mixture" else 0
         if case.initial_arrangement == "heavy_on_top":
             order = np.lexsort((self.rng.random(n_flow), sites[:, 1]))  # by height, ties random
-        elif case.initial_arrangement == "mixed":
-            order = self.rng.permutation(n_flow)
+        elif case.initial_arrangement == "heavy_on_bottom":
+            order = np.lexsort((self.rng.random(n_flow), -sites[:, 1]))
         elif case.initial_arrangement == "predicted":
-            order = self._predicted_order(sites, n_heavy)
-        else:
-            raise ValueError(f"initial_arrangement must be 'heavy_on_top', 'mixed' or "
-                             f"'predicted', got {case.initial_arrangement!r}")
+            order = self._predicted_order(sites[:, 1], n_heavy)
+        else:  # mixed; a flowing start spins up light only (heavy masses come later)
+            order = self.rng.permutation(n_flow)
         types = np.ones(n_flow, dtype=int)
-        if n_heavy:
+        if n_heavy and not case.flowing_start:
             types[order[n_flow - n_heavy:]] = 2
         y_low = float(base_positions[:, 1].min()) - 0.6
         self.y_high = self._box_top()
@@ -383,30 +407,49 @@ class ChuteSimulation:
         self.lmp.command("set type 3 mass 1.0")
         self.n_base, self.n_flow, self.n_heavy = n_base, n_flow, n_heavy
 
-    def _predicted_order(self, sites: np.ndarray, n_heavy: int) -> np.ndarray:
-        """Warm start: heavy sites drawn from the continuum prediction f(y) (§4.3).
+    def _predicted_order(self, heights: np.ndarray, n_heavy: int) -> np.ndarray:
+        """Warm start: heavy particles drawn from the continuum prediction f(y) (§4.3).
 
-        The k-th lowest of N lattice sites ends near height H (k + ½)/N once the loose
-        lattice has settled into a layer of uniform density, so site k is heavy with a
-        probability proportional to f_pred at that height; exactly n_heavy sites are drawn
-        (without replacement).  Returns the site order with the heavy sites last.
+        The k-th lowest of N particles sits near height H (k + ½)/N in a layer of uniform
+        density (a settled lattice, or a flowing layer), so particle k is heavy with a
+        probability proportional to f_pred at that height, shifted down by
+        ``case.profile_shift`` (f_pred(y + shift)); exactly n_heavy are drawn (without
+        replacement).  Returns the particle order with the heavy ones last.
         """
         from ..continuum import predict  # noqa: PLC0415 - only needed for warm starts
 
         case = self.case
-        n = len(sites)
+        n = len(heights)
         if n_heavy == 0 or n_heavy == n:
             return self.rng.permutation(n)
         prediction = predict(case.theta_deg, case.mass_ratio, case.heavy_fraction, case.height,
                              b=case.warm_start_b, c=case.warm_start_c)
-        by_height = np.lexsort((self.rng.random(n), sites[:, 1]))
-        settled = case.height * (np.arange(n) + 0.5) / n
+        by_height = np.lexsort((self.rng.random(n), heights))
+        settled = case.height * (np.arange(n) + 0.5) / n + case.profile_shift
         weights = np.interp(settled, prediction["y"].values, prediction["heavy_fraction"].values)
         weights = np.clip(weights, 1e-12, None)
         heavy = self.rng.choice(n, size=n_heavy, replace=False, p=weights / weights.sum())
         is_heavy = np.zeros(n, dtype=bool)
         is_heavy[by_height[heavy]] = True
         return np.concatenate([np.flatnonzero(~is_heavy), np.flatnonzero(is_heavy)])
+
+    def assign_heavy_by_height(self):
+        """Flowing warm start: after the light-only spin-up, the heavy masses go to the
+        particles drawn by height from the prediction (:meth:`_predicted_order`)."""
+        x = self._gather("x", count=3)
+        types = self._gather("type", integer=True)
+        flow = np.flatnonzero(types != 3)
+        order = self._predicted_order(x[flow, 1], self.n_heavy)
+        types[flow[order[len(flow) - self.n_heavy:]]] = 2
+        self.lmp.scatter_atoms("type", 0, 1, np.ctypeslib.as_ctypes(types.astype(np.int32)))
+        self.lmp.command(f"set type 2 mass {self.case.mass_ratio!r}")
+        # the type groups are static: define them again for the new types
+        self.lmp.commands_string("group heavy delete\ngroup light delete\n"
+                                 "group heavy type 2\ngroup light type 1")
+        self.run(0)
+        LOG.info("%s: heavy masses assigned to %d particles after the light-only spin-up "
+                 "(predicted f(y), shifted %+g d)", self.case.name, self.n_heavy,
+                 -self.case.profile_shift)
 
     def _read_restart(self, restart_file):
         self.lmp.command("processors * 1 *")  # chute-aware decomposition, as in chute_box.lmp
@@ -595,21 +638,27 @@ class ChuteSimulation:
             "To resume, run the same command again (for the workflow: the same snakemake "
             "command line); the case continues from that checkpoint"))
 
-    def execute(self) -> tuple[dict, dict]:
-        """Run every remaining phase; return (production, equilibration) results."""
+    def execute(self, judge=None, production: bool = True) -> tuple[dict | None, dict]:
+        """Run every remaining phase; return (production, equilibration) results.
+
+        ``judge`` (see :meth:`equilibrate`) decides on the equilibration; without
+        ``production`` the run ends with the equilibration (production is then None)."""
         if self.state["phase"] == "spinup":
             self.spin_up()
+            if self.case.flowing_start:
+                self.assign_heavy_by_height()
             self.state["phase"] = "equilibration"
             self._save_checkpoint(force=True)
         if self.state["phase"] == "equilibration":
             self.set_inclination(self.case.theta_deg)
-            self.equilibrate()
+            self.equilibrate(judge)
             self.state["phase"] = "production"
             self.state["production"] = None
             self._save_checkpoint(force=True)
+        if not production:
+            return None, self.state["equilibration"] or {}
         self.set_inclination(self.case.theta_deg)
-        production = self.produce()
-        return production, self.state["equilibration"] or {}
+        return self.produce(), self.state["equilibration"] or {}
 
     def spin_up(self):
         p = self.case.protocol
@@ -636,8 +685,15 @@ class ChuteSimulation:
     def _segment_steps(self):
         return segment_steps(self.case.protocol, self.timestep)
 
-    def equilibrate(self) -> dict:
-        """Run segments until steady (or flagged); the verdict goes to state['equilibration']."""
+    def equilibrate(self, judge=None) -> dict:
+        """Run segments until steady (or flagged); the verdict goes to state['equilibration'].
+
+        ``judge(history, verdict, final, edges, total_density)``, when given, is called
+        after every segment with the history so far (``energies``, ``profiles``,
+        ``separations``), this run's own verdict (:func:`steady_state.assess`, or evolving
+        before the first test) and the segment's total number density per bin, and returns
+        the verdict that counts (the bracket of :mod:`.bracket`); the run ends on any
+        status but ``evolving``."""
         case, p = self.case, self.case.protocol
         seg_steps, every = self._segment_steps()
         edges = self.bin_edges()
@@ -661,6 +717,7 @@ class ChuteSimulation:
         min_segments, max_segments = equilibration_segments(p)
         energies, profiles = eq["energies"], eq["profiles"]
         separations = eq.setdefault("separations", [])
+        heights = eq.setdefault("mean_heights", [])
         centres = 0.5 * (edges[:-1] + edges[1:])
         reporter = ProgressReporter(f"{case.name} equilibration (max)", max_segments * seg_steps,
                                     self.timestep, self.progress_seconds)
@@ -680,6 +737,7 @@ class ChuteSimulation:
                 with np.errstate(invalid="ignore", divide="ignore"):
                     profiles.append(np.where(total > 0, heavy / total, np.nan))
                 separations.append(float(steady_state.separation(centres, heavy, total)))
+                heights.append(float(np.nansum(total * centres) / np.nansum(total)))
             final = segment == max_segments - 1
             if segment + 1 >= min_segments or final:
                 verdict = steady_state.assess(
@@ -688,8 +746,13 @@ class ChuteSimulation:
                     jam_energy=p.jam_energy, final=final,
                     separation=separations if mixture else None,
                     separation_tolerance=p.separation_tolerance)
-                if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
+            if judge is not None:
+                verdict = judge(eq, verdict, final, edges,
+                                total if mixture else np.full(n_bins, np.nan))
+                if verdict.status != steady_state.EVOLVING:
                     break
+            elif verdict.status in (steady_state.STEADY, steady_state.JAMMED):
+                break
         for fix_id in ("seg_ke", "seg_heavy", "seg_all"):
             if self._has_fix(fix_id):
                 self.lmp.command(f"unfix {fix_id}")
@@ -705,9 +768,11 @@ class ChuteSimulation:
             "equilibration_segment_time": seg_steps * self.timestep,
             "equilibration_kinetic_energy": np.asarray(energies),
             **({"equilibration_heavy_fraction": np.asarray(profiles, dtype=float),
-                "equilibration_separation": np.asarray(separations, dtype=float)}
+                "equilibration_separation": np.asarray(separations, dtype=float),
+                "equilibration_mean_height": np.asarray(heights, dtype=float)}
                if mixture else {}),
             **{f"steady_state_{k}": getattr(verdict, k) for k in STEADY_STATE_KEYS},
+            **eq.get("bracket", {}),
         }
         self.state["equilibration"] = result
         return result

@@ -48,7 +48,8 @@ def chute_case(config: dict) -> ChuteCase:
         seed=int(config["seed"]), bin_width=float(config["bin_width"]),
         contact=_pick(ContactModel, config["contact"]), protocol=protocol, tracer=tracer,
         initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
-        warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"))
+        warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"),
+        warm_start_shift=float(config.get("warm_start_shift", 0.0)))
 
 
 def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
@@ -85,6 +86,11 @@ def run_case(config: dict, base_file: str, fields_out: str,
     """Run one case (``config`` from :func:`analysis.campaign.case_config`) and write its
     outputs; with ``checkpoint_dir`` it checkpoints every ``checkpoint_seconds`` of wall
     time and resumes from the latest checkpoint there."""
+    if config.get("certification") == "bracket":
+        run_bracketed_case(config, base_file, fields_out, lammps_log=lammps_log,
+                           checkpoint_dir=checkpoint_dir, checkpoint_seconds=checkpoint_seconds,
+                           progress_seconds=progress_seconds)
+        return
     case = chute_case(config)
     study = case.study
     LOG.info("case %s: theta %.2f deg, m_H %g, f_T %g, dt %.4g (t_c/%g)", case.name,
@@ -124,3 +130,35 @@ def run_case(config: dict, base_file: str, fields_out: str,
                  ds.attrs["production_time"], ds.attrs["wall_seconds"], fields_out)
     finally:
         sim.close()
+
+
+def run_bracketed_case(config: dict, base_file: str, fields_out: str, lammps_log=None,
+                       checkpoint_dir=None, checkpoint_seconds: float = math.inf,
+                       progress_seconds: float = math.inf) -> None:
+    """A mixture certified by a bracket (:mod:`.bracket`): both starts at once, the first
+    one's production, both histories in the fields file."""
+    from . import signals  # noqa: PLC0415
+    from .bracket import Bracket, bracket_dataset  # noqa: PLC0415
+
+    LOG.info("case %s: bracket of the starts %s (one process each)", config["name"],
+             " and ".join(config["bracket"]["starts"]))
+    bracket = Bracket(config, base_file, lammps_log=lammps_log, checkpoint_dir=checkpoint_dir,
+                      checkpoint_seconds=checkpoint_seconds, progress_seconds=progress_seconds)
+    results, stopped = bracket.run()
+    if stopped is not None:
+        bracket.finish(discard=False)
+        raise signals.StoppedBySignal(stopped - 128, (
+            f"{config['name']}: the bracket's starts stopped on a signal with their "
+            f"checkpoints in {checkpoint_dir}; run the same command again to resume"))
+    ds = bracket_dataset(results, config)
+    base = load_base(base_file)
+    ds.attrs["base_file"] = os.path.basename(base_file)
+    ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
+    write_netcdf_atomic(ds, fields_out)
+    bracket.finish(discard=True)
+    if checkpoint_dir and Path(checkpoint_dir).is_dir() and not any(Path(checkpoint_dir).iterdir()):
+        Path(checkpoint_dir).rmdir()
+    LOG.info("case %s finished: %s, %.1f (d/g)^0.5 simulated per start (%.1f of production) "
+             "in %.0f s of wall time; fields in %s", config["name"],
+             ds.attrs.get("steady_state_status", "unknown"), ds.attrs["simulated_time"],
+             ds.attrs["production_time"], ds.attrs["wall_seconds"], fields_out)

@@ -1,0 +1,105 @@
+"""The approach to the segregated state: the DEM's Δy(t) against the time-dependent
+continuum model, eq. (3.21) of §3 (:func:`analysis.continuum.evolve`), from the same start.
+
+The paper states only the DEM's time to segregate from heavy-on-top (~3000 (d/g)^½ at
+H = 25, §4.2); the model predicts the whole transient.  Here a mixture's equilibration
+history (segment means of f(y) and of the segregation order parameter
+Δy = ȳ_light − ȳ_heavy, :func:`analysis.steady_state.separation`) is compared with
+``evolve`` run from the DEM's own first segment (its f(y) on the model's cells, scaled to
+the inventory f_T) over the same times, at the case's θ, m_H, f_T and the DEM layer's
+height (its solid height over the model's φ, as in :func:`analysis.comparison.predict_for_case`).
+
+The relaxation time of each is τ of a least-squares fit Δy(t) = Δy_∞ − A e^{−t/τ} over the
+history (the same fit for both); their ratio τ_DEM / τ_model says how much faster (< 1) or
+slower the DEM segregates than the model with the b and c given.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from scipy.optimize import brentq, curve_fit
+
+from .continuum import evolve, predict
+
+
+def model_separation(f: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Δy of model profiles f(y) (uniform number density): ȳ_light − ȳ_heavy."""
+    f = np.asarray(f, dtype=float)
+    heavy = (f * y).sum(axis=-1) / f.sum(axis=-1)
+    light = ((1 - f) * y).sum(axis=-1) / (1 - f).sum(axis=-1)
+    return light - heavy
+
+
+def _approach(t, final, amplitude, tau):
+    return final - amplitude * np.exp(-t / tau)
+
+
+def relaxation_time(t, separation) -> float:
+    """τ of Δy(t) = Δy_∞ − A e^{−t/τ} fitted to ``separation`` (NaN if the fit fails)."""
+    t, separation = np.asarray(t, dtype=float), np.asarray(separation, dtype=float)
+    keep = np.isfinite(separation)
+    t, separation = t[keep], separation[keep]
+    if t.size < 4:
+        return float("nan")
+    guess = (separation[-1], separation[-1] - separation[0], max((t[-1] - t[0]) / 5, 1e-9))
+    try:
+        (_, _, tau), _ = curve_fit(_approach, t - t[0], separation, p0=guess, maxfev=20000)
+    except RuntimeError:
+        return float("nan")
+    return float(abs(tau))
+
+
+def model_height(dem: xr.Dataset, b: float, c: float) -> float:
+    """The DEM layer's height for the model: ∫φ dy over the model's φ."""
+    a = dem.attrs
+    solid = float((dem["packing_fraction"].fillna(0.0) * a["bin_width"]).sum())
+    phi = float(predict(a["theta_deg"], a["mass_ratio"], a["heavy_fraction_total"],
+                        a["layer_height_nominal"], b=b, c=c)["packing_fraction"].mean())
+    return solid / phi
+
+
+def initial_cells(f_dem, y_dem, height: float, heavy_fraction: float, n_cells: int) -> np.ndarray:
+    """The DEM's first-segment f(y) on ``n_cells`` model cells over [0, H], scaled so that
+    its mean is the inventory f_T (the model's layer holds exactly f_T heavy)."""
+    y = (np.arange(n_cells) + 0.5) * height / n_cells
+    good = np.isfinite(f_dem)
+    base = np.clip(np.interp(y, np.asarray(y_dem)[good], np.asarray(f_dem)[good]), 0.0, 1.0)
+    if not 0 < base.mean() < 1:
+        raise ValueError("the DEM's first segment holds one species only")
+
+    def inventory(scale):
+        return np.clip(base * scale, 0.0, 1.0).mean() - heavy_fraction
+
+    return np.clip(base * brentq(inventory, 1e-6, 1e6), 0.0, 1.0)
+
+
+def compare_transient(dem: xr.Dataset, b: float, c: float, start: int | None = None,
+                      n_cells: int = 200) -> dict:
+    """DEM against model transient of one mixture.  ``start`` picks a bracket start (index
+    along ``start``); by default the equilibration history of the fields file itself."""
+    a = dem.attrs
+    if start is None:
+        t = dem["equilibration_time_axis"].values
+        separation = dem["equilibration_separation"].values
+        history = dem["equilibration_heavy_fraction"].values
+    else:
+        t = dem["bracket_segment_time"].values
+        separation = dem["bracket_separation"].values[start]
+        history = dem["bracket_heavy_fraction"].values[start]
+        keep = np.isfinite(separation)
+        t, separation, history = t[keep], separation[keep], history[keep]
+    height = model_height(dem, b, c)
+    theta, m_h, f_t = (float(a["theta_deg"]), float(a["mass_ratio"]),
+                       float(a["heavy_fraction_total"]))
+    initial = initial_cells(history[0], dem["y"].values, height, f_t, n_cells)
+    model = evolve(theta, m_h, f_t, height, float(t[-1] - t[0]), initial, b=b, c=c,
+                   times=t - t[0])
+    model_dy = model_separation(model["heavy_fraction"].values, model["y"].values)
+    tau_dem, tau_model = relaxation_time(t, separation), relaxation_time(t, model_dy)
+    return {"time": t, "dem_separation": separation, "model_separation": model_dy,
+            "height": height, "b": b, "c": c, "dem_relaxation_time": tau_dem,
+            "model_relaxation_time": tau_model,
+            "relaxation_time_ratio": tau_dem / tau_model if tau_model > 0 else float("nan"),
+            "model_steady_separation": float(model_separation(
+                model["steady_heavy_fraction"].values, model["y"].values))}

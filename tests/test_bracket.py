@@ -1,0 +1,81 @@
+"""The bracket (analysis.dem.bracket): two starts of a mixture on opposite sides of its
+steady state, compared after every segment; certified only when they agree."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis import steady_state as ss
+from analysis.dem.bracket import decide, noise_window
+
+PROTOCOL = {"min_equilibration_time": 4.0, "segment_time": 1.0, "steady_window": 4}
+BRACKET = {"precision": 0.02, "separation_precision": 0.05}
+
+
+def report(separations, profiles, own=ss.EVOLVING, final=False):
+    profiles = np.asarray(profiles, dtype=float)
+    return {"separations": list(separations), "profiles": profiles.tolist(),
+            "bulk": np.ones(profiles.shape[1], dtype=bool), "own_status": own, "final": final}
+
+
+def histories(n, start, rng, level=2.0, noise=0.005):
+    t = np.arange(1, n + 1)
+    dy = level + start * np.exp(-t / 3.0) + rng.normal(0, noise, n)
+    f = 0.5 + 0.1 * start * np.exp(-t / 3.0)[:, None] + rng.normal(0, noise, (n, 6))
+    return dy, f
+
+
+def test_decide_certifies_only_a_met_bracket_and_reports_one_sided_at_the_end():
+    rng = np.random.default_rng(1)
+    below, above = histories(30, +1.0, rng), histories(30, -1.0, rng)
+    status, details = decide([report(*below), report(*above)], PROTOCOL, BRACKET)
+    assert status == ss.STEADY and details["bracket_bracketed"] and details["bracket_agree"]
+    # two different end states: never steady; at the end, one-sided if a start passed alone
+    other = histories(30, -1.0, rng, level=2.5)
+    status, _ = decide([report(*below), report(*other)], PROTOCOL, BRACKET)
+    assert status == ss.EVOLVING
+    status, details = decide([report(*below, own=ss.STEADY, final=True),
+                              report(*other, final=True)], PROTOCOL, BRACKET)
+    assert status == ss.ONE_SIDED and not details["bracket_agree"]
+    status, _ = decide([report(*below, own=ss.NOT_CONVERGED, final=True),
+                        report(*other, own=ss.NOT_CONVERGED, final=True)], PROTOCOL, BRACKET)
+    assert status == ss.NOT_CONVERGED
+    status, _ = decide([report(*below), report(*above, own=ss.JAMMED)], PROTOCOL, BRACKET)
+    assert status == ss.JAMMED
+
+
+def test_decide_waits_for_the_first_test():
+    rng = np.random.default_rng(2)
+    below, above = histories(3, +1.0, rng), histories(3, -1.0, rng)
+    assert decide([report(*below), report(*above)], PROTOCOL, BRACKET)[0] == ss.EVOLVING
+
+
+def test_the_test_window_grows_with_the_noise():
+    rng = np.random.default_rng(3)
+    quiet = rng.normal(0.5, 0.01, (12, 6))
+    noisy = rng.normal(0.5, 0.08, (12, 6))
+    assert noise_window(quiet, 4, 0.02) == 4
+    assert noise_window(noisy, 4, 0.02) >= 10  # (0.08 / 0.02)^2 = 16 segments, within noise
+
+
+@pytest.fixture(scope="module")
+def bracketed(test_scene_workdir):
+    path = test_scene_workdir / "results/test/mixture/theta25_mH3_fT0.5/fields.nc"
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir):
+    ds = bracketed
+    assert ds.attrs["certification"] == "bracket"
+    assert list(ds["start"].values) == ["predicted_below", "predicted_above"]
+    assert ds.attrs["production_start"] == "predicted_below"
+    separation = ds["bracket_separation"].values
+    # the start drawn from the prediction shifted down is the more segregated one
+    assert separation[0, 0] > separation[1, 0] > 0
+    # a verdict of steady needs the whole bracket; anything else is never called steady
+    met = all(ds.attrs[k] == 1 for k in ("bracket_bracketed", "bracket_precise", "bracket_agree"))
+    assert (ds.attrs["steady_state_status"] == ss.STEADY) == met
+    assert ds.attrs["steady_state_status"] in (ss.STEADY, ss.ONE_SIDED, ss.NOT_CONVERGED)
+    assert not (test_scene_workdir / "results/test/checkpoints/mixture").exists() or not any(
+        (test_scene_workdir / "results/test/checkpoints/mixture").iterdir())
