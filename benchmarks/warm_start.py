@@ -44,7 +44,7 @@ import xarray as xr
 from analysis import steady_state
 from analysis.dem.base import generate_base
 from analysis.dem.chute import ChuteCase, Protocol, simulate
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 ARRANGEMENTS = ("heavy_on_top", "predicted")

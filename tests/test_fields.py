@@ -6,7 +6,8 @@ import pytest
 from analysis.block_average import block_mean_and_stderr, jackknife
 from analysis.contact import PARTICLE_VOLUME
 from analysis.fields import (ContactForceAccumulator, FluctuationAccumulator, build_fields,
-                             trim_empty_bins, write_netcdf_atomic)
+                             trim_empty_bins)
+from analysis.netcdf import write_netcdf_atomic
 
 EDGES = np.arange(11, dtype=float)
 Y = 0.5 * (EDGES[1:] + EDGES[:-1])

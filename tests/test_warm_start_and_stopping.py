@@ -82,7 +82,8 @@ def test_equilibration_history_of_f_is_recorded_and_starts_heavy_on_top(base_pos
     lower, upper = np.array_split(occupied, 2)
     assert np.nanmean(first[upper]) > 0.75 and np.nanmean(first[lower]) < 0.25
     separation = ds["equilibration_separation"]
-    assert separation.attrs["units"] == "d" and separation.sizes["segment"] == 4
+    assert separation.attrs["units"] == "1" and separation.attrs["reduced_units"] == "d"
+    assert separation.sizes["segment"] == 4
     assert separation.values[0] < -1.0  # heavy on top: light centre of mass lower
     assert ds.attrs["steady_state_separation_change"] == pytest.approx(
         separation.values[2:].mean() - separation.values[:2].mean())

@@ -46,7 +46,7 @@ def test_every_field_variable_and_attribute(test_scene):
             assert ds.attrs["study"] == study
             assert ds.attrs["theta_deg"] == 25.0
             assert ds.attrs["lammps_version"] >= 20250722
-            assert ds["y"].attrs["units"] == "d"
+            assert ds["y"].attrs["units"] == "1" and ds["y"].attrs["reduced_units"] == "d"
             assert np.all(ds["packing_fraction"].sel(y=slice(1, 4)) > 0.4)
 
 

@@ -28,6 +28,7 @@ import xarray as xr
 from .block_average import block_mean_and_stderr
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, steady_state_status
+from .variables import describe
 
 #: Table 3 (μp = 0.5): θ -> (F_b, F_n, F_t)/cosθ as (value, ±)
 PAPER_TABLE3 = {
@@ -85,22 +86,18 @@ def buoyancy_dataset(datasets, settings: AnalysisSettings) -> xr.Dataset:
     """Buoyancy of every base case (``fits/buoyancy.nc``; dim ``base_case``)."""
     rows = [case_buoyancy(ds, settings) for ds in datasets]
     ds = xr.Dataset(coords={"base_case": ("base_case", [r["case"] for r in rows])})
-    ds["theta_deg"] = ("base_case", [r["theta_deg"] for r in rows], {"units": "degree", "long_name": "inclination theta"})
-    ds["friction"] = ("base_case", [r["friction"] for r in rows], {"units": "1", "long_name": "interparticle friction mu_p"})
-    names = {"total": "F_b/cos(theta): mean y contact force per particle over cos(theta)",
-             "normal": "F_n/cos(theta): normal-contact part", "tangential": "F_t/cos(theta): tangential-contact part"}
+    ds["theta_deg"] = ("base_case", [r["theta_deg"] for r in rows])
+    ds["friction"] = ("base_case", [r["friction"] for r in rows])
     for part in PARTS:
         var = f"buoyancy_{part}_over_cos_theta"
-        ds[var] = ("base_case", [r[part] for r in rows], {"units": "1", "long_name": names[part]})
-        ds[f"{var}_stderr"] = ("base_case", [r[f"{part}_stderr"] for r in rows],
-                               {"units": "1", "long_name": f"standard error of {names[part]}"})
-    ds["steady_state_status"] = ("base_case", np.array([r["steady_state_status"] for r in rows], dtype=str),
-                                 {"long_name": "steady-state status of the base case"})
-    ds["n_bulk_bins"] = ("base_case", [r["n_bulk_bins"] for r in rows], {"units": "1", "long_name": "bulk bins averaged"})
+        ds[var] = ("base_case", [r[part] for r in rows])
+        ds[f"{var}_stderr"] = ("base_case", [r[f"{part}_stderr"] for r in rows])
+    ds["steady_state_status"] = ("base_case", np.array([r["steady_state_status"] for r in rows], dtype=str))
+    ds["n_bulk_bins"] = ("base_case", [r["n_bulk_bins"] for r in rows])
     ds.attrs.update({"title": "Buoyancy F_b/cos(theta) and its normal and tangential parts (tables 3-4)",
                      "theory": "F_b = cos(theta) (eq. 3.25)", "bulk_exclusion": settings.bulk_exclusion,
                      "error_source": "; ".join(sorted({r.get("error_source", "") for r in rows}))})
-    return ds
+    return describe(ds)
 
 
 def reference_friction(frictions) -> float:

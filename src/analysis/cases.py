@@ -67,12 +67,12 @@ def is_steady(ds: xr.Dataset) -> bool:
 
 
 def open_cases(paths) -> list[xr.Dataset]:
-    """Load fields (or tracers) files into memory, closing them; ``source`` attr = path."""
+    """Load fields (or tracers) files into memory, closing them; ``source_file`` attr = path."""
     datasets = []
     for path in paths:
         with xr.open_dataset(path) as ds:
             loaded = ds.load()
-        loaded.attrs["source"] = str(Path(path))
+        loaded.attrs["source_file"] = str(Path(path))
         datasets.append(loaded)
     return datasets
 

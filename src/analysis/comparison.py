@@ -26,17 +26,10 @@ import xarray as xr
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, steady_state_status
 from .continuum import PARTICLE_VOLUME, predict
+from .variables import describe, reduced_units
 
 COMPARED = ("heavy_fraction", "velocity_x", "shear_rate", "shear_stress", "packing_fraction",
             "inertial_number")
-_LONG = {
-    "heavy_fraction": ("1", "number fraction of heavy particles f"),
-    "velocity_x": ("(g d)^0.5", "flow velocity v_x"),
-    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy"),
-    "shear_stress": ("m_L g / d^2", "shear stress tau_xy (negative)"),
-    "packing_fraction": ("1", "packing fraction phi"),
-    "inertial_number": ("1", "inertial number I = shear rate / sqrt(P / rho_mix)"),
-}
 
 
 def dem_inertial_number(dem: xr.Dataset):
@@ -73,22 +66,20 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     mask = bulk_mask(dem, settings.bulk_exclusion, settings.surface_ratio)
     y_model = prediction["y"].values
     out = xr.Dataset(coords={
-        "y": ("y", y, {"units": "d", "long_name": "DEM bin centre, height above base"}),
-        "variable": ("variable", list(COMPARED), {"long_name": "compared field"})})
-    out["in_bulk"] = ("y", mask.astype(int), {"units": "1", "long_name": "1 for the bulk bins compared"})
+        "y": ("y", y, {"comment": "DEM bin centres"}), "variable": ("variable", list(COMPARED))})
+    out["in_bulk"] = ("y", mask.astype(int))
     rms, max_abs, rms_norm, n_bins = [], [], [], []
     for name in COMPARED:
-        units, long_name = _LONG[name]
         if name == "inertial_number":
             value, err = dem_inertial_number(dem)
         else:
             value, err = dem[name].values, dem[f"{name}_stderr"].values
         model = np.interp(y, y_model, prediction[name].values, left=np.nan, right=np.nan)
         diff = model - value
-        out[f"dem_{name}"] = ("y", value, {"units": units, "long_name": f"DEM {long_name}"})
-        out[f"dem_{name}_stderr"] = ("y", err, {"units": units, "long_name": f"standard error of the DEM {long_name}"})
-        out[f"predicted_{name}"] = ("y", model, {"units": units, "long_name": f"predicted {long_name} at the DEM bins"})
-        out[f"difference_{name}"] = ("y", diff, {"units": units, "long_name": f"predicted minus DEM {long_name}"})
+        out[f"dem_{name}"] = ("y", value)
+        out[f"dem_{name}_stderr"] = ("y", err)
+        out[f"predicted_{name}"] = ("y", model)
+        out[f"difference_{name}"] = ("y", diff)
         ok = mask & np.isfinite(diff)
         n = int(ok.sum())
         n_bins.append(n)
@@ -96,11 +87,11 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         max_abs.append(float(np.max(np.abs(diff[ok]))) if n else math.nan)
         ok_err = ok & np.isfinite(err) & (err > 0)
         rms_norm.append(float(np.sqrt(np.mean((diff[ok_err] / err[ok_err]) ** 2))) if ok_err.any() else math.nan)
-    out["rms_difference"] = ("variable", rms, {"long_name": "RMS of predicted minus DEM over the bulk bins (units of the variable)"})
-    out["max_abs_difference"] = ("variable", max_abs, {"long_name": "largest |predicted minus DEM| over the bulk bins (units of the variable)"})
-    out["rms_normalised_difference"] = ("variable", rms_norm, {"units": "1", "long_name": "RMS of (predicted minus DEM) / DEM standard error over the bulk"})
-    out["n_bulk_bins"] = ("variable", n_bins, {"units": "1", "long_name": "bins compared"})
-    out["variable_units"] = ("variable", [_LONG[n][0] for n in COMPARED], {"long_name": "units of each compared field"})
+    out["rms_difference"] = ("variable", rms)
+    out["max_abs_difference"] = ("variable", max_abs)
+    out["rms_normalised_difference"] = ("variable", rms_norm)
+    out["n_bulk_bins"] = ("variable", n_bins)
+    out["variable_units"] = ("variable", [reduced_units(n) for n in COMPARED])
     out.attrs.update({
         "title": "Continuum prediction against DEM (section 4.3, figs 15-17)",
         "case": str(dem.attrs.get("case", "")), "theta_deg": float(dem.attrs["theta_deg"]),
@@ -112,4 +103,4 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         "prediction_height": float(prediction.attrs["height"]),
         "bulk_exclusion": settings.bulk_exclusion,
     })
-    return out
+    return describe(out)

@@ -37,6 +37,7 @@ from .drag import drag_fit_dataset
 from .fields import rebuild_fields
 from .regression import weighted_mean
 from .resampling import leave_one_block_out
+from .variables import describe
 
 #: field -> "relative" (σ/|X|) or "absolute" (σ)
 MAIN_FIELDS = {
@@ -128,17 +129,17 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
                 rms_f[i, j] = float(np.sqrt(np.mean(diff[ok] ** 2))) if ok.any() else np.nan
 
     out = xr.Dataset(coords={
-        "case": ("case", names, {"long_name": "DEM case"}),
-        "prefix": ("prefix", np.arange(1, n_prefix + 1), {"units": "1", "long_name": "blocks averaged (first k)"}),
-        "field": ("field", list(MAIN_FIELDS), {"long_name": "field of the fields file"}),
+        "case": ("case", names),
+        "prefix": ("prefix", np.arange(1, n_prefix + 1)),
+        "field": ("field", list(MAIN_FIELDS)),
     })
-    out["study"] = ("case", np.array(studies, dtype=str), {"long_name": "study of the case"})
-    out["simulated_time"] = (("case", "prefix"), sim, {"units": "(d/g)^0.5", "long_name": "simulated production time of the first k blocks"})
-    out["wall_seconds"] = (("case", "prefix"), wall, {"units": "s", "long_name": "wall-clock seconds of production up to block k"})
-    out["overhead_wall_seconds"] = ("case", overhead, {"units": "s", "long_name": "wall seconds outside production (spin-up, equilibration)"})
-    out["field_error"] = (("case", "field", "prefix"), errors, {"units": "1", "long_name": "bulk-median standard error: relative (sigma/|X|) except heavy_fraction (absolute)"})
-    out["field_error_kind"] = ("field", list(MAIN_FIELDS.values()), {"long_name": "relative or absolute"})
-    out["heavy_fraction_rms_difference"] = (("case", "prefix"), rms_f, {"units": "1", "long_name": "RMS over the bulk of f_DEM(k blocks) - f_model"})
+    out["study"] = ("case", np.array(studies, dtype=str))
+    out["simulated_time"] = (("case", "prefix"), sim)
+    out["wall_seconds"] = (("case", "prefix"), wall)
+    out["overhead_wall_seconds"] = ("case", overhead)
+    out["field_error"] = (("case", "field", "prefix"), errors)
+    out["field_error_kind"] = ("field", list(MAIN_FIELDS.values()))
+    out["heavy_fraction_rms_difference"] = (("case", "prefix"), rms_f)
 
     # b against run time: refit on the k-block fields of every steady base and mixture case
     b_cases = [(s, n) for s, n in zip(studies, names) if s in ("base", "mixture")
@@ -155,10 +156,10 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
         idx = [names.index(c[1]) for c in b_cases]
         b_wall[j] = float(np.sum(wall[idx, j]))
         b_sim[j] = float(np.mean(sim[idx, j]))
-    out["b"] = ("prefix", b_val, {"units": "1", "long_name": "b fitted on the first k blocks of every case"})
-    out["b_stderr"] = ("prefix", b_err, {"units": "1", "long_name": "standard error of b"})
-    out["b_wall_seconds"] = ("prefix", b_wall, {"units": "s", "long_name": "production wall seconds of the cases in the b fit, summed"})
-    out["b_simulated_time"] = ("prefix", b_sim, {"units": "(d/g)^0.5", "long_name": "simulated production time per case"})
+    out["b"] = ("prefix", b_val)
+    out["b_stderr"] = ("prefix", b_err)
+    out["b_wall_seconds"] = ("prefix", b_wall)
+    out["b_simulated_time"] = ("prefix", b_sim)
 
     # c against run time: refit on the first r tracer runs
     c_val, c_err, c_wall, c_sim = (np.full(n_prefix, np.nan) for _ in range(4))
@@ -181,10 +182,10 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
                       if has_blocks(f) and f.sizes["block"] >= r]
                 c_wall[r - 1] = float(np.sum(tw)) if tw else np.nan
                 c_sim[r - 1] = float(np.mean(ts)) if ts else np.nan
-    out["c_pooled"] = ("prefix", c_val, {"units": "1", "long_name": "weighted mean c over inclinations from the first k tracer runs"})
-    out["c_pooled_stderr"] = ("prefix", c_err, {"units": "1", "long_name": "standard error of the pooled c"})
-    out["c_wall_seconds"] = ("prefix", c_wall, {"units": "s", "long_name": "production wall seconds of the tracer cases, summed"})
-    out["c_simulated_time"] = ("prefix", c_sim, {"units": "(d/g)^0.5", "long_name": "simulated production time per tracer case"})
+    out["c_pooled"] = ("prefix", c_val)
+    out["c_pooled_stderr"] = ("prefix", c_err)
+    out["c_wall_seconds"] = ("prefix", c_wall)
+    out["c_simulated_time"] = ("prefix", c_sim)
 
     target = settings.target_relative_error
     attrs = {"title": "Statistical error against run time", "scene": scene_name,
@@ -215,4 +216,4 @@ def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: An
     slopes = [s for s in slopes if math.isfinite(s)]
     attrs["field_error_loglog_slope_median"] = float(np.median(slopes)) if slopes else math.nan
     out.attrs.update(attrs)
-    return out
+    return describe(out)

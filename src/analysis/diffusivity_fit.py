@@ -28,20 +28,13 @@ from .bulk_region import bulk_limits
 from .cases import AnalysisSettings, is_steady
 from .regression import fit_proportional
 from .resampling import jackknife_stderr
+from .variables import describe
 
 PAPER_DIFFUSIVITY_SLOPE = 0.041
 
-_POINT_META = {
-    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy of the bin"),
-    "shear_rate_stderr": ("(g/d)^0.5", "standard error of the shear rate"),
-    "diffusivity": ("d (g d)^0.5", "y self-diffusivity of the species in the bin"),
-    "diffusivity_stderr": ("d (g d)^0.5", "standard error of the diffusivity"),
-    "y": ("d", "bin centre, height above the base"),
-    "theta_deg": ("degree", "inclination theta"),
-    "mass_ratio": ("1", "mass ratio m_H / m_L"),
-    "heavy_fraction_total": ("1", "total number fraction of heavy particles f_T"),
-    "heavy_fraction": ("1", "local number fraction of heavy particles f"),
-}
+#: per-point columns of the pooled (shear rate, D) points (metadata: analysis.variables)
+_POINT_COLUMNS = ("shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr", "y",
+                  "theta_deg", "mass_ratio", "heavy_fraction_total", "heavy_fraction")
 
 
 def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool = True) -> xr.Dataset:
@@ -50,7 +43,7 @@ def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool =
     ``datasets`` are fields Datasets (base and mixture).  Non-steady cases are skipped and
     listed in the ``excluded_cases`` attribute (with ``steady_only=False`` they are kept).
     """
-    columns = {k: [] for k in _POINT_META}
+    columns = {k: [] for k in _POINT_COLUMNS}
     species, cases, studies = [], [], []
     excluded = []
     for ds in datasets:
@@ -82,19 +75,18 @@ def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool =
             species += [name] * n
             cases += [str(ds.attrs.get("case"))] * n
             studies += [str(ds.attrs.get("study"))] * n
-    data = {k: ("point", np.concatenate(v) if v else np.zeros(0),
-                {"units": _POINT_META[k][0], "long_name": _POINT_META[k][1]})
-            for k, v in columns.items()}
+    data = {k: ("point", np.concatenate(v) if v else np.zeros(0)) for k, v in columns.items()}
     points = xr.Dataset(data)
-    points["species"] = ("point", np.asarray(species, dtype=str),
-                         {"long_name": "species of the diffusivity (heavy or light)"})
-    points["case"] = ("point", np.asarray(cases, dtype=str), {"long_name": "DEM case"})
-    points["study"] = ("point", np.asarray(studies, dtype=str), {"long_name": "DEM study"})
+    points["species"] = ("point", np.asarray(species, dtype=str))
+    points["case"] = ("point", np.asarray(cases, dtype=str))
+    points["study"] = ("point", np.asarray(studies, dtype=str))
+    points["diffusivity"].attrs["comment"] = "y self-diffusivity of the species in the bin"
+    points["y"].attrs["comment"] = "bin centre"
     points.attrs.update({
         "bulk_exclusion": settings.bulk_exclusion, "surface_ratio": settings.surface_ratio,
         "excluded_cases": "; ".join(excluded),
     })
-    return points
+    return describe(points)
 
 
 def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
@@ -147,15 +139,13 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         b_err, k_err = fit.slope_stderr, ratio.slope_stderr
         method = "weighted fit, Birge-inflated (no block means to resample)"
     out = points.copy()
-    out["pair_diffusivity_light"] = ("pair", dl, {"units": "d (g d)^0.5", "long_name": "D_L of a bin where both species diffuse"})
-    out["pair_diffusivity_light_stderr"] = ("pair", dl_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_L"})
-    out["pair_diffusivity_heavy"] = ("pair", dh, {"units": "d (g d)^0.5", "long_name": "D_H of the same bin"})
-    out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err, {"units": "d (g d)^0.5", "long_name": "standard error of D_H"})
+    out["pair_diffusivity_light"] = ("pair", dl)
+    out["pair_diffusivity_light_stderr"] = ("pair", dl_err)
+    out["pair_diffusivity_heavy"] = ("pair", dh)
+    out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err)
     flagged = diffusivity_points([ds for ds in datasets if not is_steady(ds)], settings, steady_only=False)
     for name in ("shear_rate", "diffusivity", "species", "case"):
-        attrs = dict(flagged[name].attrs)
-        attrs["long_name"] = attrs.get("long_name", name) + " (cases without a steady state, not fitted)"
-        out[f"flagged_{name}"] = ("flagged_point", flagged[name].values, attrs)
+        out[f"flagged_{name}"] = ("flagged_point", flagged[name].values)
     out.attrs.update({
         "title": "Diffusivity against shear rate, D = b shear_rate (eq. 3.31, section 4.2, fig 12)",
         "b": fit.slope, "b_stderr": b_err, "b_error_method": method,
@@ -169,4 +159,4 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",
         "error_floor": settings.error_floor,
     })
-    return out
+    return describe(out)

@@ -41,6 +41,7 @@ from .cases import AnalysisSettings, is_steady
 from .contact import PARTICLE_VOLUME
 from .regression import LineFit, fit_line, fit_proportional, weighted_mean
 from .resampling import jackknife_covariance, jackknife_stderr
+from .variables import describe
 
 LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
 PAPER_DRAG_COEFFICIENT = 3.0
@@ -176,46 +177,31 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
             "covariance": jackknife_covariance([ln.intercept for ln in lines], [ln.slope for ln in lines]),
         }
         method = f"delete-one-run jackknife over {len(runs)} runs"
-    case_meta = {
-        "theta_deg": ("degree", "inclination theta"), "mass_ratio": ("1", "tracer mass m_H / m_L"),
-        "tracer_height": ("d", "initial tracer slab height y0"),
-        "mean_height": ("d", "mean tracer height during the recording"),
-        "n_tracers": ("1", "tracers followed"), "n_runs": ("1", "independent runs"),
-        "net_force": ("m_L g", "net gravity minus buoyancy (m_H - 1) cos(theta), eq. 3.26"),
-        "sinking_velocity": ("(g d)^0.5", "mean sinking velocity v (positive downwards)"),
-        "sinking_velocity_stderr": ("(g d)^0.5", "standard error of v (scatter of runs)"),
-        "viscosity": ("m_L (g/d^3)^0.5", "base-flow viscosity at the tracer heights"),
-        "packing_fraction": ("1", "base-flow packing fraction at the tracer heights"),
-        "viscosity_times_velocity": ("m_L g / d", "mean eta v (x axis of fig 4)"),
-        "viscosity_times_velocity_stderr": ("m_L g / d", "standard error of eta v (scatter of runs)"),
-        "reynolds_number": ("1", "Re = rho_m |v| / eta, rho_m = phi rho_L"),
+    # units and long names: analysis.variables; what the per-case columns are taken from:
+    case_columns = {
+        "theta_deg": None, "mass_ratio": None, "tracer_height": None, "mean_height": None,
+        "n_tracers": None, "n_runs": None, "net_force": None,
+        "sinking_velocity": "mean over the tracers of the case",
+        "sinking_velocity_stderr": "scatter of the runs",
+        "viscosity": "base-flow viscosity at the tracer heights",
+        "packing_fraction": "base-flow packing fraction at the tracer heights",
+        "viscosity_times_velocity": "mean eta v (x axis of fig 4)",
+        "viscosity_times_velocity_stderr": "scatter of the runs",
+        "reynolds_number": None,
     }
     ds = xr.Dataset(coords={"tracer_case": ("tracer_case", [p["case"] for p in points])})
-    for key, (units, long_name) in case_meta.items():
+    for key, comment in case_columns.items():
         ds[key] = ("tracer_case", np.array([p[key] for p in points], dtype=float),
-                   {"units": units, "long_name": long_name})
-    ds["used"] = ("tracer_case", np.array([int(p["used"]) for p in points]),
-                  {"units": "1", "long_name": "1 if the case enters the fit of c"})
-    ds["reason"] = ("tracer_case", np.array([p["reason"] for p in points], dtype=str),
-                    {"long_name": "why the case is used or left out"})
-    inc_meta = {
-        "c_pi": ("1", "slope c pi of (m_H - 1) cos(theta) against eta v (fig 4)"),
-        "c_pi_stderr": ("1", "standard error of c pi"),
-        "c": ("1", "Stokes-law drag coefficient c (eq. 3.6)"),
-        "c_stderr": ("1", "standard error of c"),
-        "packing_fraction": ("1", "mean base-flow packing fraction at the tracer heights"),
-        "packing_fraction_spread": ("1", "standard deviation of phi over the cases"),
-        "n_cases": ("1", "tracer cases used"),
-        "chi2_reduced": ("1", "reduced chi-square of the fit"),
-    }
-    ds = ds.assign_coords(inclination=("inclination", np.array([r["theta_deg"] for r in inclinations], dtype=float),
-                                       {"units": "degree", "long_name": "inclination theta"}))
-    for key, (units, long_name) in inc_meta.items():
+                   {"comment": comment} if comment else {})
+    ds["used"] = ("tracer_case", np.array([int(p["used"]) for p in points]))
+    ds["reason"] = ("tracer_case", np.array([p["reason"] for p in points], dtype=str))
+    inclination_columns = ("c_pi", "c_pi_stderr", "c", "c_stderr", "packing_fraction",
+                           "packing_fraction_spread", "n_cases", "chi2_reduced")
+    ds = ds.assign_coords(inclination=("inclination", np.array([r["theta_deg"] for r in inclinations], dtype=float)))
+    for key in inclination_columns:
         ds[key + ("_of_inclination" if key in ds else "")] = (
-            "inclination", np.array([r[key] for r in inclinations], dtype=float),
-            {"units": units, "long_name": long_name})
-    ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str),
-                  {"long_name": "remarks on the fit of the inclination"})
+            "inclination", np.array([r[key] for r in inclinations], dtype=float))
+    ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str))
     used_re = ds["reynolds_number"].where(ds["used"] == 1)
     max_re = float(used_re.max()) if np.isfinite(used_re).any() else math.nan
     ds.attrs.update({
@@ -228,7 +214,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "max_reynolds_number": max_re, "paper_max_reynolds_number": PAPER_MAX_REYNOLDS,
         "light_density": LIGHT_DENSITY, "bulk_exclusion": settings.bulk_exclusion,
     })
-    return ds
+    return describe(ds)
 
 
 class DragCoefficientModel:

@@ -25,6 +25,7 @@ import xarray as xr
 
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, steady_state_status
+from .variables import describe
 
 PAPER_TEMPERATURE_RATIO_RANGE = (10.0, 100.0)
 
@@ -57,28 +58,26 @@ def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings)
         ratio = t_e / t_k
         ratio_err = np.abs(ratio) * np.sqrt((t_e_err / t_e) ** 2 + (t_k_err / t_k) ** 2)
     mask = bulk_mask(ds, settings.bulk_exclusion, settings.surface_ratio)
-    out = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base"})})
-    meta = {
-        "effective_temperature": (t_e, t_e_err, "m_L g d", "effective temperature T_E = c pi eta D (eq. 3.30)"),
-        "granular_temperature": (t_k, t_k_err, "m_L g d", "kinetic granular temperature T_K (eq. 4.1)"),
-        "temperature_ratio": (ratio, ratio_err, "1", "T_E / T_K"),
-        "diffusivity": (d, d_err, "d (g d)^0.5", "mean diffusivity D = f D_H + (1 - f) D_L"),
-        "viscosity": (eta, eta_err, "m_L (g/d^3)^0.5", "viscosity |tau_xy| / shear rate"),
+    out = xr.Dataset(coords={"y": ("y", y)})
+    profiles = {
+        "effective_temperature": (t_e, t_e_err), "granular_temperature": (t_k, t_k_err),
+        "temperature_ratio": (ratio, ratio_err), "diffusivity": (d, d_err),
+        "viscosity": (eta, eta_err),
     }
-    for name, (value, err, units, long_name) in meta.items():
-        out[name] = ("y", value, {"units": units, "long_name": long_name,
-                                  "ancillary_variables": f"{name}_stderr"})
-        out[f"{name}_stderr"] = ("y", err, {"units": units, "long_name": f"standard error of {long_name}"})
-    out["drag_coefficient"] = ("y", c.copy(), {"units": "1", "long_name": "Stokes coefficient c used"})
-    out["packing_fraction"] = ("y", phi, {"units": "1", "long_name": "packing fraction phi"})
-    out["heavy_fraction"] = ("y", ds["heavy_fraction"].values, {"units": "1", "long_name": "number fraction of heavy particles f"})
-    out["heavy_fraction_stderr"] = ("y", ds["heavy_fraction_stderr"].values, {"units": "1", "long_name": "standard error of f"})
-    out["in_bulk"] = ("y", mask.astype(int), {"units": "1", "long_name": "1 for bins of the bulk"})
+    for name, (value, err) in profiles.items():
+        out[name] = ("y", value, {"ancillary_variables": f"{name}_stderr"})
+        out[f"{name}_stderr"] = ("y", err)
+    out["diffusivity"].attrs["comment"] = "mean diffusivity D = f D_H + (1 - f) D_L"
+    out["drag_coefficient"] = ("y", c.copy())
+    out["packing_fraction"] = ("y", phi)
+    out["heavy_fraction"] = ("y", ds["heavy_fraction"].values)
+    out["heavy_fraction_stderr"] = ("y", ds["heavy_fraction_stderr"].values)
+    out["in_bulk"] = ("y", mask.astype(int))
     out.attrs.update({k: ds.attrs[k] for k in ("case", "study", "theta_deg", "mass_ratio",
                                                "heavy_fraction_total") if k in ds.attrs})
     out.attrs["steady_state_status"] = steady_state_status(ds)
     out.attrs["drag_coefficient_model"] = drag_model.description
-    return out
+    return describe(out)
 
 
 def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.Dataset:
@@ -89,10 +88,8 @@ def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.
                         dim=xr.DataArray(names, dims="case", name="case"), join="outer",
                         fill_value=np.nan)
     for key in ("theta_deg", "mass_ratio", "heavy_fraction_total"):
-        stacked[key] = ("case", [float(p.attrs.get(key, np.nan)) for p in profiles],
-                        {"units": "degree" if key == "theta_deg" else "1", "long_name": key.replace("_", " ")})
-    stacked["steady_state_status"] = ("case", np.array([p.attrs["steady_state_status"] for p in profiles], dtype=str),
-                                      {"long_name": "steady-state status"})
+        stacked[key] = ("case", [float(p.attrs.get(key, np.nan)) for p in profiles])
+    stacked["steady_state_status"] = ("case", np.array([p.attrs["steady_state_status"] for p in profiles], dtype=str))
     for name in stacked.data_vars:
         src = profiles[0][name] if name in profiles[0] else None
         if src is not None:
@@ -110,4 +107,4 @@ def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.
         "bulk_temperature_ratio_n_bins": int(values.size),
         "paper_temperature_ratio_range": list(PAPER_TEMPERATURE_RATIO_RANGE),
     })
-    return stacked
+    return describe(stacked)

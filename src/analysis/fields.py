@@ -27,40 +27,17 @@ the fields of the paper, each with a block-average standard error:
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import xarray as xr
 
 from .block_average import block_mean_and_stderr, jackknife
 from .contact import PARTICLE_VOLUME
 from .msd import diffusivity_from_msd
+from .netcdf import netcdf_safe
+from .variables import describe
 
 LIGHT, HEAVY = 0, 1
 
-#: name -> (units, long_name)
-FIELD_METADATA = {
-    "packing_fraction": ("1", "solids volume fraction phi"),
-    "number_density": ("d-3", "number density of particle centres"),
-    "heavy_fraction": ("1", "number fraction of heavy particles f"),
-    "velocity_x": ("(g d)^0.5", "mean flow velocity v_x"),
-    "velocity_x_heavy": ("(g d)^0.5", "mean flow velocity v_x of heavy particles"),
-    "velocity_x_light": ("(g d)^0.5", "mean flow velocity v_x of light particles"),
-    "shear_stress": ("m_L g / d^2", "shear stress tau_xy (paper sign: -sin(theta) * overburden)"),
-    "normal_stress_yy": ("m_L g / d^2", "normal stress sigma_yy (Cauchy sign, compressive < 0)"),
-    "pressure": ("m_L g / d^2", "pressure P = -trace(sigma)/3"),
-    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy"),
-    "viscosity": ("m_L (g/d^3)^0.5", "apparent viscosity |tau_xy| / shear rate"),
-    "diffusivity_heavy": ("d (g d)^0.5", "self-diffusivity in y of heavy particles"),
-    "diffusivity_light": ("d (g d)^0.5", "self-diffusivity in y of light particles"),
-    "granular_temperature": ("m_L g d", "kinetic granular temperature T_K (eq. 4.1)"),
-    "fluctuation_velocity_sq_heavy": ("g d", "mean square fluctuation velocity u_H^2"),
-    "fluctuation_velocity_sq_light": ("g d", "mean square fluctuation velocity u_L^2"),
-    "contact_force_y": ("m_L g", "mean y-force from contacts per particle (buoyancy F_b)"),
-    "contact_force_y_normal": ("m_L g", "normal-contact part of the mean y contact force F_n"),
-    "contact_force_y_tangential": ("m_L g", "tangential-contact part of the mean y contact force F_t"),
-}
 
 
 class FluctuationAccumulator:
@@ -154,16 +131,16 @@ def _shear_rate(velocity_x, y):
     return np.gradient(velocity_x, y, axis=-1)
 
 
-def _variable(ds, name, values, stderr, dims=("y",), cell_methods="time: mean"):
-    units, long_name = FIELD_METADATA[name]
+#: CF cell methods of a block-averaged bin field (bins are cells in y; a block-average
+#: standard error is no CF method, so the ``_stderr`` variables carry none)
+CELL_METHODS = "time: mean y: mean"
+
+
+def _variable(ds, name, values, stderr, dims=("y",)):
+    """A field and its block-average standard error (metadata from the catalogue)."""
     ds[name] = (dims, np.asarray(values, dtype=float), {
-        "units": units, "long_name": long_name,
-        "ancillary_variables": f"{name}_stderr", "cell_methods": cell_methods,
-    })
-    ds[f"{name}_stderr"] = (dims, np.asarray(stderr, dtype=float), {
-        "units": units, "long_name": f"standard error of {long_name} (block average)",
-        "cell_methods": cell_methods,
-    })
+        "ancillary_variables": f"{name}_stderr", "cell_methods": CELL_METHODS})
+    ds[f"{name}_stderr"] = (dims, np.asarray(stderr, dtype=float))
 
 
 def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
@@ -182,10 +159,8 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     """
     edges = np.asarray(bin_edges, dtype=float)
     y = 0.5 * (edges[1:] + edges[:-1])
-    ds = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base",
-                                            "axis": "Y", "bounds": "y_bounds"})})
-    ds["y_bounds"] = (("y", "nv"), np.stack([edges[:-1], edges[1:]], axis=1),
-                      {"units": "d", "long_name": "bin edges"})
+    ds = xr.Dataset(coords={"y": ("y", y, {"axis": "Y", "bounds": "y_bounds"})})
+    ds["y_bounds"] = (("y", "nv"), np.stack([edges[:-1], edges[1:]], axis=1))
     n_all = np.asarray(blocks["number_density"], dtype=float)
     occupied = np.all(n_all > 0, axis=0)
     nan_empty = np.where(occupied, 1.0, np.nan)
@@ -243,19 +218,15 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     if "msd" in blocks and lag_times is not None:
         msd = np.asarray(blocks["msd"], dtype=float)  # (B, 2, L, n)
         lag_times = np.asarray(lag_times, dtype=float)
-        ds = ds.assign_coords(lag_time=("lag_time", lag_times,
-                                        {"units": "(d/g)^0.5", "long_name": "time lag"}))
+        ds = ds.assign_coords(lag_time=("lag_time", lag_times))
         diff = diffusivity_from_msd(lag_times, msd, msd_fit_start)  # (B, 2, n)
         for species, name in ((HEAVY, "heavy"), (LIGHT, "light")):
             mean, err = block_mean_and_stderr(diff[:, species])
             _variable(ds, f"diffusivity_{name}", mean * nan_empty, err * nan_empty)
             m_mean, m_err = block_mean_and_stderr(msd[:, species])
             ds[f"mean_square_displacement_{name}"] = (("lag_time", "y"), m_mean, {
-                "units": "d2", "long_name": f"y mean square displacement of {name} particles "
-                "grouped by starting bin", "ancillary_variables":
-                f"mean_square_displacement_{name}_stderr"})
-            ds[f"mean_square_displacement_{name}_stderr"] = (("lag_time", "y"), m_err, {
-                "units": "d2", "long_name": "standard error of the mean square displacement"})
+                "ancillary_variables": f"mean_square_displacement_{name}_stderr"})
+            ds[f"mean_square_displacement_{name}_stderr"] = (("lag_time", "y"), m_err)
         ds.attrs["msd_fit_start"] = float(msd_fit_start)
 
     if "contact_force_y_normal" in blocks:
@@ -274,13 +245,9 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
                      "mass_ratio": float(mass_ratio)})
     if block_duration is not None:
         ds.attrs["block_duration"] = float(block_duration)
-        for name in ds.data_vars:
-            if "cell_methods" in ds[name].attrs:
-                ds[name].attrs["cell_methods"] = (
-                    f"time: mean (interval: {block_duration:g} (d/g)^0.5 blocks) y: mean")
     if attrs:
         ds.attrs.update(netcdf_safe(attrs))
-    return ds
+    return describe(ds)
 
 
 BLOCK_DIMS = {
@@ -288,33 +255,22 @@ BLOCK_DIMS = {
     "fluctuation_sq": ("block", "species", "y"),
     "msd": ("block", "species", "lag_time", "y"),
 }
-BLOCK_META = {
-    "number_density": ("d-3", "block mean number density of all particles"),
-    "number_density_heavy": ("d-3", "block mean number density of heavy particles"),
-    "number_density_light": ("d-3", "block mean number density of light particles"),
-    "velocity_x": ("(g d)^0.5", "block mean v_x of all particles"),
-    "velocity_x_heavy": ("(g d)^0.5", "block mean v_x of heavy particles"),
-    "velocity_x_light": ("(g d)^0.5", "block mean v_x of light particles"),
-    "stress_sum": ("m_L g d", "block mean of the summed per-atom stress x volume (LAMMPS sign)"),
-    "fluctuation_sq": ("g d", "block mean square fluctuation velocity by species"),
-    "msd": ("d2", "block mean square y displacement by species and starting bin"),
-    "contact_force_y_normal": ("m_L g", "block mean normal-contact y force per particle"),
-    "contact_force_y_tangential": ("m_L g", "block mean tangential-contact y force per particle"),
-}
+#: per-block means that a fields file stores as ``block_<key>`` (fields.nc)
+BLOCK_KEYS = ("number_density", "number_density_heavy", "number_density_light", "velocity_x",
+              "velocity_x_heavy", "velocity_x_light", "stress_sum", "fluctuation_sq", "msd",
+              "contact_force_y_normal", "contact_force_y_tangential")
 
 
 def _store_blocks(ds: xr.Dataset, blocks: dict) -> None:
     ds.coords["stress_component"] = ("stress_component", ["xx", "yy", "zz", "xy"])
     ds.coords["species"] = ("species", ["light", "heavy"])
     for key, values in blocks.items():
-        if key not in BLOCK_META:
+        if key not in BLOCK_KEYS:
             continue
         dims = BLOCK_DIMS.get(key, ("block", "y"))
         if key == "msd" and "lag_time" not in ds.coords:
             continue
-        units, long_name = BLOCK_META[key]
-        ds[f"block_{key}"] = (dims, np.asarray(values, dtype=float),
-                              {"units": units, "long_name": long_name})
+        ds[f"block_{key}"] = (dims, np.asarray(values, dtype=float))
 
 
 def rebuild_fields(ds: xr.Dataset, blocks=None) -> xr.Dataset:
@@ -327,29 +283,12 @@ def rebuild_fields(ds: xr.Dataset, blocks=None) -> xr.Dataset:
         raise ValueError("this fields file stores no block means (written without store_blocks)")
     selection = ds if blocks is None else ds.isel(block=blocks)
     data = {name[len("block_"):]: selection[name].values for name in selection.data_vars
-            if name.startswith("block_") and name[len("block_"):] in BLOCK_META}
+            if name.startswith("block_") and name[len("block_"):] in BLOCK_KEYS}
     edges = np.append(ds["y_bounds"].values[:, 0], ds["y_bounds"].values[-1, 1])
     lag_times = ds["lag_time"].values if "lag_time" in ds.coords else None
     return build_fields(edges, ds.attrs["bin_volume"], ds.attrs["mass_ratio"], data,
                         lag_times=lag_times, msd_fit_start=ds.attrs.get("msd_fit_start", 0.5),
                         attrs=dict(ds.attrs), block_duration=ds.attrs.get("block_duration"))
-
-
-def netcdf_safe(attrs: dict) -> dict:
-    """Attributes NetCDF can store: bools -> int, None -> "", nested -> str."""
-    out = {}
-    for key, value in attrs.items():
-        if isinstance(value, bool):
-            out[key] = int(value)
-        elif value is None:
-            out[key] = ""
-        elif isinstance(value, (int, float, str, np.integer, np.floating)):
-            out[key] = value
-        elif isinstance(value, (list, tuple)) and all(isinstance(v, (int, float)) for v in value):
-            out[key] = np.asarray(value)
-        else:
-            out[key] = str(value)
-    return out
 
 
 def trim_empty_bins(ds: xr.Dataset) -> xr.Dataset:
@@ -358,16 +297,3 @@ def trim_empty_bins(ds: xr.Dataset) -> xr.Dataset:
     if occupied.size == 0:
         return ds
     return ds.isel(y=slice(0, occupied[-1] + 1))
-
-
-def write_netcdf_atomic(ds: xr.Dataset, path: str | os.PathLike) -> None:
-    """Write ``ds`` to a temporary file next to ``path`` and rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()

@@ -24,6 +24,7 @@ import xarray as xr
 
 from .cases import AnalysisSettings
 from .regression import fit_proportional
+from .variables import describe
 
 
 def segregation_gradient(y, f, f_err):
@@ -60,22 +61,21 @@ def case_check(profile: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
     theory = -(mass - 1.0) * math.cos(math.radians(theta))
     fit = fit_proportional(x[used], g[used], g_err[used], x_err=x_err[used],
                            error_floor=settings.error_floor)
-    out = xr.Dataset(coords={"y": ("y", y, {"units": "d", "long_name": "height above base"})})
-    out["segregation_gradient"] = ("y", g, {"units": "d-1", "long_name": "[f(1-f)]^-1 df/dy"})
-    out["segregation_gradient_stderr"] = ("y", g_err, {"units": "d-1", "long_name": "standard error of [f(1-f)]^-1 df/dy"})
-    out["inverse_effective_temperature"] = ("y", x, {"units": "(m_L g d)-1", "long_name": "1/T_E"})
-    out["inverse_effective_temperature_stderr"] = ("y", x_err, {"units": "(m_L g d)-1", "long_name": "standard error of 1/T_E"})
-    out["used"] = ("y", used.astype(int), {"units": "1", "long_name": "1 if the bin enters the slope fit"})
-    out["theory_slope"] = ((), theory, {"units": "m_L g", "long_name": "-(m_H - 1) cos(theta), eq. 3.29"})
-    out["fitted_slope"] = ((), fit.slope, {"units": "m_L g", "long_name": "fitted slope through the origin"})
-    out["fitted_slope_stderr"] = ((), fit.slope_stderr, {"units": "m_L g", "long_name": "standard error of the fitted slope"})
+    out = xr.Dataset(coords={"y": ("y", y)})
+    out["segregation_gradient"] = ("y", g)
+    out["segregation_gradient_stderr"] = ("y", g_err)
+    out["inverse_effective_temperature"] = ("y", x)
+    out["inverse_effective_temperature_stderr"] = ("y", x_err)
+    out["used"] = ("y", used.astype(int))
+    out["theory_slope"] = ((), theory)
+    out["fitted_slope"] = ((), fit.slope)
+    out["fitted_slope_stderr"] = ((), fit.slope_stderr)
     ratio = fit.slope / theory if theory != 0 else math.nan
-    out["slope_ratio"] = ((), ratio, {"units": "1", "long_name": "fitted slope / theory slope (1 expected)"})
-    out["slope_ratio_stderr"] = ((), abs(fit.slope_stderr / theory) if theory != 0 else math.nan,
-                                 {"units": "1", "long_name": "standard error of the slope ratio"})
-    out["fit_chi2_reduced"] = ((), fit.chi2_reduced, {"units": "1", "long_name": "reduced chi-square of the slope fit"})
-    out["n_points"] = ((), fit.n_points, {"units": "1", "long_name": "bins in the slope fit"})
-    return out
+    out["slope_ratio"] = ((), ratio)
+    out["slope_ratio_stderr"] = ((), abs(fit.slope_stderr / theory) if theory != 0 else math.nan)
+    out["fit_chi2_reduced"] = ((), fit.chi2_reduced)
+    out["n_points"] = ((), fit.n_points)
+    return describe(out)
 
 
 def segregation_check_dataset(temperatures: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
@@ -95,4 +95,4 @@ def segregation_check_dataset(temperatures: xr.Dataset, settings: AnalysisSettin
         "heavy_fraction_limit": settings.heavy_fraction_limit,
         "drag_coefficient_model": temperatures.attrs.get("drag_coefficient_model", ""),
     })
-    return out
+    return describe(out)

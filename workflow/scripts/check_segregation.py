@@ -5,7 +5,7 @@ import sys
 import xarray as xr
 
 from analysis.cases import AnalysisSettings
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 from analysis.segregation_check import segregation_check_dataset
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake

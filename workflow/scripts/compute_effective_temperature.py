@@ -6,7 +6,7 @@ from analysis.cases import AnalysisSettings, open_cases
 from analysis.coefficients import read_coefficients
 from analysis.drag import DragCoefficientModel
 from analysis.effective_temperature import temperature_dataset
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)

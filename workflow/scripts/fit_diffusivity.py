@@ -4,7 +4,7 @@ import sys
 
 from analysis.cases import AnalysisSettings, is_steady, open_cases
 from analysis.diffusivity_fit import diffusivity_fit_dataset
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 from analysis.resampling import leave_one_block_out
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake

@@ -9,7 +9,7 @@ from analysis.cases import AnalysisSettings
 from analysis.coefficients import read_coefficients
 from analysis.comparison import compare, predict_for_case
 from analysis.drag import DragCoefficientModel
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)

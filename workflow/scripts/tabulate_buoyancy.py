@@ -4,7 +4,7 @@ import sys
 
 from analysis.buoyancy import buoyancy_dataset
 from analysis.cases import AnalysisSettings, open_cases
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..netcdf import write_netcdf_atomic
 from . import predict
 
 
@@ -42,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if ds.attrs.get("dilute_warning"):
         print(f"warning: {ds.attrs['dilute_warning']}", file=sys.stderr)
-    ds.to_netcdf(args.out)
+    write_netcdf_atomic(ds, args.out)
     print(
         f"wrote {args.out}: theta={ds.attrs['theta_deg']:g} m_H={ds.attrs['mass_ratio']:g} "
         f"f_T={ds.attrs['heavy_fraction_total']:g} H={ds.attrs['height']:g}; "

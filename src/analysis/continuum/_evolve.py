@@ -39,6 +39,7 @@ import numpy as np
 import xarray as xr
 from scipy.linalg import solve_banded
 
+from ..variables import describe
 from ._predict import predict, steady_parameters
 from ._rheology import PARTICLE_VOLUME, Rheology
 from ._validate import check_inputs, check_number
@@ -340,28 +341,16 @@ def evolve(
             "heavy_fraction": (
                 ("time", "y"),
                 snaps,
-                {"units": "1", "long_name": "number fraction of heavy particles f (cell value)"},
+                {"comment": "finite-volume cell values"},
             ),
-            "steady_heavy_fraction": (
-                "y",
-                f_ss,
-                {"units": "1", "long_name": "steady heavy fraction from predict() at the cell centres"},
-            ),
-            "distance_to_steady": (
-                "time",
-                dist_out,
-                {"units": "1", "long_name": "E(t) = (1/H) int |f - f_steady| dy"},
-            ),
-            "heavy_inventory": ("time", inv_out, {"units": "1", "long_name": "(1/H) int f dy"}),
-            "time_to_95_percent": (
-                (),
-                t95,
-                {"units": "(d/g)^0.5", "long_name": "first time at which E(t) <= 0.05 E(0)"},
-            ),
+            "steady_heavy_fraction": ("y", f_ss),
+            "distance_to_steady": ("time", dist_out),
+            "heavy_inventory": ("time", inv_out),
+            "time_to_95_percent": ((), t95),
         },
         coords={
-            "time": ("time", tout, {"units": "(d/g)^0.5", "long_name": "time"}),
-            "y": ("y", yc, {"units": "d", "long_name": "height of the cell centre above the base"}),
+            "time": ("time", tout),
+            "y": ("y", yc, {"comment": "cell centres"}),
         },
     )
     ds.attrs.update(
@@ -400,4 +389,4 @@ def evolve(
             "regime": "dilute (I >= 1)" if fc.dilute else "dense (I < 1)",
         }
     )
-    return ds
+    return describe(ds)

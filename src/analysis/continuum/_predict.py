@@ -15,6 +15,7 @@ import xarray as xr
 from scipy.integrate import simpson
 from scipy.special import expit
 
+from ..variables import describe
 from ._rheology import PARTICLE_VOLUME, Rheology, flow_constants, flowing_range, resolve_rheology
 from ._steady import SteadyCore
 from ._validate import check_inputs, resolve_c
@@ -23,19 +24,19 @@ __all__ = ["predict", "steady_parameters"]
 
 V = PARTICLE_VOLUME
 
-_META = {
-    "y": ("d", "height above the base"),
-    "heavy_fraction": ("1", "number fraction of heavy particles f"),
-    "packing_fraction": ("1", "solids volume fraction phi (3.34)"),
-    "inertial_number": ("1", "inertial number I (3.41)"),
-    "shear_stress": ("m_L g / d^2", "shear stress tau_xy (3.32), negative"),
-    "pressure": ("m_L g / d^2", "pressure P (3.33)"),
-    "shear_rate": ("(g/d)^0.5", "shear rate dv_x/dy (3.42)"),
-    "velocity_x": ("(g d)^0.5", "streamwise velocity v_x, no slip at the base (3.43)"),
-    "viscosity": ("m_L (g/d^3)^0.5", "viscosity eta = |tau_xy|/shear_rate (3.39)"),
-    "diffusivity": ("(g d^3)^0.5", "binary diffusivity D = b shear_rate (3.31)"),
-    "effective_temperature": ("m_L g d", "effective temperature T_E = c pi eta D = b c pi |tau_xy| (3.30, 4.2)"),
-    "mass_above": ("m_L / d^2", "mass per unit area above y, M = int_y^H phi rho_mix dy"),
+#: the model's equation for each output (units and long names: analysis.variables)
+_EQUATION = {
+    "heavy_fraction": "eqs 4.3-4.4",
+    "packing_fraction": "constant phi (3.34)",
+    "inertial_number": "constant I (3.41)",
+    "shear_stress": "tau_xy = -sin(theta) M(y) (3.32), negative",
+    "pressure": "P (3.33)",
+    "shear_rate": "(3.42)",
+    "velocity_x": "no slip at the base (3.43)",
+    "viscosity": "eta = |tau_xy| / shear rate (3.39)",
+    "diffusivity": "binary diffusivity D = b shear rate (3.31)",
+    "effective_temperature": "T_E = c pi eta D = b c pi |tau_xy| (3.30, 4.2)",
+    "mass_above": "M = int_y^H phi rho_mix dy",
 }
 
 
@@ -211,8 +212,8 @@ def predict(
         "mass_above": M,
     }
     ds = xr.Dataset(
-        {k: ("y", v, {"units": _META[k][0], "long_name": _META[k][1]}) for k, v in data.items()},
-        coords={"y": ("y", yy, {"units": _META["y"][0], "long_name": _META["y"][1]})},
+        {k: ("y", v, {"comment": f"model: {_EQUATION[k]}"}) for k, v in data.items()},
+        coords={"y": ("y", yy)},
     )
     attrs: dict[str, float | int | str] = {
         "title": "Continuum prediction of steady density segregation in an inclined chute flow",
@@ -244,4 +245,4 @@ def predict(
         attrs["theta_dilute_deg"] = rng["theta_dilute"]
     attrs.update(diag)  # log_alpha is ±inf (a float, valid in NetCDF) for f_T = 0 or 1
     ds.attrs.update(attrs)
-    return ds
+    return describe(ds)

@@ -42,6 +42,7 @@ from ..contact import PARTICLE_VOLUME, ContactModel
 from ..fields import (ContactForceAccumulator, FluctuationAccumulator, build_fields,
                       trim_empty_bins)
 from ..msd import MSDByStartingBin
+from ..variables import describe
 from .lammps_loader import mpi_communicator, new_lammps
 from .scripts import render
 
@@ -932,36 +933,24 @@ class ChuteSimulation:
                           msd_fit_start=case.protocol.msd_fit_start, attrs=attrs,
                           block_duration=production["block_duration"], store_blocks=True)
         n_blocks = production["n_blocks"]
-        ds = ds.assign_coords(block=("block", np.arange(n_blocks), {
-            "long_name": "block of the production window"}))
-        ds["block_end_time"] = ("block", (np.arange(n_blocks) + 1) * production["block_duration"], {
-            "units": "(d/g)^0.5", "long_name": "simulated time at the end of the block, "
-            "from the start of production"})
-        ds["block_wall_seconds"] = ("block", production["block_wall_seconds"], {
-            "units": "s", "long_name": "wall-clock seconds from the start of production to "
-            "the end of the block"})
-        ds["block_samples"] = ("block", np.asarray(production["block_samples"], dtype=np.int64), {
-            "units": "1", "long_name": "per-atom samples taken in the block (MSD, T_K, forces)"})
+        # units and long names of every variable: analysis.variables.CATALOGUE
+        ds = ds.assign_coords(block=("block", np.arange(n_blocks)))
+        ds["block_end_time"] = ("block", (np.arange(n_blocks) + 1) * production["block_duration"])
+        ds["block_wall_seconds"] = ("block", production["block_wall_seconds"])
+        ds["block_samples"] = ("block", np.asarray(production["block_samples"], dtype=np.int64))
         if "equilibration_kinetic_energy" in equilibration:
             energy = equilibration["equilibration_kinetic_energy"]
             seg = equilibration.get("equilibration_segment_time", case.protocol.segment_time)
             ds = ds.assign_coords(equilibration_time_axis=(
-                "segment", (np.arange(len(energy)) + 1) * seg,
-                {"units": "(d/g)^0.5", "long_name": "time since the inclination was set"}))
-            ds["equilibration_kinetic_energy"] = ("segment", energy, {
-                "units": "m_L g d", "long_name": "kinetic energy per flowing particle, "
-                "segment mean during equilibration"})
+                "segment", (np.arange(len(energy)) + 1) * seg))
+            ds["equilibration_kinetic_energy"] = ("segment", energy)
         separation = equilibration.get("equilibration_separation")
         if separation is not None and np.size(separation) == ds.sizes.get("segment", -1):
-            ds["equilibration_separation"] = ("segment", np.asarray(separation), {
-                "units": "d", "long_name": "segregation order parameter: centre-of-mass height "
-                "of the light minus the heavy particles, segment mean during equilibration"})
+            ds["equilibration_separation"] = ("segment", np.asarray(separation))
         history = equilibration.get("equilibration_heavy_fraction")
         if history is not None and np.ndim(history) == 2 and np.shape(history)[1] == ds.sizes["y"]:
-            ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history), {
-                "units": "1", "long_name": "heavy number fraction f(y), segment mean during "
-                "equilibration (the approach to steady state)"})
-        return trim_empty_bins(ds)
+            ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history))
+        return describe(trim_empty_bins(ds))
 
     def write_restart(self, path: str):
         self.lmp.command(f"write_restart {path}")

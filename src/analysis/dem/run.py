@@ -16,7 +16,8 @@ import xarray as xr
 
 from ..campaign import CaseSpec, tracers_per_run
 from ..contact import ContactModel
-from ..fields import netcdf_safe, write_netcdf_atomic
+from ..netcdf import netcdf_safe, write_netcdf_atomic
+from ..variables import describe
 from .base import load_base
 from .chute import ChuteCase, ChuteSimulation, Protocol, TracerSetup
 
@@ -56,25 +57,17 @@ def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
     keys = ("block", "atom_id", "initial_height", "final_height", "sinking_velocity",
             "mean_velocity_y", "contact_force_y_normal", "contact_force_y_tangential")
     data = {k: np.concatenate([r[k] for r in records]) for k in keys}
-    meta = {
-        "block": ("1", "run (block) in which the tracer was followed"),
-        "atom_id": ("1", "LAMMPS atom ID of the tracer"),
-        "initial_height": ("d", "tracer height at the start of the recording"),
-        "final_height": ("d", "tracer height at the end of the recording"),
-        "sinking_velocity": ("(g d)^0.5", "sinking velocity v = -(y_end - y_start)/t_record"),
-        "mean_velocity_y": ("(g d)^0.5", "time-averaged y velocity of the tracer"),
-        "contact_force_y_normal": ("m_L g", "time-averaged y force on the tracer from normal contact forces"),
-        "contact_force_y_tangential": ("m_L g", "time-averaged y force on the tracer from tangential contact forces"),
-    }
-    ds = xr.Dataset({k: ("tracer", np.asarray(v), {"units": meta[k][0], "long_name": meta[k][1]})
-                     for k, v in data.items()})
-    ds["contact_force_y"] = ("tracer", data["contact_force_y_normal"] + data["contact_force_y_tangential"],
-                             {"units": "m_L g", "long_name": "time-averaged y contact force (buoyancy + drag)"})
+    ds = xr.Dataset({k: ("tracer", np.asarray(v)) for k, v in data.items()})
+    ds["contact_force_y"] = ("tracer", data["contact_force_y_normal"] + data["contact_force_y_tangential"])
+    # tracers' forces: time averages over the recording, on the tracer (buoyancy + drag)
+    for name in ("contact_force_y", "contact_force_y_normal", "contact_force_y_tangential"):
+        ds[name].attrs["cell_methods"] = "time: mean"
+    ds["sinking_velocity"].attrs["comment"] = "v = -(y_end - y_start) / t_record"
     ds.attrs.update(netcdf_safe(case.attributes()))
     ds.attrs["record_time"] = float(records[0]["record_time"])
     ds.attrs["n_force_samples_per_tracer"] = int(records[0]["n_force_samples"])
     ds.attrs["net_gravity_force"] = "(m_H - 1) cos(theta) (eq. 3.26) balanced by c pi eta v (eq. 3.28)"
-    return ds
+    return describe(ds)
 
 
 def run_case(scene: dict, spec: dict, base_file: str, fields_out: str,

@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from ..contact import PARTICLE_VOLUME, ContactModel, collision_time, maximum_overlap, reduced_mass
+from ..variables import describe
 from .chute import ChuteCase, ChuteSimulation, Protocol
 from .collisions import head_on_collision
 from .lammps_loader import new_lammps
@@ -156,35 +157,21 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
                 scalars[key][i, j] = drift[key]
             scalars["chute_max_overlap"][i, j] = chute_overlap(
                 kn, fraction, base_positions, box_length, **chute)["chute_max_overlap"]
-    ds = xr.Dataset(coords={
-        "normal_stiffness": ("normal_stiffness", kn_values, {"units": "m_L g / d", "long_name": "normal stiffness k_n"}),
-        "timestep_fraction": ("timestep_fraction", fractions, {"units": "1", "long_name": "dt / t_c of the lightest pair"}),
-        "pair": ("pair", pairs, {"long_name": "colliding masses m_1 : m_2"}),
+    ds = xr.Dataset(coords={  # units and long names: analysis.variables
+        "normal_stiffness": ("normal_stiffness", kn_values),
+        "timestep_fraction": ("timestep_fraction", fractions),
+        "pair": ("pair", pairs),
     })
-    meta = {
-        "restitution": ("1", "measured normal restitution coefficient"),
-        "restitution_error": ("1", "measured minus target restitution"),
-        "contact_time_ratio": ("1", "measured contact time / analytic t_c"),
-        "max_overlap": ("d", "peak overlap of the head-on collision at unit impact speed"),
-        "max_overlap_ratio": ("1", "peak overlap / analytic peak overlap"),
-        "energy_drift": ("1", "relative drift of the total energy of the elastic gas"),
-        "max_energy_deviation": ("1", "largest relative energy deviation seen in the elastic gas"),
-        "collisions_per_particle": ("1", "collisions per particle during the gas run"),
-        "chute_max_overlap": ("d", "largest overlap during a 30 degree chute spin-up"),
-    }
     for key, values in coll.items():
-        ds[key] = (("normal_stiffness", "timestep_fraction", "pair"), values,
-                   {"units": meta[key][0], "long_name": meta[key][1]})
+        ds[key] = (("normal_stiffness", "timestep_fraction", "pair"), values)
     for key, values in scalars.items():
-        ds[key] = (("normal_stiffness", "timestep_fraction"), values,
-                   {"units": meta[key][0], "long_name": meta[key][1]})
+        ds[key] = (("normal_stiffness", "timestep_fraction"), values)
     stable = ((np.abs(ds["restitution_error"]).max("pair") <= CRITERIA["restitution_error"])
               & (np.abs(ds["contact_time_ratio"] - 1).max("pair") <= CRITERIA["contact_time_error"])
               & (np.abs(ds["max_energy_deviation"]) <= CRITERIA["energy_drift"])
               & (ds["chute_max_overlap"] <= CRITERIA["chute_overlap"]))
     ds["stable"] = stable.astype(np.int8)
-    ds["stable"].attrs = {"units": "1", "long_name": "1 where every stability criterion holds",
-                          "criteria": "; ".join(f"{k} <= {v:g}" for k, v in CRITERIA.items())}
+    ds["stable"].attrs = {"criteria": "; ".join(f"{k} <= {v:g}" for k, v in CRITERIA.items())}
     ds.attrs.update({"target_restitution": restitution, "default_normal_stiffness": default_stiffness,
                      "default_timestep_fraction": default_fraction,
                      **{f"criterion_{k}": v for k, v in CRITERIA.items()}})
@@ -204,7 +191,7 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
         ds.attrs["largest_stable_timestep_fraction"] = max(
             [f for f, ok in zip(fractions, stable.values[i]) if ok], default=float("nan"))
 
-    return ds
+    return describe(ds)
 
 
 def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) -> None:
@@ -217,7 +204,7 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from ..fields import write_netcdf_atomic  # noqa: PLC0415
+    from ..netcdf import write_netcdf_atomic  # noqa: PLC0415
 
     write_netcdf_atomic(ds, data_path)
     table = ds.drop_vars([v for v in ds.data_vars if "pair" not in ds[v].dims]).to_dataframe()
