@@ -3,6 +3,7 @@ headline table; the fits and comparison outputs exist with units; scenes build o
 jobs they need."""
 
 import base64
+import html
 import json
 import re
 import shutil
@@ -61,6 +62,42 @@ def test_report_holds_every_figure_with_a_caption(report):
             assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
         else:
             assert entry["mime_type"] == "text/html" and b"<table" in data, name
+
+
+def _png_dpi(data: bytes) -> float:
+    """Horizontal resolution from the PNG's pHYs chunk (pixels per metre -> dpi)."""
+    at = data.find(b"pHYs")
+    assert at > 0, "PNG without a pHYs chunk"
+    per_metre = int.from_bytes(data[at + 4:at + 8], "big")
+    return per_metre * 0.0254
+
+
+def test_report_figures_are_sharp_labelled_and_tables_are_html(report):
+    _, results = report
+    for name, entry in results.items():
+        # every item can be filtered by the same label columns
+        assert set(entry.get("labels") or {}) == {"paper", "shows", "sweep", "kind"}, name
+        if name.endswith(".png"):
+            data = _decode(entry)
+            assert _png_dpi(data) >= 150, (name, _png_dpi(data))
+            width = int.from_bytes(data[16:20], "big")
+            # shown about 1100 px wide: wider figures shrink their 9-pt text below ~9 px
+            assert width <= 1700, (name, width)
+    assert "stability.csv" not in results  # a CSV only downloads
+    stability = _decode(results["stability.html"]).decode()
+    assert "<table" in stability and "restitution_error" in stability
+
+
+def test_headline_html_collapses_the_values_the_scene_does_not_simulate(report, test_scene_workdir):
+    _, results = report
+    headline = _decode(results["headline.html"]).decode()
+    rows = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())["rows"]
+    missing = [row for row in rows if row["measured"] == "not simulated"]
+    assert len(missing) >= 2  # the test scene runs one inclination of tables 3-4
+    assert headline.count("<td>not simulated</td>") == 1
+    assert f"{len(missing)} values at parameters this scene does not simulate" in headline
+    for row in missing:  # each still named, with the paper's value
+        assert html.escape(f"{row['quantity']}: {row['paper']}") in headline
 
 
 def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scene_workdir):

@@ -51,8 +51,13 @@ LABEL = {
     "granular_temperature": r"$T_K$ [$m_L g d$]",
     "temperature_ratio": r"$T_E/T_K$",
 }
+#: resolution of the report's PNGs: the report pane shows a figure about 1100 px wide, so a
+#: 10-inch figure at 150 dpi is shown near its own size and 9-pt text stays readable
+FIGURE_DPI = 150
+#: profile panels per row (wider rows are shrunk in the report pane until unreadable)
+PANELS_PER_ROW = 3
 plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "legend.fontsize": 7,
-                     "figure.dpi": 110, "savefig.dpi": 110})
+                     "figure.dpi": FIGURE_DPI, "savefig.dpi": FIGURE_DPI})
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -62,6 +67,24 @@ def _save(fig, path) -> str:
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return str(path)
+
+
+def _panels(n: int, cols: int = PANELS_PER_ROW, width: float = 3.4, height: float = 3.4,
+            sharey: bool = True, ylabel: str | None = LABEL["y"]):
+    """``n`` panels, at most ``cols`` to a row (each ``width`` x ``height`` inches, constrained
+    layout), as a flat list of axes (unused grid cells removed); ``ylabel`` on each row's
+    first panel (profiles: y)."""
+    cols = min(n, cols)
+    rows = -(-n // cols)
+    fig, grid = plt.subplots(rows, cols, figsize=(width * cols, height * rows), sharey=sharey,
+                             squeeze=False, layout="constrained")
+    axes = list(grid.ravel())
+    for ax in axes[n:]:
+        ax.remove()
+    if ylabel:
+        for row in grid:
+            row[0].set_ylabel(ylabel)
+    return fig, axes[:n]
 
 
 def _log_axis(ax, which: str = "x") -> None:
@@ -181,7 +204,7 @@ def reference_case(datasets):
 def plot_base_flow(base_datasets, path) -> str:
     """Fig 3: v_x, φ, τ_xy, γ̇, η of the light-particle base flows, one line per case."""
     names = ["velocity_x", "packing_fraction", "shear_stress", "shear_rate", "viscosity"]
-    fig, axes = plt.subplots(1, 5, figsize=(13, 3.6), sharey=True)
+    fig, axes = _panels(len(names))
     cases = sorted(base_datasets, key=lambda d: (d.attrs.get("friction", 0), d.attrs["theta_deg"]))
     colours = _colours(len(cases))
     for ds, colour in zip(cases, colours):
@@ -350,7 +373,7 @@ def plot_drag_coefficient(drag: xr.Dataset, coefficients: dict, path) -> str:
 def plot_mixture_profiles(datasets, path, vary="theta_deg") -> str:
     """Fig 6: v_x (heavy symbols, light lines), f, φ, τ_xy, γ̇, η of a sweep of mixtures."""
     names = ["velocity_x", "heavy_fraction", "packing_fraction", "shear_stress", "shear_rate", "viscosity"]
-    fig, axes = plt.subplots(1, 6, figsize=(15, 3.8), sharey=True)
+    fig, axes = _panels(len(names))
     colours = _colours(len(datasets))
     for ds, colour in zip(datasets, colours):
         label = case_label(ds, vary)
@@ -415,7 +438,7 @@ def plot_diffusivity_profiles(datasets, path, vary="theta_deg") -> str:
 
 def plot_effective_temperature(temperatures: xr.Dataset, cases, path, vary="theta_deg", figure="9") -> str:
     """Figs 9/11: T_E(y), T_E and T_K against y, and T_E/T_K with the paper's 10–100 band."""
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.9), sharey=True)
+    fig, axes = _panels(3)
     names = [str(ds.attrs["case"]) for ds in cases]
     for ds, name, colour in zip(cases, names, _colours(len(cases))):
         t = temperatures.sel(case=name)
@@ -559,7 +582,7 @@ def plot_segregation_check(check: xr.Dataset, cases, path, vary="theta_deg", fig
 def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", figure="15") -> str:
     """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines)."""
     names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
-    fig, axes = plt.subplots(1, 6, figsize=(15, 3.9), sharey=True)
+    fig, axes = _panels(len(names))
     for ds, colour in zip(cases, _colours(len(cases))):
         name = str(ds.attrs["case"])
         pred, comp = predictions.get(name), comparisons.get(name)
@@ -641,7 +664,7 @@ def plot_field_errors(convergence: xr.Dataset, path) -> str:
 def plot_fit_errors(convergence: xr.Dataset, path) -> str:
     """Relative errors of b and c against wall seconds (with the t^-½ extrapolation to the
     target) and the predictor-vs-DEM RMS of f against simulated time."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig, axes = _panels(3, cols=2, width=4.6, height=3.6, sharey=False, ylabel=None)
     target = convergence.attrs["target_relative_error"]
     for ax, name, title in ((axes[0], "b", "b (D = b γ̇)"), (axes[1], "c", "pooled c")):
         value = convergence["b" if name == "b" else "c_pooled"].values
@@ -687,7 +710,6 @@ def plot_fit_errors(convergence: xr.Dataset, path) -> str:
         _no_data(ax, "no mixture comparison")
     ax.set_title("predictor against DEM, f")
     fig.suptitle(f"Error of the fitted coefficients against run time, scene {convergence.attrs['scene']}")
-    fig.tight_layout()
     return _save(fig, path)
 
 

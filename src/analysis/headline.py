@@ -43,6 +43,7 @@ from .regression import weighted_mean
 PAPER_PACKING_RANGE = {22.0: 0.58, 29.0: 0.50}
 PAPER_TRACER_SWEEP = {"mass_ratio_max": 20.0, "theta_min": 22.0, "theta_max": 29.0}
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
+NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
 
 
 def digit_uncertainty(printed: str) -> float:
@@ -116,7 +117,7 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
         hit = lookup(theta, 0.5)
         if hit is None:
             rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = 0.5", f"{fb:.2f} ± {fb_err:.2f}",
-                             "not simulated", INSUFFICIENT, "scene has no base case here", section))
+                             NOT_SIMULATED, INSUFFICIENT, "scene has no base case here", section))
             continue
         v, e, status, _ = hit
         rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = 0.5", f"{fb:.2f} ± {fb_err:.2f}",
@@ -128,7 +129,7 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
         hit = lookup(25.0, mu)
         label = f"F_b/cosθ at θ = 25°, μp = {mu:g}"
         if hit is None:
-            rows.append(_row(label, f"{fb:.2f} ± {fb_err:.2f}", "not simulated", INSUFFICIENT,
+            rows.append(_row(label, f"{fb:.2f} ± {fb_err:.2f}", NOT_SIMULATED, INSUFFICIENT,
                              "scene has no base case here", section))
             continue
         v, e, status, _ = hit
@@ -373,10 +374,31 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     return rows
 
 
+def collapse_not_simulated(rows) -> list[dict]:
+    """The rows for values the scene does not simulate merged into one row (at the place of
+    the first), listing each quantity with the paper's value; the other rows unchanged."""
+    missing = [r for r in rows if r["measured"] == NOT_SIMULATED]
+    if len(missing) < 2:
+        return list(rows)
+    sections = list(dict.fromkeys(r["section"] for r in missing))
+    merged = _row(f"{len(missing)} values at parameters this scene does not simulate",
+                  "; ".join(f"{r['quantity']}: {r['paper']}" for r in missing), NOT_SIMULATED,
+                  INSUFFICIENT, "the scene has no case at these parameters", "; ".join(sections))
+    out, placed = [], False
+    for r in rows:
+        if r["measured"] != NOT_SIMULATED:
+            out.append(r)
+        elif not placed:
+            out.append(merged)
+            placed = True
+    return out
+
+
 def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
     """The headline table (and the sources of b and c, and flagged cases) as an HTML page."""
+    shown = collapse_not_simulated(rows)
     counts = {}
-    for r in rows:
+    for r in shown:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
     flagged = [c for c in case_table(fields) if not c["used_in_fits"]]
     intro = [f"<p><b>Scene:</b> {html.escape(scene_name)}. "
@@ -396,7 +418,7 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
     cls = {AGREE: "agree", DISAGREE: "disagree", INSUFFICIENT: "insufficient", INCONCLUSIVE: "inconclusive"}
     body = ["<table id='headline-table'><tr><th>quantity</th><th>paper</th><th>measured</th>"
             "<th>verdict</th><th>where</th><th>note</th></tr>"]
-    for r in rows:
+    for r in shown:
         body.append(f"<tr class='{cls.get(r['verdict'], '')}'><td>{html.escape(r['quantity'])}</td>"
                     f"<td>{html.escape(r['paper'])}</td><td>{html.escape(r['measured'])}</td>"
                     f"<td><b>{html.escape(r['verdict'])}</b></td><td>{html.escape(r['section'])}</td>"

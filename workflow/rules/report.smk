@@ -11,6 +11,33 @@ CATEGORY = {
     "convergence": "6. Error against run time",
 }
 
+# Labels of every report item (the report's result tables can be filtered by them): the
+# paper's figure or table it is an analogue of, what it shows, the sweep it runs over.
+LABELS = {
+    "headline": {"paper": "all", "shows": "paper against measured", "sweep": "-", "kind": "table"},
+    "case_status": {"paper": "-", "shows": "DEM cases, steady state", "sweep": "-", "kind": "table"},
+    "fig03_base_flow": {"paper": "fig 03", "shows": "base-flow profiles", "sweep": "theta", "kind": "figure"},
+    "tables3_4_buoyancy": {"paper": "tables 3-4", "shows": "buoyancy", "sweep": "theta, mu_p", "kind": "figure"},
+    "tables3_4_buoyancy_html": {"paper": "tables 3-4", "shows": "buoyancy", "sweep": "theta, mu_p", "kind": "table"},
+    "fig04_drag": {"paper": "fig 04", "shows": "tracer drag", "sweep": "theta", "kind": "figure"},
+    "fig05_drag_coefficient": {"paper": "fig 05", "shows": "drag coefficient c", "sweep": "phi", "kind": "figure"},
+    "fig06_mixture_profiles": {"paper": "fig 06", "shows": "mixture profiles", "sweep": "theta", "kind": "figure"},
+    "fig07_mean_square_displacement": {"paper": "fig 07", "shows": "mean square displacement", "sweep": "-", "kind": "figure"},
+    "fig08_diffusivity_profiles": {"paper": "fig 08", "shows": "diffusivity", "sweep": "theta", "kind": "figure"},
+    "fig09_effective_temperature_inclination": {"paper": "fig 09", "shows": "effective temperature", "sweep": "theta", "kind": "figure"},
+    "fig10_mass_ratio_profiles": {"paper": "fig 10", "shows": "mixture profiles", "sweep": "m_H", "kind": "figure"},
+    "fig11_effective_temperature_mass_ratio": {"paper": "fig 11", "shows": "effective temperature", "sweep": "m_H", "kind": "figure"},
+    "fig12_diffusivity_shear_rate": {"paper": "fig 12", "shows": "diffusivity against shear rate", "sweep": "all", "kind": "figure"},
+    "fig13_segregation_check_inclination": {"paper": "fig 13", "shows": "segregation check", "sweep": "theta", "kind": "figure"},
+    "fig14_segregation_check_mass_ratio": {"paper": "fig 14", "shows": "segregation check", "sweep": "m_H", "kind": "figure"},
+    "fig15_prediction_inclination": {"paper": "fig 15", "shows": "predictor against DEM", "sweep": "theta", "kind": "figure"},
+    "fig16_prediction_mass_ratio": {"paper": "fig 16", "shows": "predictor against DEM", "sweep": "m_H", "kind": "figure"},
+    "fig17_prediction_heavy_fraction": {"paper": "fig 17", "shows": "predictor against DEM", "sweep": "f_T", "kind": "figure"},
+    "error_against_simulated_time": {"paper": "-", "shows": "field errors against run time", "sweep": "-", "kind": "figure"},
+    "error_against_wall_time": {"paper": "-", "shows": "b, c errors against wall time", "sweep": "-", "kind": "figure"},
+    "error_against_wall_time_scenes": {"paper": "-", "shows": "scenes compared", "sweep": "-", "kind": "figure"},
+}
+
 
 rule headline_table:
     """The paper's numbers beside the measured ones with a verdict; the case status table."""
@@ -18,9 +45,9 @@ rule headline_table:
         unpack(headline_inputs),
     output:
         headline=report(f"{FIGURES}/headline.html", caption="../report/headline.rst",
-                        category=CATEGORY["headline"]),
+                        category=CATEGORY["headline"], labels=LABELS["headline"]),
         cases=report(f"{FIGURES}/case_status.html", caption="../report/case_status.rst",
-                     category=CATEGORY["headline"]),
+                     category=CATEGORY["headline"], labels=LABELS["case_status"]),
         rows=f"{FITS}/headline.json",
     log:
         f"{RESULTS}/logs/report/headline.log",
@@ -46,11 +73,11 @@ rule plot_base_flow:
         buoyancy=f"{FITS}/buoyancy.nc",
     output:
         profiles=report(f"{FIGURES}/fig03_base_flow.png", caption="../report/fig03_base_flow.rst",
-                        category=CATEGORY["base"]),
+                        category=CATEGORY["base"], labels=LABELS["fig03_base_flow"]),
         buoyancy=report(f"{FIGURES}/tables3_4_buoyancy.png", caption="../report/tables3_4_buoyancy.rst",
-                        category=CATEGORY["base"]),
+                        category=CATEGORY["base"], labels=LABELS["tables3_4_buoyancy"]),
         tables=report(f"{FIGURES}/tables3_4_buoyancy.html", caption="../report/tables3_4_buoyancy.rst",
-                      category=CATEGORY["base"]),
+                      category=CATEGORY["base"], labels=LABELS["tables3_4_buoyancy_html"]),
     log:
         f"{RESULTS}/logs/report/base_flow.log",
     benchmark:
@@ -72,9 +99,10 @@ rule plot_drag:
         coefficients=f"{FITS}/coefficients.json",
     output:
         drag=report(f"{FIGURES}/fig04_drag.png", caption="../report/fig04_drag.rst",
-                    category=CATEGORY["drag"]),
+                    category=CATEGORY["drag"], labels=LABELS["fig04_drag"]),
         coefficient=report(f"{FIGURES}/fig05_drag_coefficient.png",
-                           caption="../report/fig05_drag_coefficient.rst", category=CATEGORY["drag"]),
+                           caption="../report/fig05_drag_coefficient.rst", category=CATEGORY["drag"],
+                           labels=LABELS["fig05_drag_coefficient"]),
     log:
         f"{RESULTS}/logs/report/drag.log",
     benchmark:
@@ -99,7 +127,7 @@ rule plot_mixtures:
     output:
         **{
             name: report(f"{FIGURES}/{name}.png", caption=f"../report/{name}.rst",
-                         category=CATEGORY["mixture"])
+                         category=CATEGORY["mixture"], labels=LABELS[name])
             for name in MIXTURE_FIGURES
         },
     log:
@@ -125,7 +153,7 @@ rule plot_prediction:
     output:
         **{
             name: report(f"{FIGURES}/{name}.png", caption=f"../report/{name}.rst",
-                         category=CATEGORY["prediction"])
+                         category=CATEGORY["prediction"], labels=LABELS[name])
             for name in PREDICTION_FIGURES
         },
     log:
@@ -150,12 +178,13 @@ rule plot_error_against_run_time:
     output:
         fields=report(f"{FIGURES}/error_against_simulated_time.png",
                       caption="../report/error_against_simulated_time.rst",
-                      category=CATEGORY["convergence"]),
+                      category=CATEGORY["convergence"], labels=LABELS["error_against_simulated_time"]),
         fits=report(f"{FIGURES}/error_against_wall_time.png",
-                    caption="../report/error_against_wall_time.rst", category=CATEGORY["convergence"]),
+                    caption="../report/error_against_wall_time.rst", category=CATEGORY["convergence"],
+                    labels=LABELS["error_against_wall_time"]),
         scenes=report(f"{FIGURES}/error_against_wall_time_scenes.png",
                       caption="../report/error_against_wall_time_scenes.rst",
-                      category=CATEGORY["convergence"]),
+                      category=CATEGORY["convergence"], labels=LABELS["error_against_wall_time_scenes"]),
     log:
         f"{RESULTS}/logs/report/error_against_run_time.log",
     benchmark:

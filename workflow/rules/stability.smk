@@ -7,10 +7,15 @@ rule stability_study:
         base=base_packing_file(),
     output:
         data=f"{RESULTS}/stability/stability.nc",
-        table=report(f"{RESULTS}/stability/stability.csv", category="Numerical stability",
-                     caption="../report/stability_table.rst"),
+        table=f"{RESULTS}/stability/stability.csv",
+        html=report(f"{RESULTS}/stability/stability.html", category="Numerical stability",
+                    caption="../report/stability_table.rst",
+                    labels={"paper": "section 2", "shows": "contact-model stability",
+                            "sweep": "k_n, dt", "kind": "table"}),
         figure=report(f"{RESULTS}/stability/stability.png", category="Numerical stability",
-                      caption="../report/stability.rst"),
+                      caption="../report/stability.rst",
+                      labels={"paper": "section 2", "shows": "contact-model stability",
+                              "sweep": "k_n, dt", "kind": "figure"}),
     log:
         f"{RESULTS}/logs/stability/stability.log",
     benchmark:

@@ -15,4 +15,4 @@ study = stability_study(p.settings["normal_stiffness"], p.settings["timestep_fra
                         restitution=p.restitution, default_stiffness=p.default_stiffness,
                         default_fraction=p.default_fraction)
 write_stability_outputs(study, snakemake.output.data, snakemake.output.table,  # noqa: F821
-                        snakemake.output.figure)  # noqa: F821
+                        snakemake.output.figure, snakemake.output.html)  # noqa: F821

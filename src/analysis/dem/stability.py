@@ -194,8 +194,10 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
     return describe(ds)
 
 
-def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) -> None:
-    """NetCDF, CSV table and the figure of the study (each written atomically)."""
+def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
+                            html_path) -> None:
+    """NetCDF, the CSV table and the same table as an HTML page (for the report), and the
+    figure of the study (each written atomically)."""
     import os  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
@@ -204,6 +206,7 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
+    from ..figures import FIGURE_DPI, html_page  # noqa: PLC0415
     from ..netcdf import write_netcdf_atomic  # noqa: PLC0415
 
     write_netcdf_atomic(ds, data_path)
@@ -214,6 +217,16 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     tmp = Path(table_path).with_name(Path(table_path).name + ".tmp")
     table.to_csv(tmp)
     os.replace(tmp, table_path)
+    criteria = "; ".join(f"{k} ≤ {v:g}" for k, v in CRITERIA.items())
+    page = html_page("Stability of the contact model: every stiffness, time step and pair",
+                     f"<p>stable = 1 where every criterion holds ({criteria}); default "
+                     f"k_n = {ds.attrs['default_normal_stiffness']:g}, dt/t_c = "
+                     f"{ds.attrs['default_timestep_fraction']:g}.</p>"
+                     + table.reset_index().to_html(index=False, float_format=lambda v: f"{v:.4g}",
+                                                   border=0, table_id="stability-table"))
+    tmp = Path(html_path).with_name(Path(html_path).name + ".tmp")
+    tmp.write_text(page)
+    os.replace(tmp, html_path)
 
     panels = [
         (np.abs(ds["restitution_error"]).max("pair"), "max |e_n - e_target|", "restitution_error"),
@@ -244,6 +257,6 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     fig.suptitle("Stability of the contact model (filled: all criteria met; dashed: criterion)")
     fig.tight_layout()
     tmp = Path(figure_path).with_name(Path(figure_path).stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    fig.savefig(tmp, dpi=FIGURE_DPI)
     plt.close(fig)
     os.replace(tmp, figure_path)
