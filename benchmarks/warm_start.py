@@ -67,7 +67,8 @@ def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) 
                      mass_ratio=args.mass_ratio, heavy_fraction=args.heavy_fraction,
                      protocol=protocol, seed=args.seed, initial_arrangement=arrangement)
     ds = simulate(case, base_positions)
-    write_netcdf_atomic(ds, fields_path(arrangement, args.output))
+    write_netcdf_atomic(ds, fields_path(arrangement, args.output),
+                        title=f"Warm-start benchmark: fields of a case started {arrangement}")
     return str(fields_path(arrangement, args.output))
 
 

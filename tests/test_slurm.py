@@ -297,8 +297,9 @@ def test_slurm_outputs_match_the_local_run(slurm_run, test_scene_workdir):
             for name in set(a.data_vars) - WALL_CLOCK:
                 np.testing.assert_array_equal(a[name].values, b[name].values,
                                               err_msg=f"{target}: {name}")
-            attrs = set(a.attrs) - {"wall_seconds"}
-            assert attrs == set(b.attrs) - {"wall_seconds"}, target
+            # wall seconds and the history's time stamp differ between any two runs
+            attrs = set(a.attrs) - {"wall_seconds", "history"}
+            assert attrs == set(b.attrs) - {"wall_seconds", "history"}, target
             for key in attrs:
                 assert str(a.attrs[key]) == str(b.attrs[key]), (target, key)
 
