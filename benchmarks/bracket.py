@@ -35,11 +35,10 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from scipy.optimize import brentq
-
 from analysis.continuum import evolve, predict
 from analysis.dem.base import generate_base, save_base
 from analysis.dem.run import run_bracketed_case
+from analysis.transient import initial_cells, model_separation
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 
@@ -68,24 +67,12 @@ def case_configuration(args) -> dict:
     }
 
 
-def model_separation(f: np.ndarray, y: np.ndarray) -> np.ndarray:
-    heavy = (f * y).sum(axis=-1) / f.sum(axis=-1)
-    light = ((1 - f) * y).sum(axis=-1) / (1 - f).sum(axis=-1)
-    return light - heavy
-
-
 def shifted_start(theta, m_h, f_t, height, shift, b, c, n_cells=200) -> np.ndarray:
     """Cell values of the prediction shifted down by ``shift`` (up if negative), scaled so
     that the inventory stays f_T (the DEM draws exactly f_T N heavy particles)."""
     p = predict(theta, m_h, f_t, height, b=b, c=c)
-    y = (np.arange(n_cells) + 0.5) * height / n_cells
-    base = np.interp(y + shift, p["y"].values, p["heavy_fraction"].values)
-
-    def inventory(scale):
-        return np.clip(base * scale, 0, 1).mean() - f_t
-
-    scale = brentq(inventory, 1e-6, 1e6)
-    return np.clip(base * scale, 0, 1)
+    y, f = p["y"].values, p["heavy_fraction"].values
+    return initial_cells(np.interp(y + shift, y, f), y, height, f_t, n_cells)
 
 
 def time_within(ds: xr.Dataset, tolerance: float) -> float:

@@ -44,7 +44,7 @@ import xarray as xr
 from analysis import steady_state
 from analysis.dem.base import generate_base
 from analysis.dem.chute import ChuteCase, Protocol, simulate
-from analysis.fields import write_netcdf_atomic
+from analysis.netcdf import write_netcdf_atomic
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 ARRANGEMENTS = ("heavy_on_top", "predicted")
@@ -69,7 +69,8 @@ def run(arrangement: str, args: argparse.Namespace, base_positions: np.ndarray) 
                      **(dict(warm_start_b=args.b, warm_start_c=args.c)
                         if arrangement == "predicted" else {}))
     ds = simulate(case, base_positions)
-    write_netcdf_atomic(ds, fields_path(arrangement, args.output))
+    write_netcdf_atomic(ds, fields_path(arrangement, args.output),
+                        title=f"Warm-start benchmark: fields of a case started {arrangement}")
     return str(fields_path(arrangement, args.output))
 
 

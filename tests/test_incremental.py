@@ -182,7 +182,7 @@ def test_the_warm_start_uses_the_configured_coefficients():
         rng = np.random.default_rng(3)
         sites = lattice_sites(20.0, 20.0, 4000, 1.1, rng)
         driver = SimpleNamespace(case=case, rng=rng)
-        order = ChuteSimulation._predicted_order(driver, sites, 2000)
+        order = ChuteSimulation._predicted_order(driver, sites[:, 1], 2000)
         return float(sites[order[2000:], 1].mean() - sites[:, 1].mean())
 
     assert heavy_height(0.01) < heavy_height(0.041) - 0.3 < -0.3

@@ -9,6 +9,10 @@ history (segment means of f(y) and of the segregation order parameter
 the inventory f_T) over the same times, at the case's θ, m_H, f_T and the DEM layer's
 height (its solid height over the model's φ, as in :func:`analysis.comparison.predict_for_case`).
 
+The DEM's Δy is scaled by (H/2)/ȳ, ȳ the segment's mean height of all flowing particles:
+a layer that compacts after a spin-up at a steeper angle shrinks every height alike, which
+changes Δy without any segregation (the model's layer has a fixed height H, ȳ = H/2).
+
 The relaxation time of each is τ of a least-squares fit Δy(t) = Δy_∞ − A e^{−t/τ} over the
 history (the same fit for both); their ratio τ_DEM / τ_model says how much faster (< 1) or
 slower the DEM segregates than the model with the b and c given.
@@ -83,16 +87,23 @@ def compare_transient(dem: xr.Dataset, b: float, c: float, start: int | None = N
         t = dem["equilibration_time_axis"].values
         separation = dem["equilibration_separation"].values
         history = dem["equilibration_heavy_fraction"].values
+        mean_height = (dem["equilibration_mean_height"].values
+                       if "equilibration_mean_height" in dem else None)
     else:
         t = dem["bracket_segment_time"].values
         separation = dem["bracket_separation"].values[start]
         history = dem["bracket_heavy_fraction"].values[start]
+        mean_height = dem["bracket_mean_height"].values[start]
         keep = np.isfinite(separation)
-        t, separation, history = t[keep], separation[keep], history[keep]
+        t, separation, history, mean_height = (t[keep], separation[keep], history[keep],
+                                               mean_height[keep])
     height = model_height(dem, b, c)
+    if mean_height is not None:  # Δy at the model's layer height: a compacting layer's
+        separation = separation * (0.5 * height) / mean_height  # heights all shrink alike
     theta, m_h, f_t = (float(a["theta_deg"]), float(a["mass_ratio"]),
                        float(a["heavy_fraction_total"]))
-    initial = initial_cells(history[0], dem["y"].values, height, f_t, n_cells)
+    y_first = dem["y"].values * (1.0 if mean_height is None else 0.5 * height / mean_height[0])
+    initial = initial_cells(history[0], y_first, height, f_t, n_cells)
     model = evolve(theta, m_h, f_t, height, float(t[-1] - t[0]), initial, b=b, c=c,
                    times=t - t[0])
     model_dy = model_separation(model["heavy_fraction"].values, model["y"].values)
@@ -103,3 +114,39 @@ def compare_transient(dem: xr.Dataset, b: float, c: float, start: int | None = N
             "relaxation_time_ratio": tau_dem / tau_model if tau_model > 0 else float("nan"),
             "model_steady_separation": float(model_separation(
                 model["steady_heavy_fraction"].values, model["y"].values))}
+
+
+def histories(dem: xr.Dataset) -> list[tuple[str, int | None]]:
+    """(label, start index) of every equilibration history of a mixture's fields file: each
+    start of a bracket, else the one history."""
+    if "start" in dem.dims:
+        return [(str(s), i) for i, s in enumerate(dem["start"].values)]
+    if "equilibration_separation" in dem:
+        return [(str(dem.attrs.get("initial_arrangement", "start")), None)]
+    return []
+
+
+def transient_table(cases, b: float, c) -> tuple[xr.Dataset, list[dict]]:
+    """Relaxation times of every history of the mixture ``cases`` and of the model from the
+    same first segment (``transient.nc``), and the curves for the figure."""
+    rows = []
+    for dem in cases:
+        for label, start in histories(dem):
+            result = compare_transient(dem, b, c, start=start)
+            result.update(case=str(dem.attrs["case"]), start=label,
+                          steady_state_status=str(dem.attrs.get("steady_state_status", "")))
+            rows.append(result)
+    index = [f"{r['case']} {r['start']}" for r in rows]
+    ds = xr.Dataset(
+        {"dem_relaxation_time": ("history", [r["dem_relaxation_time"] for r in rows]),
+         "model_relaxation_time": ("history", [r["model_relaxation_time"] for r in rows]),
+         "relaxation_time_ratio": ("history", [r["relaxation_time_ratio"] for r in rows]),
+         "model_height": ("history", [r["height"] for r in rows])},
+        coords={"history": ("history", index)})
+    ratios = np.array([r["relaxation_time_ratio"] for r in rows], dtype=float)
+    ds.attrs.update({
+        "b": float(b), "c": str(getattr(c, "description", c)),
+        "definition": "tau of a fit Delta_y(t) = Delta_y_inf - A exp(-t/tau) to the DEM's "
+                      "equilibration segments and to evolve() from the DEM's first segment",
+        "median_relaxation_time_ratio": float(np.nanmedian(ratios)) if ratios.size else float("nan")})
+    return ds, rows

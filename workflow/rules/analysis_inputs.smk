@@ -78,6 +78,7 @@ def figure_files():
     if HAS["mixture"]:
         files += [f"{FIGURES}/{name}.png" for name in MIXTURE_FIGURES]
         files += [f"{FIGURES}/{name}.png" for name in PREDICTION_FIGURES]
+        files.append(f"{FIGURES}/fig18_segregation_transient.png")
     return files
 
 
@@ -95,6 +96,7 @@ def analysis_targets():
     if HAS["base"]:
         targets.append(f"{FITS}/buoyancy.nc")
     if HAS["mixture"]:
-        targets += [f"{FITS}/effective_temperature.nc", f"{FITS}/segregation_check.nc"]
+        targets += [f"{FITS}/effective_temperature.nc", f"{FITS}/segregation_check.nc",
+                    f"{FITS}/transient.nc"]
         targets += comparison_files()
     return targets + figure_files()

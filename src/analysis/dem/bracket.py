@@ -267,7 +267,7 @@ class Bracket:
 def bracket_dataset(results: list[dict], config: dict):
     """The first start's fields with both starts' equilibration histories (``start``
     dimension) and the bracket's verdict."""
-    import xarray as xr  # noqa: PLC0415
+    from ..variables import describe  # noqa: PLC0415
 
     ds = results[0]["fields"]
     starts = list(config["bracket"]["starts"])
@@ -285,30 +285,17 @@ def bracket_dataset(results: list[dict], config: dict):
         return out
 
     segment_time = float(histories[0]["equilibration_segment_time"])
-    ds = ds.assign_coords(start=("start", starts, {"long_name": "initial arrangement of each "
-                                                   "start of the bracket"}),
-                          bracket_segment_time=("bracket_segment", (np.arange(n_segments) + 1)
-                                                * segment_time, {
-                              "units": "(d/g)^0.5",
-                              "long_name": "time since the inclination was set"}))
-    ds["bracket_kinetic_energy"] = (("start", "bracket_segment"), padded(
-        "equilibration_kinetic_energy", (n_segments,)), {
-        "units": "m_L g d", "long_name": "kinetic energy per flowing particle, segment mean "
-        "during equilibration, of each start of the bracket"})
-    ds["bracket_separation"] = (("start", "bracket_segment"), padded(
-        "equilibration_separation", (n_segments,)), {
-        "units": "d", "long_name": "segregation order parameter (light minus heavy "
-        "centre-of-mass height), segment mean, of each start of the bracket"})
-    ds["bracket_mean_height"] = (("start", "bracket_segment"), padded(
-        "equilibration_mean_height", (n_segments,)), {
-        "units": "d", "long_name": "mean height of the flowing particles, segment mean, of "
-        "each start of the bracket"})
+    ds = ds.assign_coords(start=("start", starts), bracket_segment_time=(
+        "bracket_segment", (np.arange(n_segments) + 1) * segment_time))
+    for name, key in (("bracket_kinetic_energy", "equilibration_kinetic_energy"),
+                      ("bracket_separation", "equilibration_separation"),
+                      ("bracket_mean_height", "equilibration_mean_height")):
+        ds[name] = (("start", "bracket_segment"), padded(key, (n_segments,)))
     ds["bracket_heavy_fraction"] = (("start", "bracket_segment", "y"), padded(
-        "equilibration_heavy_fraction", (n_segments, n_bins)), {
-        "units": "1", "long_name": "heavy number fraction f(y), segment mean during "
-        "equilibration, of each start of the bracket"})
+        "equilibration_heavy_fraction", (n_segments, n_bins)))
     first = histories[0]
-    attrs = {"certification": "bracket", "bracket_starts": ", ".join(starts),
+    attrs = {"case": config["name"], "certification": "bracket",
+             "bracket_starts": ", ".join(starts),
              "production_start": starts[0],
              "bracket_shift": float(config["bracket"]["shift"]),
              "bracket_precision": float(config["bracket"]["precision"]),
@@ -321,4 +308,4 @@ def bracket_dataset(results: list[dict], config: dict):
             attrs[key] = (np.asarray(value, dtype=float) if isinstance(value, (list, tuple))
                           else int(value) if isinstance(value, bool) else value)
     ds.attrs.update(attrs)
-    return ds
+    return describe(ds)

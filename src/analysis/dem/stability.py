@@ -23,6 +23,7 @@ import numpy as np
 import xarray as xr
 
 from ..contact import PARTICLE_VOLUME, ContactModel, collision_time, maximum_overlap, reduced_mass
+from ..variables import describe
 from .chute import ChuteCase, ChuteSimulation, Protocol
 from .collisions import head_on_collision
 from .lammps_loader import new_lammps
@@ -196,35 +197,21 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
                 scalars[key][i, j] = drift[key]
             scalars["chute_max_overlap"][i, j] = chute_overlap(
                 kn, fraction, base_positions, box_length, **chute)["chute_max_overlap"]
-    ds = xr.Dataset(coords={
-        "normal_stiffness": ("normal_stiffness", kn_values, {"units": "m_L g / d", "long_name": "normal stiffness k_n"}),
-        "timestep_fraction": ("timestep_fraction", fractions, {"units": "1", "long_name": "dt / t_c of the lightest pair"}),
-        "pair": ("pair", pairs, {"long_name": "colliding masses m_1 : m_2"}),
+    ds = xr.Dataset(coords={  # units and long names: analysis.variables
+        "normal_stiffness": ("normal_stiffness", kn_values),
+        "timestep_fraction": ("timestep_fraction", fractions),
+        "pair": ("pair", pairs),
     })
-    meta = {
-        "restitution": ("1", "measured normal restitution coefficient"),
-        "restitution_error": ("1", "measured minus target restitution"),
-        "contact_time_ratio": ("1", "measured contact time / analytic t_c"),
-        "max_overlap": ("d", "peak overlap of the head-on collision at unit impact speed"),
-        "max_overlap_ratio": ("1", "peak overlap / analytic peak overlap"),
-        "energy_drift": ("1", "relative drift of the total energy of the elastic gas"),
-        "max_energy_deviation": ("1", "largest relative energy deviation seen in the elastic gas"),
-        "collisions_per_particle": ("1", "collisions per particle during the gas run"),
-        "chute_max_overlap": ("d", "largest overlap during a 30 degree chute spin-up"),
-    }
     for key, values in coll.items():
-        ds[key] = (("normal_stiffness", "timestep_fraction", "pair"), values,
-                   {"units": meta[key][0], "long_name": meta[key][1]})
+        ds[key] = (("normal_stiffness", "timestep_fraction", "pair"), values)
     for key, values in scalars.items():
-        ds[key] = (("normal_stiffness", "timestep_fraction"), values,
-                   {"units": meta[key][0], "long_name": meta[key][1]})
+        ds[key] = (("normal_stiffness", "timestep_fraction"), values)
     stable = ((np.abs(ds["restitution_error"]).max("pair") <= CRITERIA["restitution_error"])
               & (np.abs(ds["contact_time_ratio"] - 1).max("pair") <= CRITERIA["contact_time_error"])
               & (np.abs(ds["max_energy_deviation"]) <= CRITERIA["energy_drift"])
               & (ds["chute_max_overlap"] <= CRITERIA["chute_overlap"]))
     ds["stable"] = stable.astype(np.int8)
-    ds["stable"].attrs = {"units": "1", "long_name": "1 where every stability criterion holds",
-                          "criteria": "; ".join(f"{k} <= {v:g}" for k, v in CRITERIA.items())}
+    ds["stable"].attrs = {"criteria": "; ".join(f"{k} <= {v:g}" for k, v in CRITERIA.items())}
     ds.attrs.update({"target_restitution": restitution, "default_normal_stiffness": default_stiffness,
                      "default_timestep_fraction": default_fraction,
                      **{f"criterion_{k}": v for k, v in CRITERIA.items()}})
@@ -244,11 +231,13 @@ def stability_study(normal_stiffness, timestep_fractions, mass_ratios, base_posi
         ds.attrs["largest_stable_timestep_fraction"] = max(
             [f for f, ok in zip(fractions, stable.values[i]) if ok], default=float("nan"))
 
-    return ds
+    return describe(ds)
 
 
-def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) -> None:
-    """NetCDF, CSV table and the figure of the study (each written atomically)."""
+def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
+                            html_path) -> None:
+    """NetCDF, the CSV table and the same table as an HTML page (for the report), and the
+    figure of the study (each written atomically)."""
     import os  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
@@ -257,7 +246,8 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from ..fields import write_netcdf_atomic  # noqa: PLC0415
+    from ..figures import FIGURE_DPI, html_page  # noqa: PLC0415
+    from ..netcdf import write_netcdf_atomic  # noqa: PLC0415
 
     write_netcdf_atomic(ds, data_path)
     table = ds.drop_vars([v for v in ds.data_vars if "pair" not in ds[v].dims]).to_dataframe()
@@ -267,6 +257,16 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     tmp = Path(table_path).with_name(Path(table_path).name + ".tmp")
     table.to_csv(tmp)
     os.replace(tmp, table_path)
+    criteria = "; ".join(f"{k} ≤ {v:g}" for k, v in CRITERIA.items())
+    page = html_page("Stability of the contact model: every stiffness, time step and pair",
+                     f"<p>stable = 1 where every criterion holds ({criteria}); default "
+                     f"k_n = {ds.attrs['default_normal_stiffness']:g}, dt/t_c = "
+                     f"{ds.attrs['default_timestep_fraction']:g}.</p>"
+                     + table.reset_index().to_html(index=False, float_format=lambda v: f"{v:.4g}",
+                                                   border=0, table_id="stability-table"))
+    tmp = Path(html_path).with_name(Path(html_path).name + ".tmp")
+    tmp.write_text(page)
+    os.replace(tmp, html_path)
 
     panels = [
         (np.abs(ds["restitution_error"]).max("pair"), "max |e_n - e_target|", "restitution_error"),
@@ -297,6 +297,6 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path) 
     fig.suptitle("Stability of the contact model (filled: all criteria met; dashed: criterion)")
     fig.tight_layout()
     tmp = Path(figure_path).with_name(Path(figure_path).stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    fig.savefig(tmp, dpi=FIGURE_DPI)
     plt.close(fig)
     os.replace(tmp, figure_path)

@@ -1,0 +1,23 @@
+"""Snakemake adapter: fig 18 and transient.nc (DEM approach to segregation against eq. 3.21)."""
+import logging
+import sys
+
+from analysis import figures
+from analysis.cases import open_cases
+from analysis.coefficients import read_coefficients
+from analysis.drag import DragCoefficientModel
+from analysis.netcdf import write_netcdf_atomic
+from analysis.transient import transient_table
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+inp, out = snakemake.input, snakemake.output  # noqa: F821
+coefficients = read_coefficients(inp.coefficients)
+table, rows = transient_table(open_cases(inp.fields), coefficients["b_used"],
+                              DragCoefficientModel(coefficients))
+for row in rows:
+    logging.info("%s %s: tau DEM %.4g, model %.4g, ratio %.3g", row["case"], row["start"],
+                 row["dem_relaxation_time"], row["model_relaxation_time"],
+                 row["relaxation_time_ratio"])
+write_netcdf_atomic(table, out.table)
+figures.plot_transient(rows, out.figure)
