@@ -79,3 +79,82 @@ def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir)
     assert ds.attrs["steady_state_status"] in (ss.STEADY, ss.ONE_SIDED, ss.NOT_CONVERGED)
     assert not (test_scene_workdir / "results/test/checkpoints/mixture").exists() or not any(
         (test_scene_workdir / "results/test/checkpoints/mixture").iterdir())
+
+
+# ----------------------------------------------------------------------------- stopped and resumed
+def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_scene_workdir):
+    """SIGTERM to the DEM job of a bracketed mixture (the coordinator only: it forwards the
+    signal to its two starts) stops both with a checkpoint within a minute; the same command
+    then completes the case with every segment of both starts counted once and the step
+    count of an uninterrupted run (equilibration to its fixed maximum)."""
+    import json  # noqa: PLC0415
+    import os  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+    import signal  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    import yaml  # noqa: PLC0415
+
+    from conftest import PROJECT, SNAKEMAKE  # noqa: PLC0415
+    from test_resume import job_processes  # noqa: PLC0415
+
+    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
+    scene = config["scenes"]["test"]
+    scene["checkpoint_seconds"] = 1.0e9  # no periodic checkpoints: only the signal's
+    scene["protocol"].update(min_equilibration_time=16.0, max_equilibration_time=16.0)
+    scene["studies"] = {"mixture": scene["studies"]["mixture"]}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    shutil.copytree(test_scene_workdir / "resources", tmp_path / "resources")
+    case = "theta25_mH3_fT0.5"
+    target = f"results/test/mixture/{case}/fields.nc"
+    command = SNAKEMAKE + ["-s", str(PROJECT / "Snakefile"), "--directory", str(tmp_path),
+                           "--cores", "2", target, "--config", "scene=test"]
+    checkpoints = tmp_path / "results/test/checkpoints/mixture" / case
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+
+    def segments(start):
+        try:
+            saved = json.loads((checkpoints / start / "state.json").read_text())["state"]
+            return len((saved.get("equilibration") or {}).get("energies", []))
+        except (OSError, ValueError, KeyError):
+            return None
+
+    deadline, sent = time.time() + 300, None
+    while time.time() < deadline and process.poll() is None:
+        if all(segments(s) is not None for s in ("predicted_below", "predicted_above")):
+            time.sleep(1.0)  # a few segments into equilibration
+            pids = job_processes(tmp_path)
+            sent = time.perf_counter()
+            for pid in pids:
+                os.kill(pid, signal.SIGTERM)
+            break
+        time.sleep(0.05)
+    assert sent is not None, "the case finished before it could be signalled"
+    status = process.wait(timeout=120)
+    stopped_after = time.perf_counter() - sent
+    assert status != 0 and stopped_after < 60
+    assert not (tmp_path / target).exists()
+    assert all(segments(s) for s in ("predicted_below", "predicted_above"))  # both saved
+    log = (tmp_path / f"results/test/logs/mixture/{case}.log").read_text()
+    assert "stopped by SIGTERM" in log and "run the same command again" in log
+    resumed = subprocess.run(command, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    ds = xr.load_dataset(tmp_path / target)
+    assert ds.attrs["resumed_from_checkpoint"] == 1
+    n_segments = 16  # max_equilibration_time / segment_time
+    assert ds.sizes["bracket_segment"] == n_segments
+    assert np.isfinite(ds["bracket_separation"].values).all()
+    # the steps of an uninterrupted run with the same equilibration (every phase counted once)
+    from analysis.campaign import case_configs, checked_config  # noqa: PLC0415
+    from analysis.cost_estimate import job_budget  # noqa: PLC0415
+
+    import analysis.campaign as campaign  # noqa: PLC0415
+    with open(campaign.SCHEMA) as handle:
+        checked = checked_config(config, yaml.safe_load(handle), campaign.SCHEMA)
+    case_config = case_configs(checked["scenes"]["test"])["mixture"][case]
+    budget = job_budget(case_config, int(ds.attrs["n_base_particles"]),
+                        {"equilibration_time": [ds.attrs["equilibration_time"]]})
+    assert ds.attrs["steps"] == budget.steps_expected
+    assert not checkpoints.exists()

@@ -219,7 +219,7 @@ def test_figures_group_the_configured_sweeps():
 
 CALIBRATION = {"host": "test", "measured": "now", "seconds_per_step": 1e-5,
                "seconds_per_atom_step": 1e-7, "job_startup_seconds": 1.0,
-               "analysis_job_seconds": 1.0,
+               "analysis_job_seconds": 1.0, "pile_seconds_per_atom_step": 1e-7,
                "runs": [{"atoms": 100, "steps": 1000, "seconds": 0.02},
                         {"atoms": 1000, "steps": 1000, "seconds": 0.11}]}
 

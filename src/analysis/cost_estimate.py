@@ -25,7 +25,8 @@ and friends):
   second start stops at the verdict, counted here as running through production).
 
 The rough base (rule ``base_packing``, when its cache file is missing) is its settling pile
-(:func:`analysis.dem.base.pile_work`) at the same per-step cost, the stability study its
+(:func:`analysis.dem.base.pile_work`) at the cost per atom-step of a small calibration pile
+(its packing is softer and looser than the flow's), the stability study its
 gas runs (collision count over the Enskog collision frequency) and chute spin-ups
 (:func:`analysis.dem.stability.study_work`).  The analysis and report
 rules cost one measured Python start-up with the analysis stack each.  The campaign's wall
@@ -64,7 +65,10 @@ CALIBRATION_PROTOCOL = dict(spinup_time=3.5, segment_time=0.2, steady_window=4,
                             min_equilibration_time=0.8, max_equilibration_time=0.8,
                             production_time=0.6, n_blocks=2, sample_interval=0.1,
                             msd_max_lag=0.2, msd_fit_start=0.1, msd_origin_interval=0.2)
-CALIBRATION_VERSION = 1
+#: the settling pile of the rough base (a softer, looser packing than the flow), timed on
+#: a small box for a short settling time
+PILE_CALIBRATION_BOX, PILE_CALIBRATION_TIME = 4.0, 2.0
+CALIBRATION_VERSION = 2
 STARTUP_COMMAND = "import analysis.dem.run, analysis.dem.lammps_loader as l; l.new_lammps().close()"
 ANALYSIS_STARTUP_COMMAND = "import analysis.figures, analysis.headline, xarray"
 
@@ -112,6 +116,7 @@ def _process_seconds(code: str) -> float:
 
 def calibrate() -> dict:
     """Measure the per-step cost line a + b × atoms and the start-up costs on this machine."""
+    from .dem.base import generate_base, pile_work  # noqa: PLC0415
     from .dem.lammps_loader import new_lammps  # noqa: PLC0415
 
     lmp = new_lammps()
@@ -124,8 +129,15 @@ def calibrate() -> dict:
     intercept = per_step[0] - slope * atoms[0]
     if slope <= 0:  # noise on a loaded machine: fall back to a line through the origin
         slope, intercept = per_step[1] / atoms[1], 0.0
+    pile_atoms, pile_steps = pile_work(PILE_CALIBRATION_BOX, PILE_CALIBRATION_BOX,
+                                       settle_time=PILE_CALIBRATION_TIME)
+    start = time.perf_counter()
+    generate_base(PILE_CALIBRATION_BOX, PILE_CALIBRATION_BOX, seed=1,
+                  settle_time=PILE_CALIBRATION_TIME)
+    pile_seconds = time.perf_counter() - start
     return {
         "version": CALIBRATION_VERSION, "host": platform.node(), "lammps_version": version,
+        "pile_seconds_per_atom_step": pile_seconds / (pile_atoms * pile_steps),
         "measured": time.strftime("%Y-%m-%dT%H:%M:%S"),
         "runs": [{"atoms": a, "steps": s, "seconds": t} for a, s, t in runs],
         "seconds_per_step": intercept, "seconds_per_atom_step": slope,
@@ -155,11 +167,12 @@ def calibration(refresh: bool = False) -> dict:
 
 def seconds_for(calib: dict, atoms: int, steps: int) -> float:
     """Wall seconds of ``steps`` steps of ``atoms`` atoms: the calibrated line, and below the
-    smaller calibration run the per-step cost of that run (fixed costs dominate there)."""
+    smaller calibration run that run's cost per atom-step (the line's intercept is an
+    artefact of two points, not a fixed cost)."""
     smallest = min(calib["runs"], key=lambda r: r["atoms"])
-    floor = smallest["seconds"] / smallest["steps"]
-    line = calib["seconds_per_step"] + calib["seconds_per_atom_step"] * atoms
-    return steps * (line if atoms >= smallest["atoms"] else max(line, floor))
+    if atoms < smallest["atoms"]:
+        return steps * atoms * smallest["seconds"] / (smallest["steps"] * smallest["atoms"])
+    return steps * (calib["seconds_per_step"] + calib["seconds_per_atom_step"] * atoms)
 
 
 # ----------------------------------------------------------------------------- budgets
@@ -359,7 +372,8 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
     base_seconds = 0.0
     if not base_file.exists() and (jobs or stability_seconds or everything):
         pile_atoms, pile_steps = pile_work(box["length_x"], box["length_z"])
-        base_seconds = calib["job_startup_seconds"] + seconds_for(calib, pile_atoms, pile_steps)
+        base_seconds = (calib["job_startup_seconds"]
+                        + calib["pile_seconds_per_atom_step"] * pile_atoms * pile_steps)
     n_analysis = analysis_job_count(scene) if jobs else 0
     analysis_seconds = n_analysis * calib["analysis_job_seconds"]
     keys = [f"{j.study}/{j.case}" for j in jobs]

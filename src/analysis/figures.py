@@ -636,8 +636,10 @@ def plot_transient(rows, path) -> str:
     if rows:
         ax.legend(fontsize=6, loc="best")
         ratios = np.array([r["relaxation_time_ratio"] for r in rows], dtype=float)
+        median = (f"{np.median(ratios[np.isfinite(ratios)]):.2f}" if np.isfinite(ratios).any()
+                  else "not determined (histories shorter than their relaxation)")
         ax.set_title(f"DEM against eq. 3.21 from the same start (b = {rows[0]['b']:.4g}); "
-                     f"median tau_DEM / tau_model = {np.nanmedian(ratios):.2f}", fontsize=8)
+                     f"median tau_DEM / tau_model = {median}", fontsize=8)
     else:
         ax.text(0.5, 0.5, "no mixture with an equilibration history", ha="center",
                 transform=ax.transAxes)

@@ -40,7 +40,9 @@ def _approach(t, final, amplitude, tau):
 
 
 def relaxation_time(t, separation) -> float:
-    """τ of Δy(t) = Δy_∞ − A e^{−t/τ} fitted to ``separation`` (NaN if the fit fails)."""
+    """τ of Δy(t) = Δy_∞ − A e^{−t/τ} fitted to ``separation``; NaN where the history does not
+    determine it: the fit fails, τ exceeds the span of the history (not yet relaxed) or is
+    shorter than two segments (not resolved)."""
     t, separation = np.asarray(t, dtype=float), np.asarray(separation, dtype=float)
     keep = np.isfinite(separation)
     t, separation = t[keep], separation[keep]
@@ -51,7 +53,11 @@ def relaxation_time(t, separation) -> float:
         (_, _, tau), _ = curve_fit(_approach, t - t[0], separation, p0=guess, maxfev=20000)
     except RuntimeError:
         return float("nan")
-    return float(abs(tau))
+    tau = abs(float(tau))
+    spacing = float(np.median(np.diff(t))) if t.size > 1 else float("inf")
+    if not 2 * spacing <= tau <= t[-1] - t[0]:
+        return float("nan")
+    return tau
 
 
 def model_height(dem: xr.Dataset, b: float, c: float) -> float:
@@ -148,5 +154,6 @@ def transient_table(cases, b: float, c) -> tuple[xr.Dataset, list[dict]]:
         "b": float(b), "c": str(getattr(c, "description", c)),
         "definition": "tau of a fit Delta_y(t) = Delta_y_inf - A exp(-t/tau) to the DEM's "
                       "equilibration segments and to evolve() from the DEM's first segment",
-        "median_relaxation_time_ratio": float(np.nanmedian(ratios)) if ratios.size else float("nan")})
+        "median_relaxation_time_ratio": (float(np.median(ratios[np.isfinite(ratios)]))
+                                         if np.isfinite(ratios).any() else float("nan"))})
     return ds, rows
