@@ -1,7 +1,11 @@
 """Every NetCDF output of the `test` scene read by CF tools: cf-xarray's unit registry through
 pint-xarray, and the CF checker (cfchecker, needs the udunits2 system library)."""
 
+import os
 import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -165,12 +169,36 @@ def test_cell_methods_are_cf_syntax_and_stderr_claims_no_method(outputs):
     assert seen > 50
 
 
+def _install_udunits() -> str:
+    """Install Debian's libudunits2-0 where it is missing (root and apt-get, as the SLURM
+    test installs its daemons); returns what happened, for the skip message."""
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        return "cannot install it here (needs root and apt-get)"
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    for command in (["apt-get", "install", "-y", "-qq", "libudunits2-0"],
+                    ["apt-get", "update", "-qq"],
+                    ["apt-get", "install", "-y", "-qq", "libudunits2-0"]):
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
+        except subprocess.TimeoutExpired:
+            continue
+        if done.returncode == 0 and command[1] == "install":
+            return "installed"
+    return "apt-get could not install libudunits2-0"
+
+
 def _cf_checker():
     try:
         from cfchecker.cfchecks import CFChecker
-    except Exception as exc:  # cfunits loads libudunits2 when imported  # noqa: BLE001
-        pytest.skip(f"CF checker not usable here (cfchecker needs the udunits2 system "
-                    f"library, Debian package libudunits2-0): {exc}")
+    except Exception as first:  # cfunits loads libudunits2 when imported  # noqa: BLE001
+        outcome = _install_udunits()
+        for name in [m for m in sys.modules if m.startswith(("cfchecker", "cfunits"))]:
+            del sys.modules[name]  # a failed import leaves half-imported modules behind
+        try:
+            from cfchecker.cfchecks import CFChecker
+        except Exception as exc:  # noqa: BLE001
+            pytest.skip(f"CF checker not usable here (cfchecker needs the udunits2 system "
+                        f"library, Debian package libudunits2-0; {outcome}): {first}; {exc}")
     return CFChecker
 
 
