@@ -39,6 +39,7 @@ from analysis.continuum import evolve, predict
 from analysis.dem.base import generate_base, save_base
 from analysis.dem.run import run_bracketed_case
 from analysis.transient import initial_cells, model_separation
+from warm_start import add_case_arguments, common_bulk
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 
@@ -100,11 +101,7 @@ def model_times(args, height: float, t_end: float) -> dict:
 
 
 def compare_profiles(a: xr.Dataset, b: xr.Dataset) -> dict:
-    n = min(a.sizes["y"], b.sizes["y"])
-    a, b = a.isel(y=slice(0, n)), b.isel(y=slice(0, n))
-    phi = np.fmin(a["packing_fraction"].values, b["packing_fraction"].values)
-    occupied = np.flatnonzero(phi > 0.4)
-    bulk = occupied[2:-2]
+    a, b, bulk = common_bulk(a, b)
     diff = np.abs(a["heavy_fraction"].values - b["heavy_fraction"].values)[bulk]
     err = np.hypot(a["heavy_fraction_stderr"].values, b["heavy_fraction_stderr"].values)[bulk]
     return {"same_steady_profile": bool(np.all(diff <= 3 * err + 0.02)),
@@ -113,24 +110,11 @@ def compare_profiles(a: xr.Dataset, b: xr.Dataset) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--length", type=float, default=10.0)
-    parser.add_argument("--height", type=float, default=10.0)
-    parser.add_argument("--theta", type=float, default=25.0)
-    parser.add_argument("--mass-ratio", type=float, default=3.0)
-    parser.add_argument("--heavy-fraction", type=float, default=0.5)
-    parser.add_argument("--spinup", type=float, default=15.0,
-                        help="light-only spin-up at 30 degrees, (d/g)^0.5")
-    parser.add_argument("--segment", type=float, default=5.0)
-    parser.add_argument("--window", type=int, default=6, help="smallest test window, segments")
-    parser.add_argument("--min-time", type=float, default=30.0)
-    parser.add_argument("--max-time", type=float, default=600.0)
-    parser.add_argument("--production", type=float, default=100.0)
+    add_case_arguments(parser, height=10.0, spinup=15.0, segment=5.0, window=6,
+                       min_time=30.0, max_time=600.0, production=100.0)
     parser.add_argument("--shift", type=float, default=2.0, help="d")
     parser.add_argument("--precision", type=float, default=0.02)
     parser.add_argument("--separation-precision", type=float, default=0.05)
-    parser.add_argument("--seed", type=int, default=2013)
-    parser.add_argument("--b", type=float, default=0.041, help="continuum b (paper 0.041)")
-    parser.add_argument("--c", type=float, default=3.0, help="continuum c (paper ~3)")
     parser.add_argument("--heavy-on-top", type=Path, help="fields.nc of the heavy-on-top run")
     parser.add_argument("--output", type=Path, default=OUTPUT / "bracket")
     parser.add_argument("--analyse-only", action="store_true")

@@ -92,12 +92,17 @@ def segment_noise(ds: xr.Dataset, bulk: np.ndarray) -> float:
     return per_block * np.sqrt(block_duration / segment)
 
 
+def common_bulk(a: xr.Dataset, b: xr.Dataset):
+    """Both fields on their common bins, and the bulk bins of the two (dense, φ > 0.4, two
+    bins away from the base and the surface)."""
+    n = min(a.sizes["y"], b.sizes["y"])
+    a, b = a.isel(y=slice(0, n)), b.isel(y=slice(0, n))
+    phi = np.fmin(a["packing_fraction"].values, b["packing_fraction"].values)
+    return a, b, np.flatnonzero(phi > 0.4)[2:-2]
+
+
 def analyse(cold: xr.Dataset, warm: xr.Dataset) -> dict:
-    n = min(cold.sizes["y"], warm.sizes["y"])
-    cold, warm = cold.isel(y=slice(0, n)), warm.isel(y=slice(0, n))
-    phi = np.fmin(cold["packing_fraction"].values, warm["packing_fraction"].values)
-    occupied = np.flatnonzero(phi > 0.4)
-    bulk = occupied[2:-2]
+    cold, warm, bulk = common_bulk(cold, warm)
     f_cold, f_warm = cold["heavy_fraction"].values, warm["heavy_fraction"].values
     e_cold, e_warm = cold["heavy_fraction_stderr"].values, warm["heavy_fraction_stderr"].values
     err = np.hypot(e_cold, e_warm)
@@ -179,24 +184,32 @@ def write_outputs(cold, warm, result, extra, output: Path = OUTPUT) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def add_case_arguments(parser, height, spinup, segment, window, min_time, max_time,
+                       production) -> None:
+    """The mixture case and protocol options of the warm-start and bracket benchmarks."""
     parser.add_argument("--length", type=float, default=10.0)
-    parser.add_argument("--height", type=float, default=25.0)
+    parser.add_argument("--height", type=float, default=height)
     parser.add_argument("--theta", type=float, default=25.0)
     parser.add_argument("--mass-ratio", type=float, default=3.0)
     parser.add_argument("--heavy-fraction", type=float, default=0.5)
-    parser.add_argument("--spinup", type=float, default=20.0)
-    parser.add_argument("--segment", type=float, default=20.0)
-    parser.add_argument("--window", type=int, default=8)
-    parser.add_argument("--min-time", type=float, default=100.0)
-    parser.add_argument("--max-time", type=float, default=6000.0)
-    parser.add_argument("--production", type=float, default=150.0)
+    parser.add_argument("--spinup", type=float, default=spinup,
+                        help="spin-up at 30 degrees, (d/g)^0.5")
+    parser.add_argument("--segment", type=float, default=segment)
+    parser.add_argument("--window", type=int, default=window, help="(smallest) test window")
+    parser.add_argument("--min-time", type=float, default=min_time)
+    parser.add_argument("--max-time", type=float, default=max_time)
+    parser.add_argument("--production", type=float, default=production)
     parser.add_argument("--seed", type=int, default=2013)
     parser.add_argument("--b", type=float, default=0.041,
                         help="continuum b of the warm start's prediction (paper 0.041)")
     parser.add_argument("--c", type=float, default=3.0,
                         help="continuum c of the warm start's prediction (paper ~3)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_case_arguments(parser, height=25.0, spinup=20.0, segment=20.0, window=8,
+                       min_time=100.0, max_time=6000.0, production=150.0)
     parser.add_argument("--serial", action="store_true", help="run the two starts one after "
                         "the other (default: two processes at once)")
     parser.add_argument("--output", type=Path, default=OUTPUT,

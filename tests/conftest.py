@@ -35,3 +35,23 @@ def test_scene_workdir(tmp_path_factory) -> Path:
     result = run_snakemake(workdir, "--config", "scene=test", check=False)
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     return workdir
+
+
+def signal_when(process, ready, targets, signum, timeout=300.0, delay=0.0):
+    """Send ``signum`` to the PIDs ``targets()`` returns as soon as ``ready()`` holds (polled
+    while ``process`` runs, for at most ``timeout`` s, then after ``delay`` s).  Returns the
+    ``time.perf_counter()`` of the signal and the PIDs, or (None, []) if it never held."""
+    import os  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    deadline = time.time() + timeout
+    while time.time() < deadline and process.poll() is None:
+        if ready():
+            time.sleep(delay)
+            pids = targets()
+            sent = time.perf_counter()
+            for pid in pids:
+                os.kill(pid, signum)
+            return sent, pids
+        time.sleep(0.05)
+    return None, []

@@ -88,7 +88,6 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
     then completes the case with every segment of both starts counted once and the step
     count of an uninterrupted run (equilibration to its fixed maximum)."""
     import json  # noqa: PLC0415
-    import os  # noqa: PLC0415
     import shutil  # noqa: PLC0415
     import signal  # noqa: PLC0415
     import subprocess  # noqa: PLC0415
@@ -96,7 +95,7 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
 
     import yaml  # noqa: PLC0415
 
-    from conftest import PROJECT, SNAKEMAKE  # noqa: PLC0415
+    from conftest import PROJECT, SNAKEMAKE, signal_when  # noqa: PLC0415
     from test_resume import job_processes  # noqa: PLC0415
 
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
@@ -121,16 +120,9 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
         except (OSError, ValueError, KeyError):
             return None
 
-    deadline, sent = time.time() + 300, None
-    while time.time() < deadline and process.poll() is None:
-        if all(segments(s) is not None for s in ("predicted_below", "predicted_above")):
-            time.sleep(1.0)  # a few segments into equilibration
-            pids = job_processes(tmp_path)
-            sent = time.perf_counter()
-            for pid in pids:
-                os.kill(pid, signal.SIGTERM)
-            break
-        time.sleep(0.05)
+    sent, _ = signal_when(  # a few segments into equilibration
+        process, lambda: all(segments(s) is not None for s in ("predicted_below", "predicted_above")),
+        lambda: job_processes(tmp_path), signal.SIGTERM, delay=1.0)
     assert sent is not None, "the case finished before it could be signalled"
     status = process.wait(timeout=120)
     stopped_after = time.perf_counter() - sent

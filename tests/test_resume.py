@@ -19,7 +19,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from conftest import PROJECT, SNAKEMAKE
+from conftest import PROJECT, SNAKEMAKE, signal_when
 
 CASE = "theta25_mu0.5"
 
@@ -133,17 +133,10 @@ def terminated(tmp_path_factory, straight):
     log = workdir / "results" / "test" / "logs" / "base" / f"{CASE}.log"
     process = subprocess.Popen(command(workdir), stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 300
-    sent_at, pythons, staged = None, [], set()
-    while time.time() < deadline and process.poll() is None:
-        if len(staged_versions(checkpoints, staged)) >= SIGTERM_IN_BLOCK:
-            time.sleep(SIGTERM_DELAY)
-            pythons = case_pythons(workdir)
-            sent_at = time.perf_counter()
-            for pid in pythons:
-                os.kill(pid, signal.SIGTERM)
-            break
-        time.sleep(0.05)
+    staged = set()
+    sent_at, pythons = signal_when(
+        process, lambda: len(staged_versions(checkpoints, staged)) >= SIGTERM_IN_BLOCK,
+        lambda: case_pythons(workdir), signal.SIGTERM, delay=SIGTERM_DELAY)
     assert sent_at is not None and pythons, "the run finished before it could be signalled"
     while case_pythons(workdir) and time.perf_counter() - sent_at < 2 * SIGTERM_DEADLINE:
         time.sleep(0.05)
