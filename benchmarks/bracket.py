@@ -14,6 +14,8 @@ every segment until they agree within their errors.  Reported:
   (goal ≤ 1/10);
 * whether the two reach the same f(y): every bulk bin of the production profiles within 3
   combined standard errors plus 0.02, and their Δy;
+* the relaxation time of Δy of every start (and of the heavy-on-top run) against the
+  time-dependent model from the same first segment (:mod:`analysis.transient`);
 * how the ratio scales with H in the continuum model (:func:`analysis.continuum.evolve`):
   the time for Δy to come within ``--separation-precision`` of its steady value from the
   sharp heavy-on-top start and (the later of) the two shifted predicted starts, at H = 10
@@ -38,7 +40,7 @@ import xarray as xr
 from analysis.continuum import evolve, predict
 from analysis.dem.base import generate_base, save_base
 from analysis.dem.run import run_bracketed_case
-from analysis.transient import initial_cells, model_separation
+from analysis.transient import initial_cells, model_separation, transient_table
 from warm_start import add_case_arguments, common_bulk
 
 OUTPUT = Path(__file__).resolve().parent / "output"
@@ -146,6 +148,12 @@ def main(argv=None) -> int:
             "bracket_over_heavy_on_top": result["bracket_time"] / (t_hot + spinup),
             "heavy_on_top_separation_final": float(hot["equilibration_separation"].values[-1]),
             **compare_profiles(ds, hot)})
+    histories = [ds] + ([hot] if args.heavy_on_top else [])
+    _, rows = transient_table(histories, args.b, args.c)
+    result["transient"] = [{"history": f"{r['case']} {r['start']}",
+                            "tau_dem": r["dem_relaxation_time"],
+                            "tau_model": r["model_relaxation_time"],
+                            "tau_ratio": r["relaxation_time_ratio"]} for r in rows]
     result["model"] = [model_times(args, h, 12000.0) for h in (args.height, 25.0)]
     model_ratio = {m["height"]: m["ratio"] for m in result["model"]}
     if "bracket_over_heavy_on_top" in result and math.isfinite(model_ratio[25.0]):
