@@ -44,6 +44,8 @@ CLIENTS = ("sbatch", "squeue", "srun", "scontrol", "sinfo", "scancel")
 RUN_TIMEOUT = 300
 #: per-run wall-clock variables: the only ones allowed to differ from the local run
 WALL_CLOCK = {"block_wall_seconds"}
+#: attributes that differ between any two runs: wall-clock times and the time stamp
+RUN_ATTRIBUTES = {"wall_seconds", "wall_seconds_partner", "history"}
 
 
 def _missing():
@@ -298,8 +300,8 @@ def test_slurm_outputs_match_the_local_run(slurm_run, test_scene_workdir):
                 np.testing.assert_array_equal(a[name].values, b[name].values,
                                               err_msg=f"{target}: {name}")
             # wall seconds and the history's time stamp differ between any two runs
-            attrs = set(a.attrs) - {"wall_seconds", "history"}
-            assert attrs == set(b.attrs) - {"wall_seconds", "history"}, target
+            attrs = set(a.attrs) - RUN_ATTRIBUTES
+            assert attrs == set(b.attrs) - RUN_ATTRIBUTES, target
             for key in attrs:
                 assert str(a.attrs[key]) == str(b.attrs[key]), (target, key)
 
