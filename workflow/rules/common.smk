@@ -121,16 +121,13 @@ def print_estimate(workflow):
     from analysis.cost_estimate import calibration, estimate, format_estimate
 
     dem_rules = {"simulate_base", "simulate_mixture", "simulate_tracer"}
-    jobs = list(workflow.dag.needrun_jobs())
-    pending = {f"{job.rule.name.removeprefix('simulate_')}/{job.wildcards.case}"
-               for job in jobs if job.rule.name in dem_rules}
-    pending |= {"stability" for job in jobs if job.rule.name == "stability_study"}
-    if not pending:
-        return
-    try:
-        result = estimate(config, SCENE_NAME, workflow.cores, pending=pending,
-                          calib=calibration())
-    except Exception as error:  # an estimate must never stop a run
+    try:  # an estimate must never stop a run
+        jobs = list(workflow.dag.needrun_jobs())
+        pending = {f"{job.rule.name.removeprefix('simulate_')}/{job.wildcards.case}"
+                   for job in jobs if job.rule.name in dem_rules}
+        pending |= {"stability" for job in jobs if job.rule.name == "stability_study"}
+        if pending:
+            logger.info(format_estimate(estimate(config, SCENE_NAME, workflow.cores,
+                                                 pending=pending, calib=calibration())))
+    except Exception as error:
         logger.warning(f"cost estimate unavailable: {error}")
-        return
-    logger.info(format_estimate(result))
