@@ -111,6 +111,12 @@ BAD_CONFIGS = {
                            ["contact.timestep_fraction", "0.1 is greater than the maximum of 0.05"]),
     "too_few_blocks": (lambda c: c["scenes"]["test"]["protocol"].update(n_blocks=1),
                        ["protocol.n_blocks", "1 is less than the minimum of 2"]),
+    "bracket_same_start_twice": (
+        lambda c: c["scenes"]["test"]["studies"]["mixture"].update(
+            bracket={"starts": ["mixed", "mixed"]}),
+        ["bracket.starts", "the same start twice"]),
+    "bracket_of_one_species": (lambda c: mixture_sweep(c).update(heavy_fraction=[0.0]),
+                               ["heavy_fraction: 0.0 is one species only"]),
 }
 
 

@@ -313,6 +313,13 @@ def validate_scene(name: str, scene: dict) -> list[str]:
         if len(set(starts)) != len(starts):
             problems.append(f"{where}.studies.mixture.bracket.starts: {starts} are the same "
                             f"start twice; a bracket needs two different starts")
+        for i, block in enumerate(mixture.get("sweeps", [])):
+            for f in block.get("heavy_fraction", []):
+                if f in (0, 1):
+                    problems.append(
+                        f"{where}.studies.mixture.sweeps[{i}].heavy_fraction: {f} is one "
+                        f"species only, which has no segregated state to bracket; use "
+                        f"0 < f_T < 1 or certification: one_sided")
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")
