@@ -99,10 +99,10 @@ def compare_transient(dem: xr.Dataset, b: float, c: float, start: int | None = N
         t = dem["bracket_segment_time"].values
         separation = dem["bracket_separation"].values[start]
         history = dem["bracket_heavy_fraction"].values[start]
-        mean_height = dem["bracket_mean_height"].values[start]
         keep = np.isfinite(separation)
-        t, separation, history, mean_height = (t[keep], separation[keep], history[keep],
-                                               mean_height[keep])
+        t, separation, history = t[keep], separation[keep], history[keep]
+        mean_height = (dem["bracket_mean_height"].values[start][keep]
+                       if "bracket_mean_height" in dem else None)
     height = model_height(dem, b, c)
     if mean_height is not None:  # Δy at the model's layer height: a compacting layer's
         separation = separation * (0.5 * height) / mean_height  # heights all shrink alike
