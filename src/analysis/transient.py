@@ -25,14 +25,13 @@ import xarray as xr
 from scipy.optimize import brentq, curve_fit
 
 from .continuum import evolve, predict
+from .steady_state import separation
 
 
 def model_separation(f: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Δy of model profiles f(y) (uniform number density): ȳ_light − ȳ_heavy."""
     f = np.asarray(f, dtype=float)
-    heavy = (f * y).sum(axis=-1) / f.sum(axis=-1)
-    light = ((1 - f) * y).sum(axis=-1) / (1 - f).sum(axis=-1)
-    return light - heavy
+    return separation(y, f, np.ones_like(f))
 
 
 def _approach(t, final, amplitude, tau):

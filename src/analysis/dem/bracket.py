@@ -46,10 +46,6 @@ LOG = logging.getLogger(__name__)
 #: bins within this distance (d) of the base and of the free surface are left out of the
 #: bracket's comparison of f(y): a surface bin holds a handful of particles
 BULK_EXCLUSION = 1.0
-#: statuses that end the equilibration of both starts
-FINAL_STATUSES = (steady_state.STEADY, steady_state.JAMMED, steady_state.ONE_SIDED,
-                  steady_state.ACCELERATING, steady_state.NOT_CONVERGED)
-
 
 def side_cases(config: dict):
     """The two :class:`ChuteCase` of a bracketed mixture configuration."""
@@ -59,8 +55,7 @@ def side_cases(config: dict):
     cases = []
     for start in bracket["starts"]:
         case = chute_case(config)
-        cases.append(dataclasses.replace(case, name=f"{case.name}.{start}",
-                                         initial_arrangement=start,
+        cases.append(dataclasses.replace(case, initial_arrangement=start,
                                          warm_start_shift=float(bracket["shift"])))
     return cases
 
@@ -294,7 +289,7 @@ def bracket_dataset(results: list[dict], config: dict):
     ds["bracket_heavy_fraction"] = (("start", "bracket_segment", "y"), padded(
         "equilibration_heavy_fraction", (n_segments, n_bins)))
     first = histories[0]
-    attrs = {"case": config["name"], "certification": "bracket",
+    attrs = {"certification": "bracket",
              "bracket_starts": ", ".join(starts),
              "production_start": starts[0],
              "bracket_shift": float(config["bracket"]["shift"]),
