@@ -214,6 +214,9 @@ def main() -> None:
                         "the other (default: two processes at once)")
     parser.add_argument("--output", type=Path, default=OUTPUT,
                         help="folder of the tables, plot and fields files")
+    parser.add_argument("--arrangements", nargs="+", choices=ARRANGEMENTS, default=ARRANGEMENTS,
+                        help="run only these starts (e.g. heavy_on_top for the bracket "
+                        "benchmark); the analysis needs both files")
     parser.add_argument("--analyse-only", action="store_true",
                         help="re-analyse the fields files of the last runs")
     args = parser.parse_args()
@@ -222,15 +225,18 @@ def main() -> None:
     if not args.analyse_only:
         base = generate_base(args.length, args.length, seed=args.seed, settle_time=30.0)
         if args.serial:
-            for name in ARRANGEMENTS:
+            for name in args.arrangements:
                 run(name, args, base["positions"])
         else:
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
                 futures = [pool.submit(run, name, args, base["positions"])
-                           for name in ARRANGEMENTS]
+                           for name in args.arrangements]
                 for future in futures:
                     future.result()
+    if not all(fields_path(name, args.output).exists() for name in ARRANGEMENTS):
+        print("fields written:", *(fields_path(n, args.output) for n in args.arrangements))
+        return
     cold, warm = (xr.load_dataset(fields_path(name, args.output)) for name in ARRANGEMENTS)
     result, extra = analyse(cold, warm)
     write_outputs(cold, warm, result, extra, args.output)
