@@ -1,4 +1,4 @@
-"""Throughput of the DEM campaign on one chute input (issue 4): raw LAMMPS, the DEM rule,
+"""Throughput of the DEM campaign on one chute input: raw LAMMPS, the DEM rule,
 1 against 2 MPI ranks, and ``pair_style granular`` against the legacy ``gran/hooke/history``.
 
 One chute (default 10 d x 10 d, mixture H = 25, theta = 25 deg, m_H = 3, f_T = 0.5, heavy on
@@ -57,7 +57,7 @@ AVERAGING_FIXES = ("avg_all", "avg_heavy", "avg_light", "avg_stress")
 
 # ----------------------------------------------------------------------------- the case
 def benchmark_case(args):
-    from analysis.dem.chute import ChuteCase, Protocol  # noqa: PLC0415
+    from analysis.dem.case import ChuteCase, Protocol  # noqa: PLC0415
 
     protocol = Protocol(spinup_time=args.spinup, production_time=args.rule_time, n_blocks=3,
                         sample_interval=0.1, msd_max_lag=0.5, msd_fit_start=0.2,
@@ -96,6 +96,7 @@ def legacy_pair_commands(contact) -> str:
 def worker_prepare(args):
     """Base, layer, spin-up and settling at theta; write the restart file and the case facts."""
     from analysis.dem.base import generate_base  # noqa: PLC0415
+    from analysis.dem import extract  # noqa: PLC0415
     from analysis.dem.chute import ChuteSimulation  # noqa: PLC0415
 
     case = benchmark_case(args)
@@ -107,7 +108,7 @@ def worker_prepare(args):
         sim.write_restart(args.restart)
         facts = {"atoms": sim.n_base + sim.n_flow, "n_flow": sim.n_flow, "n_heavy": sim.n_heavy,
                  "timestep": sim.timestep, "mean_speed_x": float(
-                     sim._gather("v", count=3)[sim.n_base:, 0].mean())}
+                     extract.gather(sim.lmp, "v", count=3)[sim.n_base:, 0].mean())}
     finally:
         sim.close()
     Path(args.result).write_text(json.dumps(facts))
@@ -153,7 +154,7 @@ def worker_pair(args):
     """Raw LAMMPS from the restart file with pair granular or gran/hooke/history (1 rank)."""
     from analysis.contact import ContactModel  # noqa: PLC0415
     from analysis.dem.lammps_loader import new_lammps  # noqa: PLC0415
-    from analysis.dem.scripts import render  # noqa: PLC0415
+    from analysis.dem.fragments import render  # noqa: PLC0415
 
     case = benchmark_case(args)
     contact = ContactModel()

@@ -1,4 +1,4 @@
-"""Warm start against the paper's heavy-on-top start (issue: speed and scale).
+"""Warm start against the paper's heavy-on-top start.
 
 Runs one mixture case twice from the same base and seed, once with the heavy particles on
 top (§2) and once with heavy sites drawn from the continuum prediction f(y)
@@ -43,7 +43,8 @@ import xarray as xr
 
 from analysis import steady_state
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, Protocol, simulate
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import simulate
 from analysis.netcdf import write_netcdf_atomic
 
 OUTPUT = Path(__file__).resolve().parent / "output"

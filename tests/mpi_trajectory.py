@@ -9,7 +9,9 @@ import sys
 import numpy as np
 
 from analysis.dem.base import load_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.dem import extract
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import ChuteSimulation
 
 STEPS = (500, 3000)
 
@@ -27,9 +29,9 @@ def main(base_file: str, out: str) -> None:
             sim.run(steps - done)
             done = steps
             normal, tangential = sim.contact_force_split()
-            result.update({f"x{steps}": sim._gather("x", count=3),
-                           f"v{steps}": sim._gather("v", count=3),
-                           f"omega{steps}": sim._gather("omega", count=3),
+            result.update({f"x{steps}": extract.gather(sim.lmp, "x", count=3),
+                           f"v{steps}": extract.gather(sim.lmp, "v", count=3),
+                           f"omega{steps}": extract.gather(sim.lmp, "omega", count=3),
                            f"normal{steps}": normal, f"tangential{steps}": tangential,
                            f"overlap{steps}": sim.max_overlap,
                            f"energy{steps}": sim.kinetic_energy_per_particle()})

@@ -22,7 +22,8 @@ import pytest
 from analysis.dem import signals
 from analysis.dem.base import BaseCacheError, generate_base, load_base, save_base
 from analysis.dem.checkpoint import Checkpointer, case_fingerprint
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import ChuteSimulation
 
 #: production block during which the test's signal arrives (its start is the rollback point)
 STOPPED_BLOCK = 1

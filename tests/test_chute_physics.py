@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, Protocol, simulate
+from analysis.dem import extract
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import simulate
 
 THETA, MASS_RATIO, HEIGHT = 25.0, 3.0, 8.0
 
@@ -112,8 +114,8 @@ def test_normal_and_tangential_parts_add_up_to_the_contact_force_on_each_atom():
         # same state (contact histories are not advanced during set-up)
         sim.run(0)
         normal, tangential = sim.contact_force_split()
-        force = sim._gather("f", count=3)
-        types = sim._gather("type", integer=True)
+        force = extract.gather(sim.lmp, "f", count=3)
+        types = extract.gather(sim.lmp, "type", integer=True)
     finally:
         sim.close()
     flow = types != 3

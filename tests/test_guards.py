@@ -9,7 +9,10 @@ import pytest
 from analysis.campaign import CaseSpec, case_config, load_config
 from analysis.contact import ContactModel
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol, SimulationError
+from analysis.dem import extract
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import ChuteSimulation
+from analysis.dem.guards import SimulationError
 from analysis.dem.run import run_case
 from conftest import PROJECT
 
@@ -48,7 +51,7 @@ def test_healthy_state_passes(simulation):
 
 def test_overlap_above_five_percent_stops_the_run(simulation):
     first_id = simulation.n_base + 1  # first flowing particle (arrays are ordered by ID)
-    x = simulation._gather("x", count=3)
+    x = extract.gather(simulation.lmp, "x", count=3)
     target = [float(v) for v in x[first_id - 1]]
     # put the next flowing particle 0.9 d from it, in the x direction
     simulation.lmp.command(f"set atom {first_id + 1} x {target[0] + 0.9!r} y {target[1]!r} "
@@ -66,7 +69,7 @@ def test_exploding_kinetic_energy_stops_the_run(simulation):
 
 
 def test_nan_positions_stop_the_run(simulation):
-    x = simulation._gather("x", count=3)
+    x = extract.gather(simulation.lmp, "x", count=3)
     x[simulation.n_base + 3, 1] = math.nan
     simulation.lmp.scatter_atoms("x", 1, 3, np.ctypeslib.as_ctypes(x.ravel()))
     with pytest.raises(SimulationError, match="NaN or infinite positions"):

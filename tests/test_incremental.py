@@ -13,7 +13,6 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -171,7 +170,7 @@ def test_the_warm_start_uses_the_configured_coefficients():
     """A predicted start draws its heavy sites from the prediction with the scene's b and c:
     a much smaller b (weaker diffusion against the same segregation flux) puts the heavy
     particles lower.  Runs the driver's own site drawing (no LAMMPS needed)."""
-    from analysis.dem.chute import ChuteSimulation, lattice_sites  # noqa: PLC0415
+    from analysis.dem.layer import lattice_sites, predicted_order  # noqa: PLC0415
     from analysis.dem.run import chute_case  # noqa: PLC0415
 
     def heavy_height(b):
@@ -181,8 +180,7 @@ def test_the_warm_start_uses_the_configured_coefficients():
         assert case.warm_start_b == b and case.warm_start_c == SCENE["continuum"]["c"]
         rng = np.random.default_rng(3)
         sites = lattice_sites(20.0, 20.0, 4000, 1.1, rng)
-        driver = SimpleNamespace(case=case, rng=rng)
-        order = ChuteSimulation._predicted_order(driver, sites[:, 1], 2000)
+        order = predicted_order(case, sites[:, 1], 2000, rng)
         return float(sites[order[2000:], 1].mean() - sites[:, 1].mean())
 
     assert heavy_height(0.01) < heavy_height(0.041) - 0.3 < -0.3

@@ -5,7 +5,9 @@ import pytest
 
 from analysis.continuum import predict
 from analysis.dem.base import generate_base
-from analysis.dem.chute import ChuteCase, ChuteSimulation, Protocol, simulate
+from analysis.dem import extract
+from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.chute import ChuteSimulation, simulate
 
 
 @pytest.fixture(scope="module")
@@ -20,8 +22,8 @@ def test_predicted_start_places_heavy_particles_as_the_model_does(base_positions
                      warm_start_c=3.0)
     sim = ChuteSimulation(case, base_positions=base_positions)
     try:
-        x = sim._gather("x", count=3)
-        types = sim._gather("type", integer=True)
+        x = extract.gather(sim.lmp, "x", count=3)
+        types = extract.gather(sim.lmp, "type", integer=True)
     finally:
         sim.close()
     flow = types != 3

@@ -23,6 +23,12 @@ import math
 import numpy as np
 import xarray as xr
 
+#: bins within this distance (d) of the base and of the free surface are left out of the
+#: driver's decisions during a run (the bracket's comparison of f(y), the stop at a target
+#: error): a surface bin holds a handful of particles.  Fixed rather than the analysis'
+#: configurable ``bulk_exclusion``, so that an analysis setting never changes a trajectory.
+RUN_CONTROL_EXCLUSION = 1.0
+
 
 def bulk_packing_fraction(packing_fraction) -> float:
     """Median φ over the dense bins (φ ≥ ½ max φ); NaN for an empty profile."""
@@ -58,6 +64,13 @@ def free_surface_height(y, packing_fraction, surface_ratio: float = 0.5) -> floa
     return float(y[i] + frac * (y[j] - y[i]))
 
 
+def bulk_bins(y, packing_fraction, exclusion: float, surface_ratio: float = 0.5) -> np.ndarray:
+    """Boolean mask over the bin centres ``y``: exclusion ≤ y ≤ y_s − exclusion."""
+    y = np.asarray(y, dtype=float)
+    surface = free_surface_height(y, packing_fraction, surface_ratio)
+    return (y >= exclusion) & (y <= surface - exclusion)
+
+
 def bulk_limits(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> tuple[float, float]:
     """(lower, upper) heights of the bulk of the fields ``ds`` (see module docstring)."""
     surface = free_surface_height(ds["y"].values, ds["packing_fraction"].values, surface_ratio)
@@ -66,6 +79,4 @@ def bulk_limits(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) ->
 
 def bulk_mask(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> np.ndarray:
     """Boolean mask over ``ds.y``: bin centres inside the bulk."""
-    lower, upper = bulk_limits(ds, exclusion, surface_ratio)
-    y = ds["y"].values
-    return (y >= lower) & (y <= upper)
+    return bulk_bins(ds["y"].values, ds["packing_fraction"].values, exclusion, surface_ratio)

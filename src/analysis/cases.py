@@ -15,7 +15,7 @@ from pathlib import Path
 
 import xarray as xr
 
-STEADY = "steady"
+from .steady_state import STEADY
 
 
 @dataclass(frozen=True)

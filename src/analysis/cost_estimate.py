@@ -55,6 +55,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .files import write_text_atomic
+
 LOG = logging.getLogger(__name__)
 #: layer heights (d) of the two calibration runs in a 10 d × 10 d box
 CALIBRATION_HEIGHTS = (3.0, 10.0)
@@ -89,7 +91,8 @@ def _flat_base(length: float) -> np.ndarray:
 
 def _time_driver(height: float) -> tuple[int, int, float]:
     """(atoms, steps, seconds) of the chute driver's phases for one layer height."""
-    from .dem.chute import ChuteCase, ChuteSimulation, Protocol  # noqa: PLC0415
+    from .dem.case import ChuteCase, Protocol  # noqa: PLC0415
+    from .dem.chute import ChuteSimulation  # noqa: PLC0415
 
     case = ChuteCase(name=f"calibration_H{height:g}", study="base", theta_deg=25.0,
                      height=height, length_x=CALIBRATION_BOX, length_z=CALIBRATION_BOX,
@@ -158,10 +161,7 @@ def calibration(refresh: bool = False) -> dict:
             LOG.warning("unreadable calibration %s: measuring again", path)
     LOG.info("calibrating the DEM throughput of this machine (a few seconds of LAMMPS)")
     result = calibrate()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(result, indent=1))
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(result, indent=1))
     return result
 
 
@@ -256,8 +256,12 @@ def base_particle_count(scene: dict, base_file: Path) -> int:
 
 def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
     """Steps by phase of one DEM case (its :func:`analysis.campaign.case_config`)."""
-    from .dem.chute import (equilibration_segments, flowing_particle_count,  # noqa: PLC0415
-                            production_plan, segment_steps)
+    from .dem.case import (  # noqa: PLC0415
+        equilibration_segments,
+        flowing_particle_count,
+        production_plan,
+        segment_steps,
+    )
     from .dem.run import chute_case  # noqa: PLC0415
 
     case = chute_case(config)

@@ -18,6 +18,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .files import atomic_path
 from .variables import REDUCED_UNITS_CONVENTION, describe
 
 #: the newest CF version that the PyPI CF checker (cfchecker 4.1) implements, so the claim
@@ -135,11 +136,5 @@ def write_netcdf_atomic(ds: xr.Dataset, path: str | os.PathLike, title: str | No
         raise ValueError(f"no title for {path.name}: pass title= or add it to analysis.netcdf.TITLES")
     describe(ds)
     cf_global_attributes(ds, title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, encoding=cf_encoding(ds))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()

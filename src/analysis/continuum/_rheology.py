@@ -30,10 +30,10 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Mapping
 
+from ..contact import PARTICLE_VOLUME  # the particles of table 1 (one definition)
+
 __all__ = ["Rheology", "TABLE2", "FlowConstants", "flowing_range", "flow_constants", "resolve_rheology"]
 
-#: Particle volume of a sphere of unit diameter (dimensionless, d^3).
-PARTICLE_VOLUME = math.pi / 6.0
 
 
 @dataclass(frozen=True)

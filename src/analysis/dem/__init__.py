@@ -2,9 +2,18 @@
 
 * :mod:`analysis.dem.lammps_loader` finds the MPI library of the pip ``mpich`` wheel and
   imports the ``lammps`` Python module, checking that the GRANULAR package is compiled in.
-* :mod:`analysis.dem.scripts` fills the commented LAMMPS fragments in ``lammps_inputs/``.
+* :mod:`analysis.dem.fragments` fills the commented LAMMPS fragments of
+  ``analysis/dem/lammps_inputs/`` (package data); :mod:`analysis.dem.extract` reads LAMMPS
+  data into numpy.
 * :mod:`analysis.dem.base` generates the rough base (random close packing, §2).
-* :mod:`analysis.dem.chute` runs one chute-flow case (spin-up, steady-state detection,
-  production averaging) and returns the per-bin samples.
-* :mod:`analysis.dem.collisions` runs two-sphere tests of the contact model.
+* One chute-flow case: :mod:`analysis.dem.case` defines it (geometry, species, protocol and
+  its step counts), :mod:`analysis.dem.layer` builds the layer, :mod:`analysis.dem.chute`
+  drives it phase by phase (spin-up, equilibration, production), :mod:`analysis.dem.tracers`
+  runs the tracer protocol, :mod:`analysis.dem.guards` stops an unphysical run,
+  :mod:`analysis.dem.resumable` and :mod:`analysis.dem.checkpoint` make it stoppable and
+  resumable, :mod:`analysis.dem.output` assembles its fields file.
+* :mod:`analysis.dem.bracket` runs a mixture as a bracket of two starts;
+  :mod:`analysis.dem.run` is what the workflow's simulate rules call (:mod:`analysis.dem.cli`).
+* :mod:`analysis.dem.collisions` and :mod:`analysis.dem.stability`: two-sphere tests of the
+  contact model and the numerical stability study.
 """

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..contact import PARTICLE_VOLUME
+from .fragments import render
 from .lammps_loader import new_lammps
-from .scripts import render
 
 RANDOM_CLOSE_PACKING = 0.64
 #: what a base file must hold for the cases that read it (see :func:`generate_base`)

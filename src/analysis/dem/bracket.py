@@ -39,13 +39,11 @@ from pathlib import Path
 import numpy as np
 
 from .. import steady_state
-from ..bulk_region import free_surface_height
+from ..bulk_region import RUN_CONTROL_EXCLUSION
+from ..bulk_region import bulk_bins as bulk_region_bins
 from ..contact import PARTICLE_VOLUME
 
 LOG = logging.getLogger(__name__)
-#: bins within this distance (d) of the base and of the free surface are left out of the
-#: bracket's comparison of f(y): a surface bin holds a handful of particles
-BULK_EXCLUSION = 1.0
 
 def side_cases(config: dict):
     """The two :class:`ChuteCase` of a bracketed mixture configuration."""
@@ -61,11 +59,11 @@ def side_cases(config: dict):
 
 
 def bulk_bins(edges: np.ndarray, total_density: np.ndarray) -> np.ndarray:
-    """Bins of the bulk of one segment's number-density profile (see :data:`BULK_EXCLUSION`)."""
+    """Bins of the bulk of one segment's number-density profile
+    (:data:`analysis.bulk_region.RUN_CONTROL_EXCLUSION` from the base and the surface)."""
     centres = 0.5 * (edges[:-1] + edges[1:])
     phi = np.nan_to_num(np.asarray(total_density, dtype=float)) * PARTICLE_VOLUME
-    surface = free_surface_height(centres, phi)
-    return (centres >= BULK_EXCLUSION) & (centres <= surface - BULK_EXCLUSION)
+    return bulk_region_bins(centres, phi, RUN_CONTROL_EXCLUSION)
 
 
 def noise_window(profiles: np.ndarray, minimum: int, precision: float) -> int:

@@ -34,7 +34,6 @@ import hashlib
 import io
 import json
 import logging
-import os
 import shutil
 from collections import deque
 from dataclasses import dataclass
@@ -43,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fields import ContactForceAccumulator, FluctuationAccumulator
+from ..files import atomic_path, write_bytes_atomic
 from ..msd import MSDByStartingBin
 
 LOG = logging.getLogger(__name__)
@@ -81,17 +81,6 @@ def file_sha256(path) -> str:
         while block := handle.read(HASH_BLOCK_BYTES):
             digest.update(block)
     return digest.hexdigest()
-
-
-def write_bytes_atomic(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary name, flushed to disk before the rename."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
 
 
 # ------------------------------------------------------------------ state <-> JSON + arrays
@@ -256,16 +245,15 @@ class Checkpointer:
         if self.comm is not None:
             self.comm.Barrier()  # the folder exists before LAMMPS writes into it
         restart = self.restart_path(generation)
-        tmp = restart.with_name(restart.name + ".tmp")
-        lmp.command(f"write_restart {tmp}")
+        with atomic_path(restart, commit=self.rank == 0, unique=False) as tmp:
+            lmp.command(f"write_restart {tmp}")  # collective: one name on every rank
         if self.rank != 0:
             return StagedCheckpoint(generation, None)
-        os.replace(tmp, restart)
         arrays: dict = {}
         tree = encode_state({k: v for k, v in state.items() if k != "generation"}, arrays)
         buffer = io.BytesIO()
         np.savez(buffer, **arrays)
-        write_bytes_atomic(self.arrays_path(generation), buffer.getvalue())
+        write_bytes_atomic(self.arrays_path(generation), buffer.getvalue(), sync=True)
         document = {
             "format": FORMAT, "version": FORMAT_VERSION, "fingerprint": self.fingerprint,
             "generation": generation, "restart_sha256": file_sha256(restart),
@@ -281,7 +269,7 @@ class Checkpointer:
             state["generation"] = staged.generation
         if self.rank != 0:
             return
-        write_bytes_atomic(self.state_file, json.dumps(staged.document).encode())
+        write_bytes_atomic(self.state_file, json.dumps(staged.document).encode(), sync=True)
         for old in self._generation_files(exclude={staged.generation}):
             old.unlink()
         LOG.info("checkpoint %d written to %s", staged.generation, self.directory)

@@ -88,17 +88,11 @@ def mpi_launcher(resources) -> str:
     return f"{mpi} -n {tasks}"
 
 
-def _communicator():
-    try:
-        from mpi4py import MPI  # noqa: PLC0415
-    except ImportError:
-        return None
-    return MPI.COMM_WORLD
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    comm = _communicator()
+    from .lammps_loader import mpi_communicator  # noqa: PLC0415
+
+    comm = mpi_communicator()
     rank, size = (0, 1) if comm is None else (comm.Get_rank(), comm.Get_size())
     prefix = f"[rank {rank}/{size}] " if size > 1 else ""
     logging.basicConfig(stream=sys.stderr, level=logging.INFO if rank == 0 else logging.WARNING,

@@ -16,10 +16,12 @@ import numpy as np
 import xarray as xr
 
 from ..contact import ContactModel
+from ..files import atomic_path
 from ..netcdf import netcdf_safe, write_netcdf_atomic
 from ..variables import describe
 from .base import load_base
-from .chute import ChuteCase, ChuteSimulation, Protocol, TracerSetup
+from .case import ChuteCase, Protocol, TracerSetup
+from .chute import ChuteSimulation
 
 LOG = logging.getLogger(__name__)
 
@@ -107,11 +109,8 @@ def run_case(config: dict, base_file: str, fields_out: str,
         ds.attrs["base_file"] = os.path.basename(base_file)
         ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
         if restart_out:
-            Path(restart_out).parent.mkdir(parents=True, exist_ok=True)
-            tmp = f"{restart_out}.tmp"
-            sim.write_restart(tmp)
-            if sim.rank == 0:
-                os.replace(tmp, restart_out)
+            with atomic_path(restart_out, commit=sim.rank == 0, unique=False) as tmp:
+                sim.write_restart(str(tmp))  # collective: one name on every rank
         if sim.rank == 0:
             if tracers_out:
                 write_netcdf_atomic(tracer_dataset(production["tracers"], case), tracers_out)

@@ -1,4 +1,4 @@
-"""Numerical stability of the contact model against stiffness and time step (issue 3).
+"""Numerical stability of the contact model against stiffness and time step (§2: k_n, dt).
 
 For every normal stiffness k_n and time-step fraction dt/t_c of the lightest pair:
 
@@ -23,13 +23,14 @@ import numpy as np
 import xarray as xr
 
 from ..contact import PARTICLE_VOLUME, ContactModel, collision_time, maximum_overlap, reduced_mass
+from ..files import atomic_path, write_text_atomic
 from ..variables import describe
-from .chute import ChuteCase, ChuteSimulation, Protocol
+from .case import ChuteCase, Protocol
+from .chute import ChuteSimulation
 from .collisions import head_on_collision
+from .extract import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+from .fragments import render
 from .lammps_loader import new_lammps
-from .scripts import render
-
-LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR = 0, 0
 
 CRITERIA = {
     "restitution_error": 0.01,
@@ -238,8 +239,6 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
                             html_path) -> None:
     """NetCDF, the CSV table and the same table as an HTML page (for the report), and the
     figure of the study (each written atomically)."""
-    import os  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
 
     import matplotlib  # noqa: PLC0415
 
@@ -254,9 +253,8 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
     scalars = ds[["energy_drift", "max_energy_deviation", "collisions_per_particle",
                   "chute_max_overlap", "stable"]].to_dataframe()
     table = table.join(scalars, on=["normal_stiffness", "timestep_fraction"])
-    tmp = Path(table_path).with_name(Path(table_path).name + ".tmp")
-    table.to_csv(tmp)
-    os.replace(tmp, table_path)
+    with atomic_path(table_path) as tmp:
+        table.to_csv(tmp)
     criteria = "; ".join(f"{k} ≤ {v:g}" for k, v in CRITERIA.items())
     page = html_page("Stability of the contact model: every stiffness, time step and pair",
                      f"<p>stable = 1 where every criterion holds ({criteria}); default "
@@ -264,9 +262,7 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
                      f"{ds.attrs['default_timestep_fraction']:g}.</p>"
                      + table.reset_index().to_html(index=False, float_format=lambda v: f"{v:.4g}",
                                                    border=0, table_id="stability-table"))
-    tmp = Path(html_path).with_name(Path(html_path).name + ".tmp")
-    tmp.write_text(page)
-    os.replace(tmp, html_path)
+    write_text_atomic(html_path, page)
 
     panels = [
         (np.abs(ds["restitution_error"]).max("pair"), "max |e_n - e_target|", "restitution_error"),
@@ -296,7 +292,6 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Stability of the contact model (filled: all criteria met; dashed: criterion)")
     fig.tight_layout()
-    tmp = Path(figure_path).with_name(Path(figure_path).stem + ".tmp.png")
-    fig.savefig(tmp, dpi=FIGURE_DPI)
+    with atomic_path(figure_path) as tmp:
+        fig.savefig(tmp, dpi=FIGURE_DPI)
     plt.close(fig)
-    os.replace(tmp, figure_path)

@@ -1,0 +1,73 @@
+"""The fields file of one DEM case: per-bin block means, equilibration history, attributes.
+
+:func:`fields_dataset` turns the driver's production and equilibration results into the
+xarray Dataset of :func:`analysis.fields.build_fields` (every variable described by the
+catalogue of :mod:`analysis.variables`), with the case's definition and the run's own
+numbers as attributes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..fields import build_fields, trim_empty_bins
+from ..variables import describe
+from .case import ChuteCase
+
+#: where y = 0 lies (stated in every fields file)
+Y_ORIGIN = "plane through the highest base-particle centre"
+
+
+def fields_dataset(case: ChuteCase, production: dict, equilibration: dict, run: dict) -> xr.Dataset:
+    """The fields Dataset of ``case``.
+
+    ``production``: the driver's production result (block data, edges, lags, block times);
+    ``equilibration``: its equilibration result (verdict, histories); ``run``: the run's
+    attributes (:meth:`.chute.ChuteSimulation.run_attributes`).
+    """
+    edges = production["edges"]
+    attrs = case.attributes()
+    attrs.update({k: v for k, v in equilibration.items()
+                  if np.ndim(v) == 0 and k != "status"})
+    timestep = case.timestep
+    attrs.update({
+        **{k: run[k] for k in ("n_base_particles", "n_flowing_particles", "n_heavy_particles",
+                               "atoms", "steps", "simulated_time")},
+        "production_time": production["production_steps"] * timestep,
+        "sample_interval": production["sample_interval"],
+        "wall_seconds": run["wall_seconds"],
+        "resumed_from_checkpoint": run["resumed_from_checkpoint"],
+        "production_samples_per_block": int(production["samples_per_block"]),
+        "production_stopped_by": production["stopped_by"],
+        "production_error": production["production_error"],
+        "production_target_error": (float("nan") if case.protocol.target_error is None
+                                    else case.protocol.target_error),
+        "lammps_version": run["lammps_version"],
+        "mpi_ranks": run["mpi_ranks"],
+        "y_origin": Y_ORIGIN,
+    })
+    ds = build_fields(edges, case.length_x * case.length_z * case.bin_width, case.mass_ratio,
+                      production["blocks"], lag_times=production["lag_times"],
+                      msd_fit_start=case.protocol.msd_fit_start, attrs=attrs,
+                      block_duration=production["block_duration"], store_blocks=True)
+    n_blocks = production["n_blocks"]
+    ds = ds.assign_coords(block=("block", np.arange(n_blocks)))
+    ds["block_end_time"] = ("block", (np.arange(n_blocks) + 1) * production["block_duration"])
+    ds["block_wall_seconds"] = ("block", production["block_wall_seconds"])
+    ds["block_samples"] = ("block", np.asarray(production["block_samples"], dtype=np.int64))
+    if "equilibration_kinetic_energy" in equilibration:
+        energy = equilibration["equilibration_kinetic_energy"]
+        seg = equilibration.get("equilibration_segment_time", case.protocol.segment_time)
+        ds = ds.assign_coords(equilibration_time_axis=(
+            "segment", (np.arange(len(energy)) + 1) * seg))
+        ds["equilibration_kinetic_energy"] = ("segment", energy)
+    separation = equilibration.get("equilibration_separation")
+    if separation is not None and np.size(separation) == ds.sizes.get("segment", -1):
+        ds["equilibration_separation"] = ("segment", np.asarray(separation))
+        ds["equilibration_mean_height"] = ("segment", np.asarray(
+            equilibration["equilibration_mean_height"]))
+    history = equilibration.get("equilibration_heavy_fraction")
+    if history is not None and np.ndim(history) == 2 and np.shape(history)[1] == ds.sizes["y"]:
+        ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history))
+    return describe(trim_empty_bins(ds))
