@@ -22,8 +22,9 @@ from pathlib import Path
 
 import xarray as xr
 
-from analysis import figures
 from analysis.netcdf import write_netcdf_atomic
+from analysis.report import paper
+from analysis.report.figures.prediction import plot_transient
 from analysis.transient import transient_table
 
 OUTPUT = Path(__file__).resolve().parent / "output"
@@ -32,8 +33,10 @@ OUTPUT = Path(__file__).resolve().parent / "output"
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("fields", nargs="+", type=Path, help="mixture fields.nc files")
-    parser.add_argument("--b", type=float, default=0.041, help="D = b shear rate (paper 0.041)")
-    parser.add_argument("--c", type=float, default=3.0, help="Stokes drag coefficient (paper ~3)")
+    parser.add_argument("--b", type=float, default=paper.DIFFUSIVITY_SLOPE.value,
+                        help=f"D = b shear rate (paper {paper.DIFFUSIVITY_SLOPE.value:g})")
+    parser.add_argument("--c", type=float, default=paper.DRAG_COEFFICIENT.value,
+                        help=f"Stokes drag coefficient (paper ~{paper.DRAG_COEFFICIENT.value:g})")
     parser.add_argument("--coefficients", type=Path,
                         help="fits/coefficients.json of a campaign: its b_used and c instead")
     parser.add_argument("--output", type=Path, default=OUTPUT)
@@ -50,7 +53,7 @@ def main(argv=None) -> int:
     args.output.mkdir(parents=True, exist_ok=True)
     write_netcdf_atomic(table, args.output / "segregation_transient.nc",
                         title="Approach to the segregated state: DEM against eq. 3.21")
-    figures.plot_transient(rows, args.output / "segregation_transient.png")
+    plot_transient(rows, args.output / "segregation_transient.png")
     for row in rows:
         print(f"{row['case']} {row['start']}: H = {row['height']:.2f}, Δy "
               f"{row['dem_separation'][0]:.2f} → {row['dem_separation'][-1]:.2f} (model → "

@@ -15,8 +15,8 @@ from analysis.comparison import compare
 from analysis.continuum import predict
 from analysis.convergence import target_time
 from analysis.drag import DragCoefficientModel
-from analysis.headline import (AGREE, DISAGREE, INCONCLUSIVE, INSUFFICIENT, digit_uncertainty,
-                               drag_rows, sign_verdict, verdict)
+from analysis.report.headline import AGREE, DISAGREE, INCONCLUSIVE, INSUFFICIENT, drag_rows, sign_verdict, verdict
+from analysis.report.paper import digit_uncertainty
 from analysis.segregation_check import case_check, segregation_gradient
 
 

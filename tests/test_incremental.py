@@ -199,7 +199,7 @@ def _mixture(theta, m, f):
 def test_figures_group_the_configured_sweeps():
     """The medium scene's three one-parameter sweeps, around a reference point other than
     the paper's (θ = 27°, m_H = 2), with an unrelated two-parameter block."""
-    from analysis.figures import reference_case, sweep_groups  # noqa: PLC0415
+    from analysis.report.sweeps import reference_case, sweep_groups  # noqa: PLC0415
 
     sweeps = [{"theta_deg": [23.0, 25.0, 27.0], "mass_ratio": [2.0], "heavy_fraction": [0.5]},
               {"theta_deg": [27.0], "mass_ratio": [1.5, 2.0, 3.0], "heavy_fraction": [0.5]},

@@ -28,21 +28,10 @@ import xarray as xr
 from .block_average import block_mean_and_stderr
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, steady_state_status
+from .report import paper
 from .variables import describe
 
-#: Table 3 (μp = 0.5): θ -> (F_b, F_n, F_t)/cosθ as (value, ±)
-PAPER_TABLE3 = {
-    23.0: ((0.99, 0.01), (0.97, 0.05), (0.02, 0.04)),
-    25.0: ((1.04, 0.05), (1.02, 0.07), (0.02, 0.04)),
-    27.0: ((1.04, 0.06), (0.99, 0.06), (0.05, 0.04)),
-    29.0: ((1.01, 0.03), (0.98, 0.05), (0.03, 0.02)),
-}
-#: Table 4 (θ = 25°): μp -> (F_b, F_n, F_t)/cosθ
-PAPER_TABLE4 = {
-    0.5: ((1.04, 0.05), (1.02, 0.07), (0.02, 0.04)),
-    1.0: ((1.01, 0.01), (1.00, 0.01), (0.02, 0.01)),
-    2.0: ((1.02, 0.02), (1.00, 0.02), (0.02, 0.01)),
-}
+#: the parts of the buoyancy, in the order of the paper's tables 3–4 (analysis.report.paper)
 PARTS = ("total", "normal", "tangential")
 _FIELD = {"total": "contact_force_y", "normal": "contact_force_y_normal",
           "tangential": "contact_force_y_tangential"}
@@ -103,8 +92,8 @@ def buoyancy_dataset(datasets, settings: AnalysisSettings) -> xr.Dataset:
 def reference_friction(frictions) -> float:
     """Friction of table 3: 0.5 (the paper's) if simulated, else the most common value."""
     frictions = [float(f) for f in frictions]
-    if 0.5 in frictions:
-        return 0.5
+    if paper.FRICTION.value in frictions:
+        return paper.FRICTION.value
     values, counts = np.unique(frictions, return_counts=True)
     return float(values[np.argmax(counts)])
 
@@ -113,6 +102,6 @@ def reference_inclination(ds: xr.Dataset) -> float:
     """Inclination of table 4: 25° if it has several μp, else the θ with most μp values."""
     thetas = ds["theta_deg"].values
     counts = {t: len(set(ds["friction"].values[thetas == t])) for t in np.unique(thetas)}
-    if counts.get(25.0, 0) == max(counts.values()):
-        return 25.0
+    if counts.get(paper.TABLE4_INCLINATION.value, 0) == max(counts.values()):
+        return paper.TABLE4_INCLINATION.value
     return float(max(counts, key=counts.get))

@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .continuum import flowing_range
+from .report import paper
 
 STUDIES = ("base", "mixture", "tracer")
 PROJECT = Path(__file__).resolve().parents[2]
@@ -45,8 +46,6 @@ _RANGE = flowing_range()
 #: Inclinations of steady dense flow in the rheology of table 2: μ(θ) = tanθ/(1 − a tanθ)
 #: strictly between μs and μm and φ(I) > 0 (about 19.7° to 34.9°).
 FLOWING_RANGE_DEG = (round(_RANGE["theta_min"], 2), round(_RANGE["theta_max"], 2))
-#: Paper's tracer density: 16 tracers in a 20 d × 20 d slab.
-PAPER_TRACERS_PER_AREA = 16.0 / 400.0
 
 
 class SceneError(ValueError):
@@ -218,7 +217,7 @@ def tracers_per_run(scene: dict) -> int:
     if configured:
         return int(configured)
     area = scene["box"]["length_x"] * scene["box"]["length_z"]
-    return max(1, int(round(PAPER_TRACERS_PER_AREA * area)))
+    return max(1, int(round(paper.TRACERS_PER_AREA.value * area)))
 
 
 def _schema_problem(error) -> str:
@@ -346,7 +345,7 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 pass
         if tracer.get("per_run") is None and "box" in scene:
             area = scene["box"]["length_x"] * scene["box"]["length_z"]
-            if PAPER_TRACERS_PER_AREA * area < 0.5:
+            if paper.TRACERS_PER_AREA.value * area < 0.5:
                 problems.append(f"{where}.box: {area:g} d² holds less than half a tracer at the "
                                 f"paper's dilution; set studies.tracer.per_run explicitly")
     return problems

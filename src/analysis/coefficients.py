@@ -132,7 +132,9 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
     return doc
 
 
-def write_coefficients(doc: dict, path) -> None:
+def write_json_atomic(doc: dict, path) -> None:
+    """Write ``doc`` as indented JSON (NaN refused) to ``path`` through a temporary file
+    renamed into place: coefficients.json and the headline rows (headline.json)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")

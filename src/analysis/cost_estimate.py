@@ -70,7 +70,7 @@ CALIBRATION_PROTOCOL = dict(spinup_time=3.5, segment_time=0.2, steady_window=4,
 PILE_CALIBRATION_BOX, PILE_CALIBRATION_TIME = 4.0, 2.0
 CALIBRATION_VERSION = 2
 STARTUP_COMMAND = "import analysis.dem.run, analysis.dem.lammps_loader as l; l.new_lammps().close()"
-ANALYSIS_STARTUP_COMMAND = "import analysis.figures, analysis.headline, xarray"
+ANALYSIS_STARTUP_COMMAND = "import analysis.report.figures.common, analysis.report.headline, xarray"
 
 
 def cache_dir() -> Path:

@@ -27,10 +27,9 @@ import xarray as xr
 from .bulk_region import bulk_limits
 from .cases import AnalysisSettings, is_steady
 from .regression import fit_proportional
+from .report import paper
 from .resampling import jackknife_stderr
 from .variables import describe
-
-PAPER_DIFFUSIVITY_SLOPE = 0.041
 
 #: per-point columns of the pooled (shear rate, D) points (metadata: analysis.variables)
 _POINT_COLUMNS = ("shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr", "y",
@@ -153,7 +152,7 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "b_stderr_statistical": fit.slope_stderr_statistical,
         "b_chi2_reduced": fit.chi2_reduced, "b_n_points": fit.n_points,
         "b_units": "d^2 (dimensionless: D in d (g d)^0.5, shear rate in (g/d)^0.5)",
-        "paper_b": PAPER_DIFFUSIVITY_SLOPE,
+        "paper_b": paper.DIFFUSIVITY_SLOPE.value,
         "species_ratio": ratio.slope, "species_ratio_stderr": k_err,
         "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",

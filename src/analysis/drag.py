@@ -40,12 +40,11 @@ from .bulk_region import bulk_limits
 from .cases import AnalysisSettings, is_steady
 from .contact import PARTICLE_VOLUME
 from .regression import LineFit, fit_line, fit_proportional, weighted_mean
+from .report import paper
 from .resampling import jackknife_covariance, jackknife_stderr
 from .variables import describe
 
 LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
-PAPER_DRAG_COEFFICIENT = 3.0
-PAPER_MAX_REYNOLDS = 0.185
 
 
 def _profile(base: xr.Dataset, name: str, heights) -> np.ndarray:
@@ -211,7 +210,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "c_of_phi_slope_stderr": line_errors["slope_stderr"],
         "c_of_phi_covariance": line_errors["covariance"], "c_error_method": method,
         "c_of_phi_chi2_reduced": line.chi2_reduced, "c_of_phi_n_points": line.n_points,
-        "max_reynolds_number": max_re, "paper_max_reynolds_number": PAPER_MAX_REYNOLDS,
+        "max_reynolds_number": max_re, "paper_max_reynolds_number": paper.MAX_REYNOLDS_NUMBER.value,
         "light_density": LIGHT_DENSITY, "bulk_exclusion": settings.bulk_exclusion,
     })
     return describe(ds)
@@ -225,7 +224,7 @@ class DragCoefficientModel:
     def __init__(self, coefficients: dict):
         fit = coefficients.get("c_of_phi") or {}
         points = [p for p in coefficients.get("c") or [] if p.get("c") is not None]
-        self.constant = float(coefficients.get("c_configured", PAPER_DRAG_COEFFICIENT))
+        self.constant = float(coefficients.get("c_configured", paper.DRAG_COEFFICIENT.value))
         self.intercept = fit.get("intercept")
         self.slope = fit.get("slope")
         phis = [p["packing_fraction"] for p in points]

@@ -25,9 +25,8 @@ import xarray as xr
 
 from .bulk_region import bulk_mask
 from .cases import AnalysisSettings, steady_state_status
+from .report import paper
 from .variables import describe
-
-PAPER_TEMPERATURE_RATIO_RANGE = (10.0, 100.0)
 
 
 def mean_diffusivity(ds: xr.Dataset):
@@ -105,6 +104,6 @@ def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.
         "bulk_temperature_ratio_min": float(values.min()) if values.size else math.nan,
         "bulk_temperature_ratio_max": float(values.max()) if values.size else math.nan,
         "bulk_temperature_ratio_n_bins": int(values.size),
-        "paper_temperature_ratio_range": list(PAPER_TEMPERATURE_RATIO_RANGE),
+        "paper_temperature_ratio_range": list(paper.TEMPERATURE_RATIO_RANGE.value),
     })
     return describe(stacked)

@@ -85,6 +85,8 @@ rule plot_base_flow:
         f"{RESULTS}/logs/report/base_flow.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/base_flow.tsv"
+    params:
+        surface_ratio=ANALYSIS["surface_ratio"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -139,6 +141,7 @@ rule plot_mixtures:
         f"{RESULTS}/benchmarks/report/mixtures.tsv"
     params:
         sweeps=MIXTURE_SWEEPS,
+        surface_ratio=ANALYSIS["surface_ratio"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -167,6 +170,7 @@ rule plot_prediction:
         f"{RESULTS}/benchmarks/report/prediction.tsv"
     params:
         sweeps=MIXTURE_SWEEPS,
+        surface_ratio=ANALYSIS["surface_ratio"],
     threads: 1
     conda:
         "../envs/campaign.yaml"

@@ -6,8 +6,9 @@ from pathlib import Path
 import xarray as xr
 
 from analysis.cases import AnalysisSettings, open_cases
-from analysis.coefficients import read_coefficients, write_coefficients
-from analysis.headline import case_status_html, headline_html, headline_rows
+from analysis.coefficients import read_coefficients, write_json_atomic
+from analysis.report.headline import headline_rows
+from analysis.report.html import case_status_html, headline_html
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
@@ -30,4 +31,4 @@ for path, text in ((out.headline, headline_html(p.scene, rows, coefficients, fie
     tmp = Path(path).with_name(f".{Path(path).name}.tmp")
     tmp.write_text(text)
     tmp.replace(path)
-write_coefficients({"scene": p.scene, "rows": rows}, out.rows)  # JSON, atomically
+write_json_atomic({"scene": p.scene, "rows": rows}, out.rows)

@@ -5,11 +5,12 @@ from pathlib import Path
 import xarray as xr
 
 from analysis.cases import open_cases
-from analysis.figures import buoyancy_tables_html, plot_base_flow, plot_buoyancy
+from analysis.report.figures.base_flow import plot_base_flow, plot_buoyancy
+from analysis.report.html import buoyancy_tables_html
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out = snakemake.input, snakemake.output  # noqa: F821
-plot_base_flow(open_cases(inp.fields), out.profiles)
+inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+plot_base_flow(open_cases(inp.fields), out.profiles, surface_ratio=p.surface_ratio)
 buoyancy = xr.load_dataset(inp.buoyancy)
 plot_buoyancy(buoyancy, out.buoyancy)
 Path(out.tables).write_text(buoyancy_tables_html(buoyancy))

@@ -4,7 +4,7 @@ import sys
 import xarray as xr
 
 from analysis.coefficients import read_coefficients
-from analysis.figures import plot_drag, plot_drag_coefficient
+from analysis.report.figures.drag import plot_drag, plot_drag_coefficient
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 inp, out = snakemake.input, snakemake.output  # noqa: F821

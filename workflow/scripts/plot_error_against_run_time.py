@@ -2,7 +2,11 @@
 import sys
 
 from analysis.cases import open_cases
-from analysis.figures import plot_field_errors, plot_fit_errors, plot_scene_comparison
+from analysis.report.figures.convergence import (
+    plot_field_errors,
+    plot_fit_errors,
+    plot_scene_comparison,
+)
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 inp, out = snakemake.input, snakemake.output  # noqa: F821

@@ -3,25 +3,27 @@ import sys
 
 import xarray as xr
 
-from analysis import figures
 from analysis.cases import open_cases
+from analysis.report.figures import diffusion, mixtures
+from analysis.report.sweeps import reference_case, sweep_groups
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out, sweeps = snakemake.input, snakemake.output, snakemake.params.sweeps  # noqa: F821
+inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+surface = {"surface_ratio": p.surface_ratio}
 cases = open_cases(inp.fields)
-groups = figures.sweep_groups(cases, sweeps)
+groups = sweep_groups(cases, p.sweeps)
 temperatures = xr.load_dataset(inp.temperature)
 check = xr.load_dataset(inp.segregation)
-figures.plot_mixture_profiles(groups["theta_deg"], out.fig06_mixture_profiles, "theta_deg")
-figures.plot_mean_square_displacement(figures.reference_case(cases, sweeps), out.fig07_mean_square_displacement)
-figures.plot_diffusivity_profiles(groups["theta_deg"], out.fig08_diffusivity_profiles, "theta_deg")
-figures.plot_effective_temperature(temperatures, groups["theta_deg"],
-                                   out.fig09_effective_temperature_inclination, "theta_deg", "9")
-figures.plot_mass_ratio_profiles(groups["mass_ratio"], out.fig10_mass_ratio_profiles)
-figures.plot_effective_temperature(temperatures, groups["mass_ratio"],
-                                   out.fig11_effective_temperature_mass_ratio, "mass_ratio", "11")
-figures.plot_diffusivity_shear_rate(xr.load_dataset(inp.diffusivity), out.fig12_diffusivity_shear_rate)
-figures.plot_segregation_check(check, groups["theta_deg"], out.fig13_segregation_check_inclination,
-                               "theta_deg", "13")
-figures.plot_segregation_check(check, groups["mass_ratio"], out.fig14_segregation_check_mass_ratio,
-                               "mass_ratio", "14")
+mixtures.plot_mixture_profiles(groups["theta_deg"], out.fig06_mixture_profiles, "theta_deg", **surface)
+diffusion.plot_mean_square_displacement(reference_case(cases, p.sweeps), out.fig07_mean_square_displacement)
+diffusion.plot_diffusivity_profiles(groups["theta_deg"], out.fig08_diffusivity_profiles, "theta_deg", **surface)
+mixtures.plot_effective_temperature(temperatures, groups["theta_deg"],
+                                    out.fig09_effective_temperature_inclination, "theta_deg", "9", **surface)
+mixtures.plot_mass_ratio_profiles(groups["mass_ratio"], out.fig10_mass_ratio_profiles, **surface)
+mixtures.plot_effective_temperature(temperatures, groups["mass_ratio"],
+                                    out.fig11_effective_temperature_mass_ratio, "mass_ratio", "11", **surface)
+diffusion.plot_diffusivity_shear_rate(xr.load_dataset(inp.diffusivity), out.fig12_diffusivity_shear_rate)
+mixtures.plot_segregation_check(check, groups["theta_deg"], out.fig13_segregation_check_inclination,
+                                "theta_deg", "13")
+mixtures.plot_segregation_check(check, groups["mass_ratio"], out.fig14_segregation_check_mass_ratio,
+                                "mass_ratio", "14")

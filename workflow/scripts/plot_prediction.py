@@ -1,16 +1,18 @@
 """Snakemake adapter: figs 15-17 (predictor lines against DEM symbols)."""
 import sys
 
-from analysis import figures
 from analysis.cases import open_cases
+from analysis.report.figures.prediction import plot_prediction
+from analysis.report.sweeps import sweep_groups
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out, sweeps = snakemake.input, snakemake.output, snakemake.params.sweeps  # noqa: F821
+inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 cases = open_cases(inp.fields)
 predictions = {ds.attrs["dem_case"]: ds for ds in open_cases(inp.predictions)}
 comparisons = {ds.attrs["case"]: ds for ds in open_cases(inp.comparisons)}
-groups = figures.sweep_groups(cases, sweeps)
+groups = sweep_groups(cases, p.sweeps)
 for vary, name, number in (("theta_deg", "fig15_prediction_inclination", "15"),
                            ("mass_ratio", "fig16_prediction_mass_ratio", "16"),
                            ("heavy_fraction_total", "fig17_prediction_heavy_fraction", "17")):
-    figures.plot_prediction(groups[vary], predictions, comparisons, out[name], vary, number)
+    plot_prediction(groups[vary], predictions, comparisons, out[name], vary, number,
+                    surface_ratio=p.surface_ratio)

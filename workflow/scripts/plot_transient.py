@@ -2,11 +2,11 @@
 import logging
 import sys
 
-from analysis import figures
 from analysis.cases import open_cases
 from analysis.coefficients import read_coefficients
 from analysis.drag import DragCoefficientModel
 from analysis.netcdf import write_netcdf_atomic
+from analysis.report.figures.prediction import plot_transient
 from analysis.transient import transient_table
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
@@ -20,4 +20,4 @@ for row in rows:
                  row["dem_relaxation_time"], row["model_relaxation_time"],
                  row["relaxation_time_ratio"])
 write_netcdf_atomic(table, out.table)
-figures.plot_transient(rows, out.figure)
+plot_transient(rows, out.figure)

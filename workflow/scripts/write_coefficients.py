@@ -5,7 +5,7 @@ import sys
 import xarray as xr
 
 from analysis.cases import AnalysisSettings
-from analysis.coefficients import coefficients_document, write_coefficients
+from analysis.coefficients import coefficients_document, write_json_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
@@ -14,4 +14,4 @@ fits = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None
         for name in ("diffusivity", "drag")}
 doc = coefficients_document(p.scene, AnalysisSettings(**p.analysis), **fits)
 logging.info("b = %s (%s); c: %s", doc["b_used"], doc["b_source"], doc["c_model"])
-write_coefficients(doc, snakemake.output.coefficients)  # noqa: F821
+write_json_atomic(doc, snakemake.output.coefficients)  # noqa: F821

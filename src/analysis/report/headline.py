@@ -1,70 +1,70 @@
-"""Headline table of the report: each number the paper states beside the measured value.
+"""Headline table of the report: each number the paper states beside the measured value,
+with a verdict.
 
-Paper numbers and where they come from (Tripathi & Khakhar 2013):
+The paper's numbers and their places are in :mod:`analysis.report.paper`; the rows compare:
 
-* F_b/cosθ at θ = 23, 25, 27, 29° (table 3, μp = 0.5) and at μp = 1, 2 (table 4, θ = 25°);
-  theory F_b/cosθ = 1 (eq. 3.25) for inclinations the tables do not list;
-* c ≈ 3 and falling with φ (§4.1, fig 5);
-* b = 0.041 (§4.2, fig 12); D_H = D_L (fig 8);
-* φ from 0.58 (θ = 22°) to 0.50 (θ = 29°) (§5);
-* maximum Re = ρ_m v/η = 0.185 (§4.1; tracers m_H = 2–20, θ = 22–29°);
-* T_E/T_K between 10 and 100, "one to two orders of magnitude" (§4.2, figs 9, 11);
-* slope of [f(1−f)]⁻¹ df/dy against 1/T_E equal to −(m_H − 1)cosθ (figs 13–14);
-* predictor matches DEM (figs 15–17; no number given).
+* F_b/cosθ at the inclinations of table 3 (μp = 0.5) and the frictions of table 4 (θ = 25°),
+  and the theory F_b/cosθ = 1 (eq. 3.25) at inclinations the tables do not list;
+* c ≈ 3 and falling with φ (§4.1, fig 5), and the maximum Re = ρ_m v/η = 0.185 (§4.1);
+* b = 0.041 of D = b γ̇ (§4.2, fig 12) and D_H = D_L (fig 8);
+* the bulk φ at the ends of the scene's inclinations against 0.58 → 0.5 (§5);
+* T_E/T_K of one to two orders of magnitude (§4.2, figs 9, 11);
+* the slope of [f(1−f)]⁻¹ df/dy against 1/T_E over −(m_H − 1)cosθ, equal to 1 (eq. 3.29,
+  figs 13–14);
+* the predictor against the DEM f(y) (figs 15–17; the paper gives no number).
 
 Verdicts.  "agree" when |measured − paper| ≤ 2 sqrt(σ_measured² + σ_paper²), "disagree"
 otherwise, "insufficient data" when the scene cannot measure the number (not simulated, no
 error estimate, too few points), "inconclusive" for a sign test whose 2σ interval contains
 zero.  σ_paper is the printed ± where the paper gives one, else half a unit of the last
-printed digit (0.041 → 0.0005).  For φ at inclinations other than 22° and 29° the reference
-is the paper's own rheology (table 2, eq. 3.34), with σ_paper its disagreement with the
-paper's 0.50 at 29°.  Max Re is compared as a number only when the scene's tracer sweep
-reaches the paper's (m_H = 20, θ = 22–29°); otherwise the paper's claim Re < 1 is tested.
+printed digit (0.041 → 0.0005; :attr:`PaperValue.uncertainty`).  For φ at inclinations other
+than 22° and 29° the reference is the paper's own rheology (table 2, eq. 3.34), with
+σ_paper its disagreement with the paper's 0.50 at 29°.  Max Re is compared as a number only
+when the scene's tracer sweep reaches the paper's (m_H = 20, θ = 22–29°); otherwise the
+paper's claim Re < 1 is tested.
+
+No plotting here: the rows are plain dicts (quantity, paper, measured, verdict, note,
+section); :mod:`analysis.report.html` renders them.
 """
 
 from __future__ import annotations
 
-import html
 import math
 
 import numpy as np
 import xarray as xr
 
-from .buoyancy import PAPER_TABLE3, PAPER_TABLE4
-from .bulk_region import bulk_mask
-from .cases import AnalysisSettings, case_table, is_steady
-from .continuum._rheology import TABLE2, flow_constants
-from .diffusivity_fit import PAPER_DIFFUSIVITY_SLOPE
-from .drag import PAPER_DRAG_COEFFICIENT, PAPER_MAX_REYNOLDS
-from .effective_temperature import PAPER_TEMPERATURE_RATIO_RANGE
-from .figures import html_page
-from .regression import weighted_mean
+from ..bulk_region import bulk_mask
+from ..cases import AnalysisSettings, is_steady
+from ..continuum import TABLE2, predict
+from ..regression import weighted_mean
+from . import paper
+from .formatting import is_finite_number, plus_minus
 
-PAPER_PACKING_RANGE = {22.0: 0.58, 29.0: 0.50}
-PAPER_TRACER_SWEEP = {"mass_ratio_max": 20.0, "theta_min": 22.0, "theta_max": 29.0}
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
 NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
 
 
-def digit_uncertainty(printed: str) -> float:
-    """Half a unit of the last printed digit: '0.041' -> 0.0005, '3' -> 0.5."""
-    decimals = len(printed.split(".")[1]) if "." in printed else 0
-    return 0.5 * 10.0 ** (-decimals)
+def rheology_packing_fraction(theta_deg: float) -> float:
+    """φ of the paper's rheology (table 2, eq. 3.34) at inclination θ: uniform in the model,
+    so read off the closed-form prediction of a one-species layer."""
+    prediction = predict(theta_deg, 1.0, 0.0, 1.0, rheology=TABLE2, n_points=2)
+    return float(prediction.attrs["packing_fraction_value"])
 
 
-def _finite(x) -> bool:
-    return x is not None and isinstance(x, (int, float, np.floating, np.integer)) and math.isfinite(float(x))
-
-
-def verdict(measured, measured_err, paper, paper_err, k: float = 2.0) -> str:
-    if not (_finite(measured) and _finite(measured_err)):
+def verdict(measured, measured_err, reference, reference_err, k: float = 2.0) -> str:
+    """AGREE if |measured − reference| ≤ k sqrt(σ_measured² + σ_reference²), else DISAGREE;
+    INSUFFICIENT without a finite measured value and error."""
+    if not (is_finite_number(measured) and is_finite_number(measured_err)):
         return INSUFFICIENT
-    sigma = math.hypot(float(measured_err), float(paper_err))
-    return AGREE if abs(float(measured) - float(paper)) <= k * sigma else DISAGREE
+    sigma = math.hypot(float(measured_err), float(reference_err))
+    return AGREE if abs(float(measured) - float(reference)) <= k * sigma else DISAGREE
 
 
 def sign_verdict(value, err, expected_sign: int, k: float = 2.0) -> str:
-    if not (_finite(value) and _finite(err)):
+    """AGREE if value has ``expected_sign`` by more than k σ, DISAGREE if the opposite sign by
+    more than k σ, else INCONCLUSIVE; INSUFFICIENT without a finite value and error."""
+    if not (is_finite_number(value) and is_finite_number(err)):
         return INSUFFICIENT
     if expected_sign * value - k * err > 0:
         return AGREE
@@ -73,17 +73,10 @@ def sign_verdict(value, err, expected_sign: int, k: float = 2.0) -> str:
     return INCONCLUSIVE
 
 
-def _row(quantity, paper, measured, verdict_text, note="", section=""):
-    return {"quantity": quantity, "paper": paper, "measured": measured, "verdict": verdict_text,
+def _row(quantity, paper_text, measured, verdict_text, note="", section=""):
+    """One row of the headline table (the keys of headline.json)."""
+    return {"quantity": quantity, "paper": paper_text, "measured": measured, "verdict": verdict_text,
             "note": note, "section": section}
-
-
-def _pm(value, err, digits=3):
-    if not _finite(value):
-        return "n/a"
-    if not _finite(err):
-        return f"{value:.{digits}f} (no error estimate)"
-    return f"{value:.{digits}f} ± {err:.{digits}f}"
 
 
 def _bulk_packing(ds: xr.Dataset, settings: AnalysisSettings):
@@ -113,83 +106,81 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
         return (float(buoyancy[var].values[i]), float(buoyancy[f"{var}_stderr"].values[i]),
                 str(buoyancy["steady_state_status"].values[i]), i)
 
-    for theta, ((fb, fb_err), _, _) in sorted(PAPER_TABLE3.items()):
-        hit = lookup(theta, 0.5)
+    mu_3, theta_4 = paper.FRICTION.value, paper.TABLE4_INCLINATION.value
+
+    def paper_entry(theta, mu, part):
+        """The paper's value of part ``part`` (index into PARTS) at (θ, μp), or None."""
+        if mu == mu_3 and theta in paper.BUOYANCY_TABLE3:
+            return paper.BUOYANCY_TABLE3[theta][part]
+        if theta == theta_4 and mu in paper.BUOYANCY_TABLE4:
+            return paper.BUOYANCY_TABLE4[mu][part]
+        return None
+
+    def compared(label, entry, hit):
         if hit is None:
-            rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = 0.5", f"{fb:.2f} ± {fb_err:.2f}",
-                             NOT_SIMULATED, INSUFFICIENT, "scene has no base case here", section))
-            continue
+            return _row(label, plus_minus(entry.value, entry.error, 2), NOT_SIMULATED, INSUFFICIENT,
+                        "scene has no base case here", section)
         v, e, status, _ = hit
-        rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = 0.5", f"{fb:.2f} ± {fb_err:.2f}",
-                         _pm(v, e), verdict(v, e, fb, fb_err) if status == "steady" else INSUFFICIENT,
-                         "" if status == "steady" else f"base flow {status}", section))
-    for mu, ((fb, fb_err), _, _) in sorted(PAPER_TABLE4.items()):
-        if mu == 0.5:
+        return _row(label, plus_minus(entry.value, entry.error, 2), plus_minus(v, e),
+                    verdict(v, e, entry.value, entry.uncertainty) if status == "steady" else INSUFFICIENT,
+                    "" if status == "steady" else f"base flow {status}", section)
+
+    for theta, (total, _, _) in sorted(paper.BUOYANCY_TABLE3.items()):
+        rows.append(compared(f"F_b/cosθ at θ = {theta:g}°, μp = {mu_3:g}", total, lookup(theta, mu_3)))
+    for mu, (total, _, _) in sorted(paper.BUOYANCY_TABLE4.items()):
+        if mu == mu_3:
             continue  # same entry as table 3 at 25°
-        hit = lookup(25.0, mu)
-        label = f"F_b/cosθ at θ = 25°, μp = {mu:g}"
-        if hit is None:
-            rows.append(_row(label, f"{fb:.2f} ± {fb_err:.2f}", NOT_SIMULATED, INSUFFICIENT,
-                             "scene has no base case here", section))
-            continue
-        v, e, status, _ = hit
-        rows.append(_row(label, f"{fb:.2f} ± {fb_err:.2f}", _pm(v, e),
-                         verdict(v, e, fb, fb_err) if status == "steady" else INSUFFICIENT,
-                         "" if status == "steady" else f"base flow {status}", section))
+        rows.append(compared(f"F_b/cosθ at θ = {theta_4:g}°, μp = {mu:g}", total, lookup(theta_4, mu)))
+    theory = paper.BUOYANCY_THEORY
     for (theta, mu), i in sorted(measured.items()):
-        in_tables = (mu == 0.5 and theta in PAPER_TABLE3) or (theta == 25.0 and mu in PAPER_TABLE4)
         v, e, status, _ = lookup(theta, mu)
-        if not in_tables:
-            rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = {mu:g}", "1 (theory, eq. 3.25)",
-                             _pm(v, e), verdict(v, e, 1.0, 0.0) if status == "steady" else INSUFFICIENT,
+        if paper_entry(theta, mu, 0) is None:
+            rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = {mu:g}", f"{theory.value:g} (theory, eq. 3.25)",
+                             plus_minus(v, e),
+                             verdict(v, e, theory.value, theory.uncertainty) if status == "steady" else INSUFFICIENT,
                              "inclination not in table 3: compared with the theory", section))
         var = "buoyancy_tangential_over_cos_theta"
         t, te = float(buoyancy[var].values[i]), float(buoyancy[f"{var}_stderr"].values[i])
-        if mu == 0.5 and theta in PAPER_TABLE3:
-            ref = PAPER_TABLE3[theta][2]
-        elif theta == 25.0 and mu in PAPER_TABLE4:
-            ref = PAPER_TABLE4[mu][2]
-        else:
-            ref = None
+        ref = paper_entry(theta, mu, 2)
         if ref is not None:
             rows.append(_row(f"F_t/cosθ at θ = {theta:g}°, μp = {mu:g} (tangential part)",
-                             f"{ref[0]:.2f} ± {ref[1]:.2f}", _pm(t, te),
-                             verdict(t, te, ref[0], ref[1]) if status == "steady" else INSUFFICIENT,
+                             plus_minus(ref.value, ref.error, 2), plus_minus(t, te),
+                             verdict(t, te, ref.value, ref.uncertainty) if status == "steady" else INSUFFICIENT,
                              "buoyancy from normal forces; tangential part negligible", section))
     return rows
 
 
 def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
     section = "section 4.1, figs 4-5"
-    c_paper = f"≈ {PAPER_DRAG_COEFFICIENT:g} (Newtonian value)"
-    c_sigma = digit_uncertainty(f"{PAPER_DRAG_COEFFICIENT:g}")
+    c_ref, re_ref = paper.DRAG_COEFFICIENT, paper.MAX_REYNOLDS_NUMBER
+    c_paper = f"≈ {c_ref.value:g} (Newtonian value)"
     if drag is None:
         return [
             _row("c (Stokes drag coefficient)", c_paper, f"configured c = {coefficients['c_configured']:g}",
                  INSUFFICIENT, coefficients["c_source"], section),
             _row("trend of c with φ", "c decreases with φ", "not measured", INSUFFICIENT,
                  "scene has no tracer study", section),
-            _row("max Re = ρ_m v/η", f"{PAPER_MAX_REYNOLDS:g}", "not measured", INSUFFICIENT,
+            _row("max Re = ρ_m v/η", f"{re_ref.value:g}", "not measured", INSUFFICIENT,
                  "scene has no tracer study", section),
         ]
     rows = []
     c_points = [p for p in coefficients["c"] if p["c"] is not None]
     for p in coefficients["c"]:
         rows.append(_row(f"c at θ = {p['theta_deg']:g}° (φ = {p['packing_fraction'] or float('nan'):.3f})",
-                         c_paper, _pm(p["c"], p["c_stderr"]),
-                         verdict(p["c"], p["c_stderr"], PAPER_DRAG_COEFFICIENT, c_sigma),
+                         c_paper, plus_minus(p["c"], p["c_stderr"]),
+                         verdict(p["c"], p["c_stderr"], c_ref.value, c_ref.uncertainty),
                          "; ".join(x for x in (p.get("note", ""), f"{p['n_cases']:.0f} tracer case(s); error: "
                                                + coefficients.get("c_error_method", "")) if x), section))
     if len(c_points) >= 2:
         pooled, pooled_err = weighted_mean([p["c"] for p in c_points],
                                            [p["c_stderr"] if p["c_stderr"] is not None else np.nan for p in c_points])
-        rows.append(_row("c, weighted mean over θ", c_paper, _pm(pooled, pooled_err),
-                         verdict(pooled, pooled_err, PAPER_DRAG_COEFFICIENT, c_sigma), "", section))
+        rows.append(_row("c, weighted mean over θ", c_paper, plus_minus(pooled, pooled_err),
+                         verdict(pooled, pooled_err, c_ref.value, c_ref.uncertainty), "", section))
     fit = coefficients.get("c_of_phi")
     if fit:
         rows.append(_row("trend of c with φ: slope dc/dφ", "negative (c decreases with φ)",
-                         _pm(fit["slope"], fit["slope_stderr"], 2),
-                         sign_verdict(fit["slope"], fit["slope_stderr"], -1),
+                         plus_minus(fit["slope"], fit["slope_stderr"], 2),
+                         sign_verdict(fit["slope"], fit["slope_stderr"], int(paper.DRAG_COEFFICIENT_TREND.value)),
                          f"c(φ) = {fit['intercept']:.3g} + ({fit['slope']:.3g}) φ over {fit['n_points']} inclinations",
                          section))
     else:
@@ -201,47 +192,49 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
     if used.any() and np.isfinite(re[used]).any():
         i = int(np.nanargmax(np.where(used, re, -np.inf)))
         v, ve = drag["sinking_velocity"].values[i], drag["sinking_velocity_stderr"].values[i]
-        re_err = abs(re[i] * ve / v) if _finite(ve) and v != 0 else math.nan
+        re_err = abs(re[i] * ve / v) if is_finite_number(ve) and v != 0 else math.nan
         thetas = drag["theta_deg"].values[used]
         masses = drag["mass_ratio"].values[used]
-        comparable = (masses.max() >= PAPER_TRACER_SWEEP["mass_ratio_max"]
-                      and thetas.min() <= PAPER_TRACER_SWEEP["theta_min"]
-                      and thetas.max() >= PAPER_TRACER_SWEEP["theta_max"])
+        paper_masses, paper_thetas = paper.TRACER_MASS_RATIOS.value, paper.TRACER_INCLINATIONS.value
+        comparable = (masses.max() >= paper_masses[1]
+                      and thetas.min() <= paper_thetas[0] and thetas.max() >= paper_thetas[1])
         if comparable:
-            rows.append(_row("max Re = ρ_m v/η", f"{PAPER_MAX_REYNOLDS:g}", _pm(re[i], re_err),
-                             verdict(re[i], re_err, PAPER_MAX_REYNOLDS, digit_uncertainty(f"{PAPER_MAX_REYNOLDS:g}")),
+            rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g}", plus_minus(re[i], re_err),
+                             verdict(re[i], re_err, re_ref.value, re_ref.uncertainty),
                              f"at {drag['tracer_case'].values[i]}", section))
         else:
-            ok = _finite(re_err)
-            rows.append(_row("max Re = ρ_m v/η", f"{PAPER_MAX_REYNOLDS:g} (claim: Re ≪ 1)",
-                             _pm(re[i], re_err),
+            ok = is_finite_number(re_err)
+            rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g} (claim: Re ≪ 1)",
+                             plus_minus(re[i], re_err),
                              (AGREE if re[i] + 2 * re_err < 1 else DISAGREE) if ok else INSUFFICIENT,
-                             f"at {drag['tracer_case'].values[i]}; value not comparable with 0.185 "
+                             f"at {drag['tracer_case'].values[i]}; value not comparable with {re_ref.value:g} "
                              f"(scene's tracers: m_H ≤ {masses.max():g}, θ = "
                              + (f"{thetas.min():g}" if thetas.min() == thetas.max() else f"{thetas.min():g}-{thetas.max():g}")
                              + "°; "
-                             "paper m_H ≤ 20, θ = 22-29°): tested Re < 1", section))
+                             f"paper m_H ≤ {paper_masses[1]:g}, θ = {paper_thetas[0]:g}-{paper_thetas[1]:g}°): "
+                             "tested Re < 1", section))
     else:
-        rows.append(_row("max Re = ρ_m v/η", f"{PAPER_MAX_REYNOLDS:g}", "no usable tracer case",
+        rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g}", "no usable tracer case",
                          INSUFFICIENT, "", section))
     return rows
 
 
 def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
     section = "section 4.2, figs 8, 12"
+    b_ref, ratio_ref = paper.DIFFUSIVITY_SLOPE, paper.DIFFUSIVITY_SPECIES_RATIO
     if diffusivity is None:
-        return [_row("b of D = b γ̇", f"{PAPER_DIFFUSIVITY_SLOPE:g}", "not fitted", INSUFFICIENT,
+        return [_row("b of D = b γ̇", f"{b_ref.value:g}", "not fitted", INSUFFICIENT,
                      "scene has no mixture study: the configured b is used", section)]
     a = diffusivity.attrs
-    rows = [_row("b of D = b γ̇", f"{PAPER_DIFFUSIVITY_SLOPE:g}", _pm(a["b"], a["b_stderr"], 4),
-                 verdict(a["b"], a["b_stderr"], PAPER_DIFFUSIVITY_SLOPE,
-                         digit_uncertainty(f"{PAPER_DIFFUSIVITY_SLOPE:g}")),
+    rows = [_row("b of D = b γ̇", f"{b_ref.value:g}", plus_minus(a["b"], a["b_stderr"], 4),
+                 verdict(a["b"], a["b_stderr"], b_ref.value, b_ref.uncertainty),
                  f"{a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}"
-                 + (f"; fit χ²/ν = {a['b_chi2_reduced']:.2g}" if _finite(a["b_chi2_reduced"]) else ""),
+                 + (f"; fit χ²/ν = {a['b_chi2_reduced']:.2g}" if is_finite_number(a["b_chi2_reduced"]) else ""),
                  section)]
-    rows.append(_row("D_H / D_L (slope of D_H against D_L)", "1 (equal, except at the steepest θ)",
-                     _pm(a["species_ratio"], a["species_ratio_stderr"]),
-                     verdict(a["species_ratio"], a["species_ratio_stderr"], 1.0, 0.0),
+    rows.append(_row("D_H / D_L (slope of D_H against D_L)",
+                     f"{ratio_ref.value:g} (equal, except at the steepest θ)",
+                     plus_minus(a["species_ratio"], a["species_ratio_stderr"]),
+                     verdict(a["species_ratio"], a["species_ratio_stderr"], ratio_ref.value, ratio_ref.uncertainty),
                      f"{a['species_ratio_n_points']} bins holding both species", section))
     return rows
 
@@ -252,10 +245,12 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
     for ds in fields:
         if ds.attrs.get("study") in ("base", "mixture") and is_steady(ds):
             by_theta.setdefault(float(ds.attrs["theta_deg"]), []).append(_bulk_packing(ds, settings))
-    paper_text = "0.58 (θ = 22°) → 0.50 (θ = 29°)"
+    stated = paper.PACKING_FRACTION_RANGE
+    low, high = min(stated), max(stated)
+    paper_text = f"{stated[low].printed} (θ = {low:g}°) → {stated[high].printed} (θ = {high:g}°)"
     if not by_theta:
         return [_row("φ range over θ", paper_text, "no steady case", INSUFFICIENT, "", section)]
-    rheology_sigma = abs(flow_constants(29.0, TABLE2).packing_fraction - PAPER_PACKING_RANGE[29.0])
+    rheology_sigma = abs(rheology_packing_fraction(high) - stated[high].value)
     rows = []
     ends = sorted({min(by_theta), max(by_theta)})
     for theta in ends:
@@ -263,19 +258,19 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
         errors = np.array([e for _, e in by_theta[theta]])
         phi = float(np.mean(values))
         err = float(np.sqrt(np.sum(errors**2)) / len(errors))
-        if theta in PAPER_PACKING_RANGE:
-            ref, ref_sigma = PAPER_PACKING_RANGE[theta], digit_uncertainty(f"{PAPER_PACKING_RANGE[theta]:.2f}")
-            paper = f"{ref:.2f}"
+        if theta in stated:
+            ref, ref_sigma = stated[theta].value, stated[theta].uncertainty
+            paper_value = stated[theta].printed
             note = ""
         else:
-            ref = flow_constants(theta, TABLE2).packing_fraction
+            ref = rheology_packing_fraction(theta)
             ref_sigma = rheology_sigma
-            paper = f"{ref:.3f} (table-2 rheology at {theta:g}°)"
+            paper_value = f"{ref:.3f} (table-2 rheology at {theta:g}°)"
             note = (f"paper states {paper_text}; at {theta:g}° the reference is the paper's "
-                    f"rheology (eq. 3.34), ± {rheology_sigma:.3f} (its miss at 29°)")
+                    f"rheology (eq. 3.34), ± {rheology_sigma:.3f} (its miss at {high:g}°)")
         which = "only" if len(ends) == 1 else ("lowest" if theta == ends[0] else "highest")
         rows.append(_row(f"bulk φ at θ = {theta:g}° ({which} θ of the scene)",
-                         paper, _pm(phi, err), verdict(phi, err, ref, ref_sigma), note, section))
+                         paper_value, plus_minus(phi, err), verdict(phi, err, ref, ref_sigma), note, section))
     if len(ends) == 1:
         rows.append(_row("φ range over θ", paper_text, "one inclination only", INSUFFICIENT, "", section))
     return rows
@@ -283,7 +278,7 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
 
 def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     section = "section 4.2, figs 9, 11"
-    lo, hi = PAPER_TEMPERATURE_RATIO_RANGE
+    lo, hi = paper.TEMPERATURE_RATIO_RANGE.value
     if temperatures is None:
         return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no mixture study", INSUFFICIENT, "", section)]
     a = temperatures.attrs
@@ -303,6 +298,7 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
 
 def segregation_rows(check: xr.Dataset | None) -> list[dict]:
     section = "eq. 3.29, figs 13-14"
+    ref = paper.SEGREGATION_SLOPE_RATIO
     if check is None:
         return []
     rows = []
@@ -310,9 +306,10 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
         r = check.sel(case=case)
         status = str(r["steady_state_status"].values)
         ratio, err = float(r["slope_ratio"]), float(r["slope_ratio_stderr"])
-        text = _pm(ratio, err)
-        v = verdict(ratio, err, 1.0, 0.0) if status == "steady" else INSUFFICIENT
-        rows.append(_row(f"slope of [f(1-f)]⁻¹df/dy vs 1/T_E over -(m_H-1)cosθ, {case}", "1 (no fitted parameter)",
+        text = plus_minus(ratio, err)
+        v = verdict(ratio, err, ref.value, ref.uncertainty) if status == "steady" else INSUFFICIENT
+        rows.append(_row(f"slope of [f(1-f)]⁻¹df/dy vs 1/T_E over -(m_H-1)cosθ, {case}",
+                         f"{ref.value:g} (no fitted parameter)",
                          text, v, f"{int(r['n_points'])} bins" + ("" if status == "steady" else f"; case {status}"),
                          section))
     return rows
@@ -328,9 +325,7 @@ def comparison_rows(comparisons) -> list[dict]:
         others = ", ".join(f"{v}: {comp['rms_difference'].values[j]:.3g}" for j, v in enumerate(variables)
                            if v != "heavy_fraction")
         status = comp.attrs.get("steady_state_status", "steady")
-        if not _finite(norm):
-            v = INSUFFICIENT
-        elif status != "steady":
+        if not is_finite_number(norm) or status != "steady":
             v = INSUFFICIENT
         else:
             v = AGREE if norm <= 2.0 else DISAGREE
@@ -392,58 +387,3 @@ def collapse_not_simulated(rows) -> list[dict]:
             out.append(merged)
             placed = True
     return out
-
-
-def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
-    """The headline table (and the sources of b and c, and flagged cases) as an HTML page."""
-    shown = collapse_not_simulated(rows)
-    counts = {}
-    for r in shown:
-        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-    flagged = [c for c in case_table(fields) if not c["used_in_fits"]]
-    intro = [f"<p><b>Scene:</b> {html.escape(scene_name)}. "
-             f"<b>Verdicts:</b> " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) + ".</p>",
-             f"<p><b>b used by the predictor:</b> {coefficients['b_used']:.4g} ({html.escape(coefficients['b_source'])}). "
-             f"<b>c used:</b> {html.escape(coefficients['c_model'])}.</p>"]
-    if "configured" in coefficients.get("c_model_kind", ""):
-        intro.append(f"<p class='insufficient'><b>This scene has no usable tracer fit: c is the configured "
-                     f"value {coefficients['c_configured']:g}</b> ({html.escape(coefficients['c_source'])}).</p>")
-    if flagged:
-        intro.append("<p class='disagree'><b>Cases without a steady state (shown in the figures, "
-                     "left out of the fits):</b> " + ", ".join(
-                         f"{html.escape(c['study'])}/{html.escape(c['case'])} ({html.escape(c['steady_state_status'])})"
-                         for c in flagged) + "</p>")
-    else:
-        intro.append("<p>Every case reached a steady state.</p>")
-    cls = {AGREE: "agree", DISAGREE: "disagree", INSUFFICIENT: "insufficient", INCONCLUSIVE: "inconclusive"}
-    body = ["<table id='headline-table'><tr><th>quantity</th><th>paper</th><th>measured</th>"
-            "<th>verdict</th><th>where</th><th>note</th></tr>"]
-    for r in shown:
-        body.append(f"<tr class='{cls.get(r['verdict'], '')}'><td>{html.escape(r['quantity'])}</td>"
-                    f"<td>{html.escape(r['paper'])}</td><td>{html.escape(r['measured'])}</td>"
-                    f"<td><b>{html.escape(r['verdict'])}</b></td><td>{html.escape(r['section'])}</td>"
-                    f"<td>{html.escape(r['note'])}</td></tr>")
-    body.append("</table>")
-    legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
-              "paper's ± or half its last digit); insufficient data: the scene cannot measure it; "
-              "inconclusive: sign test within 2σ of zero.</p>")
-    return html_page(f"Headline: the paper's numbers against scene {scene_name}",
-                     "".join(intro) + "".join(body) + legend)
-
-
-def case_status_html(fields) -> str:
-    rows = case_table(fields)
-    head = ("<tr><th>study</th><th>case</th><th>θ</th><th>μp</th><th>m_H</th><th>f_T</th>"
-            "<th>steady-state status</th><th>in fits</th><th>simulated time</th>"
-            "<th>production time</th><th>wall s</th></tr>")
-    body = []
-    for r in rows:
-        klass = "" if r["used_in_fits"] else " class='disagree'"
-        body.append(f"<tr{klass}><td>{r['study']}</td><td>{r['case']}</td><td>{r['theta_deg']:g}</td>"
-                    f"<td>{r['friction']:g}</td><td>{r['mass_ratio']:g}</td>"
-                    f"<td>{r['heavy_fraction_total']:g}</td><td>{r['steady_state_status']}</td>"
-                    f"<td>{'yes' if r['used_in_fits'] else 'no (flagged)'}</td>"
-                    f"<td>{r['simulated_time']:.4g}</td><td>{r['production_time']:.4g}</td>"
-                    f"<td>{r['wall_seconds']:.4g}</td></tr>")
-    return html_page("DEM cases and their steady-state status",
-                     f"<table id='case-status'>{head}{''.join(body)}</table>")

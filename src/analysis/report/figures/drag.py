@@ -1,0 +1,80 @@
+"""Figures of the drag on heavy tracers (§4.1): (m_H − 1) cosθ against ηv with the fitted
+slopes cπ (fig 4, eq. 3.28) and c against φ with the linear fit c(φ) (fig 5)."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+
+from .. import paper
+from ..formatting import plus_minus
+from .common import case_colours, save_figure
+
+
+def plot_drag(drag: xr.Dataset, path) -> str:
+    """Fig 4: (m_H − 1) cosθ against η v per inclination, with the fitted slopes cπ."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    thetas = drag["inclination"].values
+    colours = case_colours(len(thetas))
+    x_max = 0.0
+    for theta, colour, c_pi, c_pi_err in zip(thetas, colours, drag["c_pi"].values, drag["c_pi_stderr"].values):
+        sel = drag["theta_deg"].values == theta
+        used = sel & (drag["used"].values == 1)
+        left = sel & (drag["used"].values == 0)
+        x, xe = drag["viscosity_times_velocity"].values, drag["viscosity_times_velocity_stderr"].values
+        y = drag["net_force"].values
+        label = rf"$\theta$={theta:g}°: $c\pi$ = {plus_minus(c_pi, c_pi_err, 2)}"
+        ax.errorbar(x[used], y[used], xerr=xe[used], fmt="o", color=colour, ms=4, capsize=2, label=label)
+        if left.any():
+            ax.errorbar(x[left], y[left], xerr=xe[left], fmt="o", mfc="white", color="0.6", ms=4,
+                        capsize=2, label=rf"$\theta$={theta:g}°: left out")
+        finite = np.isfinite(x[sel])
+        if finite.any():
+            x_max = max(x_max, float(np.nanmax(np.abs(x[sel]) + np.nan_to_num(xe[sel]))))
+        if np.isfinite(c_pi):
+            xs = np.linspace(0, max(x_max, 1e-9), 20)
+            ax.plot(xs, c_pi * xs, color=colour, lw=1)
+    xs = np.linspace(0, max(x_max, 1e-9), 20)
+    c_paper = paper.DRAG_COEFFICIENT.value
+    ax.plot(xs, c_paper * math.pi * xs, "k:", lw=1, label=rf"$c = {c_paper:g}$ (paper, $c\pi$ = {c_paper * math.pi:.2f})")
+    ax.set_xlabel(r"$\eta v$ [$m_L g / d$]")
+    ax.set_ylabel(r"$(m_H - 1)\cos\theta$ [$m_L g$]")
+    ax.axhline(0, color="k", lw=0.4)
+    ax.axvline(0, color="k", lw=0.4)
+    ax.legend(loc="upper left")
+    ax.set_title("Drag on heavy tracers (analogue of fig 4, eq. 3.28)")
+    return save_figure(fig, path)
+
+
+def plot_drag_coefficient(drag: xr.Dataset, coefficients: dict, path) -> str:
+    """Fig 5: c against φ per inclination and the linear fit c(φ) with its 1σ band."""
+    fig, ax = plt.subplots(figsize=(5.0, 3.8))
+    phi, c, ce = (drag[k].values for k in ("packing_fraction_of_inclination", "c", "c_stderr"))
+    ok = np.isfinite(c)
+    ax.errorbar(phi[ok], c[ok], yerr=ce[ok], fmt="o", color="C0", capsize=2, label="DEM, one point per θ")
+    for p, cv, t in zip(phi[ok], c[ok], drag["inclination"].values[ok]):
+        ax.annotate(f"{t:g}°", (p, cv), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    fit = coefficients.get("c_of_phi")
+    if fit and ok.sum() >= 2:
+        xs = np.linspace(np.nanmin(phi[ok]) - 0.01, np.nanmax(phi[ok]) + 0.01, 50)
+        line = fit["intercept"] + fit["slope"] * xs
+        var = ((fit["intercept_stderr"] or 0) ** 2 + xs**2 * (fit["slope_stderr"] or 0) ** 2
+               + 2 * xs * (fit["covariance"] or 0))
+        band = np.sqrt(np.maximum(var, 0))
+        ax.plot(xs, line, color="C1", label=rf"fit $c$ = {fit['intercept']:.3g} + ({fit['slope']:.3g}) $\phi$")
+        ax.fill_between(xs, line - band, line + band, color="C1", alpha=0.25, lw=0)
+    c_paper = paper.DRAG_COEFFICIENT.value
+    ax.axhline(c_paper, color="k", ls=":", lw=1, label=f"c = {c_paper:g} (paper, Newtonian)")
+    ax.set_xlabel(r"$\phi$ (base flow at the tracer heights)")
+    ax.set_ylabel(r"$c$")
+    if not ok.any():
+        ax.text(0.5, 0.7, "no inclination gave a positive drag slope\n(tracers did not sink on average)",
+                transform=ax.transAxes, ha="center", color="0.3")
+        ax.set_xlim(0.45, 0.62)
+        ax.set_ylim(0, 6)
+    ax.legend(loc="best")
+    ax.set_title(r"Stokes coefficient $c$ against $\phi$ (analogue of fig 5)")
+    return save_figure(fig, path)

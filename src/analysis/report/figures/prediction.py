@@ -1,0 +1,78 @@
+"""Figures of the predictor (§4.3): the combined flow and segregation model (lines)
+against the DEM (symbols) for each sweep (figs 15–17), and the approach to the segregated
+state, DEM against the time-dependent model of eq. 3.21 (:mod:`analysis.transient`)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ...cases import is_steady
+from .common import (
+    LABEL,
+    below_free_surface,
+    case_colours,
+    case_label,
+    case_style,
+    panels,
+    save_figure,
+)
+
+
+def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", figure="15", *,
+                    surface_ratio: float) -> str:
+    """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines)."""
+    names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
+    fig, axes = panels(len(names))
+    for ds, colour in zip(cases, case_colours(len(cases))):
+        name = str(ds.attrs["case"])
+        pred, comp = predictions.get(name), comparisons.get(name)
+        style = case_style(ds, colour)
+        label = case_label(ds, vary)
+        for ax, var in zip(axes, names):
+            if comp is not None:
+                keep = below_free_surface(comp, surface_ratio)
+                y = comp["y"].values[keep]
+                ax.errorbar(comp[f"dem_{var}"].values[keep], y, xerr=comp[f"dem_{var}_stderr"].values[keep],
+                            fmt="o", ms=3.2, color=style["color"], mfc=style["color"] if is_steady(ds) else "white",
+                            elinewidth=0.6, capsize=1, linestyle="none", label=f"DEM {label}")
+            if pred is not None:
+                ax.plot(pred[var].values, pred["y"].values, color=style["color"], lw=1.2,
+                        ls=style["linestyle"], label=f"model {label}")
+    for ax, var, tag in zip(axes, names, "abcdef"):
+        ax.set_xlabel(LABEL[var])
+        ax.set_title(f"({tag})")
+    axes[0].set_ylabel(LABEL["y"])
+    axes[2].legend(fontsize=6, loc="best")
+    first = next(iter(comparisons.values()), None)
+    coeff = (f"b = {first.attrs['b']:.4g}, c = {first.attrs['c']:.3g} ({first.attrs.get('drag_coefficient_model', '')})"
+             if first is not None else "")
+    fig.suptitle(f"Predictor (lines) against DEM (symbols), analogue of fig {figure}; {coeff}", fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_transient(rows, path) -> str:
+    """The approach to the segregated state: Δy(t) of every equilibration history of the
+    mixtures (symbols) and of the time-dependent model from the same first segment (lines),
+    with the relaxation times τ of both (:mod:`analysis.transient`)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for row, colour in zip(rows, case_colours(len(rows))):
+        label = f"{row['case']} {row['start']}"
+        ax.plot(row["time"], row["dem_separation"], "o", ms=3, color=colour,
+                label=f"DEM {label}: tau = {row['dem_relaxation_time']:.3g}")
+        ax.plot(row["time"], row["model_separation"], "-", lw=1.2, color=colour,
+                label=f"model: tau = {row['model_relaxation_time']:.3g} "
+                      f"(ratio {row['relaxation_time_ratio']:.2f})")
+    ax.set_xlabel(r"$t$ since the inclination was set [$(d/g)^{1/2}$]")
+    ax.set_ylabel(r"$\Delta y = \bar y_L - \bar y_H$ [$d$]")
+    if rows:
+        ax.legend(fontsize=6, loc="best")
+        ratios = np.array([r["relaxation_time_ratio"] for r in rows], dtype=float)
+        median = (f"{np.median(ratios[np.isfinite(ratios)]):.2f}" if np.isfinite(ratios).any()
+                  else "not determined (histories shorter than their relaxation)")
+        ax.set_title(f"DEM against eq. 3.21 from the same start (b = {rows[0]['b']:.4g}); "
+                     f"median tau_DEM / tau_model = {median}", fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no mixture with an equilibration history", ha="center",
+                transform=ax.transAxes)
+    return save_figure(fig, path)

@@ -1,0 +1,146 @@
+"""The HTML pages of the report: the page frame, table rows, and the tables themselves
+(buoyancy, tables 3–4; the headline table; the case status table).
+
+Each page is one self-contained HTML document (Snakemake's report embeds it as a result);
+the verdict classes colour the headline rows.  Cell contents are escaped where they can hold
+text from the configuration (case and scene names, notes).
+"""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+import xarray as xr
+
+from ..buoyancy import PARTS, reference_friction, reference_inclination
+from ..cases import case_table
+from . import paper
+from .formatting import plus_minus
+from .headline import (
+    AGREE,
+    DISAGREE,
+    INCONCLUSIVE,
+    INSUFFICIENT,
+    collapse_not_simulated,
+)
+
+STYLE = ("body{font-family:sans-serif;font-size:13px;margin:1em}"
+         "table{border-collapse:collapse;margin:0.5em 0}"
+         "td,th{border:1px solid #bbb;padding:3px 7px;text-align:left;vertical-align:top}"
+         "th{background:#eee}.agree{background:#d9f2d9}.disagree{background:#f8d0d0}"
+         ".insufficient{background:#f3f3c8}.inconclusive{background:#f3e3c8}")
+#: CSS class of a headline row by its verdict
+VERDICT_CLASS = {AGREE: "agree", DISAGREE: "disagree", INSUFFICIENT: "insufficient",
+                 INCONCLUSIVE: "inconclusive"}
+
+
+def html_page(title: str, body: str) -> str:
+    """A complete HTML document with the report's style, ``title`` as heading, then ``body``."""
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{title}</title>"
+            f"<style>{STYLE}</style></head><body><h2>{title}</h2>{body}</body></html>\n")
+
+
+def table_row(cells, header: bool = False, css_class: str | None = None) -> str:
+    """One ``<tr>`` of already formatted cell contents (``<th>`` cells if ``header``)."""
+    tag = "th" if header else "td"
+    klass = "" if css_class is None else f" class='{css_class}'"
+    return f"<tr{klass}>" + "".join(f"<{tag}>{cell}</{tag}>" for cell in cells) + "</tr>"
+
+
+def table(header, rows, table_id: str | None = None) -> str:
+    """A ``<table>`` of a header row (cell contents) and body rows (from :func:`table_row`)."""
+    ident = "" if table_id is None else f" id='{table_id}'"
+    return f"<table{ident}>{table_row(header, header=True)}{''.join(rows)}</table>"
+
+
+# ----------------------------------------------------------------------------- tables 3-4
+def buoyancy_tables_html(buoyancy: xr.Dataset) -> str:
+    """Tables 3 and 4, measured beside the paper, as an HTML page."""
+    mu_ref = reference_friction(buoyancy["friction"].values)
+    theta_ref = reference_inclination(buoyancy)
+
+    def one_table(title, axis_name, select, paper_table, key_label):
+        rows = []
+        idx = np.flatnonzero(select)
+        keys = sorted(set(buoyancy[axis_name].values[idx].tolist()) | set(paper_table))
+        for key in keys:
+            hit = [i for i in idx if buoyancy[axis_name].values[i] == key]
+            cells = [f"{key:g}"]
+            for k, part in enumerate(PARTS):
+                var = f"buoyancy_{part}_over_cos_theta"
+                if hit:
+                    i = hit[0]
+                    cells.append(plus_minus(buoyancy[var].values[i], buoyancy[var + "_stderr"].values[i]))
+                else:
+                    cells.append("not simulated")
+                if key in paper_table:
+                    entry = paper_table[key][k]
+                    cells.append(plus_minus(entry.value, entry.error, 2))
+                else:
+                    cells.append("—")
+            cells.append(buoyancy["steady_state_status"].values[hit[0]] if hit else "")
+            rows.append(table_row(cells))
+        header = [key_label] + [f"{p} ({source})" for p in ("F_b/cosθ", "F_n/cosθ", "F_t/cosθ")
+                                for source in ("DEM", "paper")] + ["status"]
+        return f"<h3>{title}</h3>" + table(header, rows)
+
+    t3 = one_table(f"Table 3 analogue (μp = {mu_ref:g})", "theta_deg",
+                   buoyancy["friction"].values == mu_ref, paper.BUOYANCY_TABLE3, "θ (deg)")
+    t4 = one_table(f"Table 4 analogue (θ = {theta_ref:g}°)", "friction",
+                   buoyancy["theta_deg"].values == theta_ref, paper.BUOYANCY_TABLE4, "μp")
+    note = ("<p>DEM: mean y contact force per particle over the bulk bins divided by cosθ, "
+            f"± block-average standard error ({buoyancy.attrs.get('error_source', '')}). Paper ± as "
+            "printed (probably a scatter, not a standard error).</p>")
+    return html_page("Buoyancy (tables 3-4)", t3 + t4 + note)
+
+
+# ----------------------------------------------------------------------------- headline
+def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
+    """The headline table (and the sources of b and c, and flagged cases) as an HTML page."""
+    shown = collapse_not_simulated(rows)
+    counts = {}
+    for r in shown:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    flagged = [c for c in case_table(fields) if not c["used_in_fits"]]
+    intro = [f"<p><b>Scene:</b> {html.escape(scene_name)}. "
+             f"<b>Verdicts:</b> " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) + ".</p>",
+             (f"<p><b>b used by the predictor:</b> {coefficients['b_used']:.4g} "
+              f"({html.escape(coefficients['b_source'])}). "
+              f"<b>c used:</b> {html.escape(coefficients['c_model'])}.</p>")]
+    if "configured" in coefficients.get("c_model_kind", ""):
+        intro.append(f"<p class='insufficient'><b>This scene has no usable tracer fit: c is the configured "
+                     f"value {coefficients['c_configured']:g}</b> ({html.escape(coefficients['c_source'])}).</p>")
+    if flagged:
+        intro.append("<p class='disagree'><b>Cases without a steady state (shown in the figures, "
+                     "left out of the fits):</b> " + ", ".join(
+                         f"{html.escape(c['study'])}/{html.escape(c['case'])} ({html.escape(c['steady_state_status'])})"
+                         for c in flagged) + "</p>")
+    else:
+        intro.append("<p>Every case reached a steady state.</p>")
+    body = [table_row([html.escape(r["quantity"]), html.escape(r["paper"]), html.escape(r["measured"]),
+                       f"<b>{html.escape(r['verdict'])}</b>", html.escape(r["section"]),
+                       html.escape(r["note"])], css_class=VERDICT_CLASS.get(r["verdict"], ""))
+            for r in shown]
+    legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
+              "paper's ± or half its last digit); insufficient data: the scene cannot measure it; "
+              "inconclusive: sign test within 2σ of zero.</p>")
+    headline_table = table(["quantity", "paper", "measured", "verdict", "where", "note"], body,
+                           table_id="headline-table")
+    return html_page(f"Headline: the paper's numbers against scene {scene_name}",
+                     "".join(intro) + headline_table + legend)
+
+
+def case_status_html(fields) -> str:
+    """Every DEM case with its parameters, steady-state status and run times, as an HTML page."""
+    header = ["study", "case", "θ", "μp", "m_H", "f_T", "steady-state status", "in fits",
+              "simulated time", "production time", "wall s"]
+    body = [table_row([r["study"], r["case"], f"{r['theta_deg']:g}", f"{r['friction']:g}",
+                       f"{r['mass_ratio']:g}", f"{r['heavy_fraction_total']:g}",
+                       r["steady_state_status"], "yes" if r["used_in_fits"] else "no (flagged)",
+                       f"{r['simulated_time']:.4g}", f"{r['production_time']:.4g}",
+                       f"{r['wall_seconds']:.4g}"],
+                      css_class=None if r["used_in_fits"] else "disagree")
+            for r in case_table(fields)]
+    return html_page("DEM cases and their steady-state status",
+                     table(header, body, table_id="case-status"))
