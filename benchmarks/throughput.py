@@ -247,21 +247,24 @@ def run_concurrently(args, results: list[Path]) -> list[dict]:
     return [json.loads(result.read_text()) for result in results]
 
 
+#: the benchmark's numeric options: name, default, help
+FLOAT_OPTIONS = (
+    ("--length", 10.0, "box length and width, d"),
+    ("--height", 25.0, "layer height, d"),
+    ("--leg-time", 1.5, "simulated time of each raw and pair leg, (d/g)^0.5"),
+    ("--rule-time", 2.0, "production window of the rule leg, (d/g)^0.5"),
+    ("--spinup", 2.0, "spin-up at 30 deg"),
+    ("--settle", 3.0, "flow at theta before timing"),
+    ("--base-settle", 20.0, "base packing settling"),
+    ("--idle-load", 0.5, "1-min load average below which the machine counts as idle"),
+    ("--max-wait", 600.0, "seconds to wait for an idle machine before measuring anyway"),
+)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--length", type=float, default=10.0, help="box length and width, d")
-    parser.add_argument("--height", type=float, default=25.0, help="layer height, d")
-    parser.add_argument("--leg-time", type=float, default=1.5,
-                        help="simulated time of each raw and pair leg, (d/g)^0.5")
-    parser.add_argument("--rule-time", type=float, default=2.0,
-                        help="production window of the rule leg, (d/g)^0.5")
-    parser.add_argument("--spinup", type=float, default=2.0, help="spin-up at 30 deg")
-    parser.add_argument("--settle", type=float, default=3.0, help="flow at theta before timing")
-    parser.add_argument("--base-settle", type=float, default=20.0, help="base packing settling")
-    parser.add_argument("--idle-load", type=float, default=0.5,
-                        help="1-min load average below which the machine counts as idle")
-    parser.add_argument("--max-wait", type=float, default=600.0,
-                        help="seconds to wait for an idle machine before measuring anyway")
+    for option, default, text in FLOAT_OPTIONS:
+        parser.add_argument(option, type=float, default=default, help=text)
     parser.add_argument("--worker", choices=("prepare", "chute", "pair"), help=argparse.SUPPRESS)
     parser.add_argument("--style", choices=("granular", "legacy"), help=argparse.SUPPRESS)
     parser.add_argument("--result", help=argparse.SUPPRESS)

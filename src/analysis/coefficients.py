@@ -132,13 +132,5 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
     return doc
 
 
-def write_coefficients(doc: dict, path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    tmp.replace(path)
-
-
 def read_coefficients(path) -> dict:
     return json.loads(Path(path).read_text())

@@ -8,6 +8,7 @@ run killed part-way leaves no file that looks finished, and a reader never sees 
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -43,6 +44,12 @@ def write_text_atomic(path, text: str) -> None:
     """Write ``text`` to ``path`` (see :func:`atomic_path`)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def write_json_atomic(doc: dict, path) -> None:
+    """Write ``doc`` as indented JSON (NaN refused: JSON has none) to ``path`` (see
+    :func:`atomic_path`)."""
+    write_text_atomic(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
 def write_bytes_atomic(path, data: bytes, sync: bool = False) -> None:

@@ -1,13 +1,14 @@
 """Snakemake adapter: the headline table (paper against measured) and the case status table."""
 import logging
 import sys
-from pathlib import Path
 
 import xarray as xr
 
 from analysis.cases import AnalysisSettings, open_cases
-from analysis.coefficients import read_coefficients, write_coefficients
-from analysis.headline import case_status_html, headline_html, headline_rows
+from analysis.coefficients import read_coefficients
+from analysis.files import write_json_atomic, write_text_atomic
+from analysis.report.headline import headline_rows
+from analysis.report.html import case_status_html, headline_html
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
@@ -27,7 +28,5 @@ for row in rows:
                  row["measured"], row["verdict"])
 for path, text in ((out.headline, headline_html(p.scene, rows, coefficients, fields)),
                    (out.cases, case_status_html(fields))):
-    tmp = Path(path).with_name(f".{Path(path).name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-write_coefficients({"scene": p.scene, "rows": rows}, out.rows)  # JSON, atomically
+    write_text_atomic(path, text)
+write_json_atomic({"scene": p.scene, "rows": rows}, out.rows)

@@ -40,7 +40,7 @@ import xarray as xr
 from scipy.linalg import solve_banded
 
 from ..variables import describe
-from ._predict import predict, steady_parameters
+from ._predict import case_attributes, predict, steady_parameters
 from ._rheology import PARTICLE_VOLUME, Rheology
 from ._validate import check_inputs, check_number
 
@@ -358,14 +358,7 @@ def evolve(
             "title": "Time-dependent density segregation, transport equation (3.21)",
             "model": "Tripathi & Khakhar (2013) eqs 3.17, 3.20, 3.21 with D = b*shear_rate and "
             "T_E = b c pi |tau_xy| from the quasi-steady flow (3.32)-(3.42)",
-            "theta_deg": float(fc.theta_deg),
-            "mass_ratio": m,
-            "heavy_fraction_total": fT,
-            "height": H,
-            "b": b,
-            "c": float(c_val),
-            "c_description": c_desc,
-            **rh.as_attrs(),
+            **case_attributes(fc, m, fT, H, b, c_val, c_desc, rh),
             "initial": initial if isinstance(initial, str) else "array",
             "n_cells": n,
             "n_cells_mode": n_desc,

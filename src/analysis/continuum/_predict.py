@@ -67,6 +67,22 @@ def _output_grid(height: float, n_points, y) -> np.ndarray:
     return yy
 
 
+def case_attributes(fc, mass_ratio, heavy_fraction, height, b, c, c_description,
+                    rheology: Rheology) -> dict:
+    """Attributes that say which case and which model coefficients an output is for (the
+    steady prediction and the time-dependent model alike)."""
+    return {
+        "theta_deg": float(fc.theta_deg),
+        "mass_ratio": mass_ratio,
+        "heavy_fraction_total": heavy_fraction,
+        "height": height,
+        "b": b,
+        "c": float(c),
+        "c_description": c_description,
+        **rheology.as_attrs(),
+    }
+
+
 def predict(
     theta_deg: float,
     mass_ratio: float,
@@ -218,14 +234,7 @@ def predict(
     attrs: dict[str, float | int | str] = {
         "title": "Continuum prediction of steady density segregation in an inclined chute flow",
         "model": "Tripathi & Khakhar (2013) J. Fluid Mech. 717, eqs 3.32-3.43, 4.2-4.4 (table 5)",
-        "theta_deg": float(fc.theta_deg),
-        "mass_ratio": m,
-        "heavy_fraction_total": fT,
-        "height": H,
-        "b": b,
-        "c": float(c_val),
-        "c_description": c_desc,
-        **rh.as_attrs(),
+        **case_attributes(fc, m, fT, H, b, c_val, c_desc, rh),
         "particle_volume": V,
         "friction_coefficient_mu": fc.mu,
         "inertial_number_value": inertial,

@@ -32,7 +32,7 @@ from typing import Mapping
 
 from ..contact import PARTICLE_VOLUME  # the particles of table 1 (one definition)
 
-__all__ = ["Rheology", "TABLE2", "FlowConstants", "flowing_range", "flow_constants", "resolve_rheology"]
+__all__ = ["PARTICLE_VOLUME", "Rheology", "TABLE2", "FlowConstants", "flowing_range", "flow_constants", "resolve_rheology"]
 
 
 

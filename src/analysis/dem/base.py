@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..contact import PARTICLE_VOLUME
+from ..files import atomic_path
 from .fragments import render
 from .lammps_loader import new_lammps
 
@@ -105,12 +106,9 @@ def generate_base(length_x: float, length_z: float, seed: int, thickness: float 
 
 
 def save_base(base: dict, path: str | Path) -> None:
-    """Write the base to ``path`` (.npz) through a temporary name, then rename into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **{k: np.asarray(v) for k, v in base.items()})
-    tmp.replace(path)
+    """Write the base to ``path`` (.npz), complete or not at all (:mod:`analysis.files`)."""
+    with atomic_path(path) as tmp:
+        np.savez(tmp, **{k: np.asarray(v) for k, v in base.items()})
 
 
 def load_base(path: str | Path) -> dict:

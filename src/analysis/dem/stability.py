@@ -245,7 +245,8 @@ def write_stability_outputs(ds: xr.Dataset, data_path, table_path, figure_path,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from ..figures import FIGURE_DPI, html_page  # noqa: PLC0415
+    from ..report.figures.common import FIGURE_DPI  # noqa: PLC0415
+    from ..report.html import html_page  # noqa: PLC0415
     from ..netcdf import write_netcdf_atomic  # noqa: PLC0415
 
     write_netcdf_atomic(ds, data_path)
