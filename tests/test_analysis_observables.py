@@ -9,7 +9,7 @@ import xarray as xr
 
 from analysis.buoyancy import case_buoyancy
 from analysis.bulk_region import bulk_limits, free_surface_height
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 from analysis.coefficients import coefficients_document
 from analysis.comparison import compare
 from analysis.continuum import predict

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 from analysis.diffusivity_fit import diffusivity_fit_dataset
 from analysis.drag import DragCoefficientModel, drag_fit_dataset
 from analysis.regression import fit_line, fit_proportional

@@ -27,7 +27,7 @@ import xarray as xr
 
 from .block_average import block_mean_and_stderr
 from .bulk_region import bulk_mask
-from .cases import AnalysisSettings, steady_state_status
+from .finished_cases import AnalysisSettings, steady_state_status
 from .report import paper
 from .variables import describe
 

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .cases import AnalysisSettings
+from .finished_cases import AnalysisSettings
 from .drag import DragCoefficientModel
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from .bulk_region import bulk_mask
-from .cases import AnalysisSettings, is_steady
+from .finished_cases import AnalysisSettings, is_steady
 from .diffusivity_fit import diffusivity_fit_dataset
 from .drag import drag_fit_dataset
 from .fields import rebuild_fields

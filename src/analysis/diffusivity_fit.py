@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from .bulk_region import bulk_limits
-from .cases import AnalysisSettings, is_steady
+from .finished_cases import AnalysisSettings, is_steady
 from .regression import fit_proportional
 from .report import paper
 from .resampling import jackknife_stderr

@@ -37,7 +37,7 @@ import numpy as np
 import xarray as xr
 
 from .bulk_region import bulk_limits
-from .cases import AnalysisSettings, is_steady
+from .finished_cases import AnalysisSettings, is_steady
 from .contact import PARTICLE_VOLUME
 from .regression import LineFit, fit_line, fit_proportional, weighted_mean
 from .report import paper

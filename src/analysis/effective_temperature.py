@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 
 from .bulk_region import bulk_mask
-from .cases import AnalysisSettings, steady_state_status
+from .finished_cases import AnalysisSettings, steady_state_status
 from .report import paper
 from .variables import describe
 

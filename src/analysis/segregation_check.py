@@ -22,7 +22,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from .cases import AnalysisSettings
+from .finished_cases import AnalysisSettings
 from .regression import fit_proportional
 from .variables import describe
 

@@ -3,7 +3,7 @@
 # check or comparison; a scene without tracers has no drag fit (c comes from continuum.c).
 import glob as _glob
 
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 
 ANALYSIS = AnalysisSettings.from_scene(SCENE).as_dict()
 FITS = f"{RESULTS}/fits"

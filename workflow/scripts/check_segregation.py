@@ -4,7 +4,7 @@ import sys
 
 import xarray as xr
 
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 from analysis.netcdf import write_netcdf_atomic
 from analysis.segregation_check import segregation_check_dataset
 

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_cases
 from analysis.coefficients import read_coefficients
 from analysis.drag import DragCoefficientModel
 from analysis.effective_temperature import temperature_dataset

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.cases import AnalysisSettings, is_steady, open_cases
+from analysis.finished_cases import AnalysisSettings, is_steady, open_cases
 from analysis.diffusivity_fit import diffusivity_fit_dataset
 from analysis.netcdf import write_netcdf_atomic
 from analysis.resampling import leave_one_block_out

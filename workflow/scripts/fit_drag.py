@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_cases
 from analysis.drag import drag_fit_dataset
 from analysis.netcdf import write_netcdf_atomic
 

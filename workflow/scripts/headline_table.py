@@ -4,7 +4,7 @@ import sys
 
 import xarray as xr
 
-from analysis.cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_cases
 from analysis.coefficients import read_coefficients
 from analysis.files import write_json_atomic, write_text_atomic
 from analysis.report.headline import headline_rows

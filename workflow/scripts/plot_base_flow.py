@@ -4,7 +4,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from analysis.cases import open_cases
+from analysis.finished_cases import open_cases
 from analysis.report.figures.base_flow import plot_base_flow, plot_buoyancy
 from analysis.report.html import buoyancy_tables_html
 

@@ -1,7 +1,7 @@
 """Snakemake adapter: error against run time (fields, b, c, f) and the scenes compared."""
 import sys
 
-from analysis.cases import open_cases
+from analysis.finished_cases import open_cases
 from analysis.report.figures.convergence import (
     plot_field_errors,
     plot_fit_errors,

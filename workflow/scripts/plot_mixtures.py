@@ -3,7 +3,7 @@ import sys
 
 import xarray as xr
 
-from analysis.cases import open_cases
+from analysis.finished_cases import open_cases
 from analysis.report.figures import diffusion, mixtures
 from analysis.report.sweeps import reference_case, sweep_groups
 

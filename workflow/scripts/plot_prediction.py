@@ -1,7 +1,7 @@
 """Snakemake adapter: figs 15-17 (predictor lines against DEM symbols)."""
 import sys
 
-from analysis.cases import open_cases
+from analysis.finished_cases import open_cases
 from analysis.report.figures.prediction import plot_prediction
 from analysis.report.sweeps import sweep_groups
 

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.cases import open_cases
+from analysis.finished_cases import open_cases
 from analysis.coefficients import read_coefficients
 from analysis.drag import DragCoefficientModel
 from analysis.netcdf import write_netcdf_atomic

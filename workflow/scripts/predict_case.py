@@ -5,7 +5,7 @@ import sys
 
 import xarray as xr
 
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 from analysis.coefficients import read_coefficients
 from analysis.comparison import compare, predict_for_case
 from analysis.drag import DragCoefficientModel

@@ -3,7 +3,7 @@ import logging
 import sys
 
 from analysis.buoyancy import buoyancy_dataset
-from analysis.cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_cases
 from analysis.netcdf import write_netcdf_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake

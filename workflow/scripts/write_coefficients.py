@@ -4,7 +4,7 @@ import sys
 
 import xarray as xr
 
-from analysis.cases import AnalysisSettings
+from analysis.finished_cases import AnalysisSettings
 from analysis.coefficients import coefficients_document
 from analysis.files import write_json_atomic
 

@@ -35,7 +35,7 @@ import numpy as np
 import xarray as xr
 
 from ..bulk_region import bulk_mask
-from ..cases import AnalysisSettings, is_steady
+from ..finished_cases import AnalysisSettings, is_steady
 from ..continuum import TABLE2, predict
 from ..regression import weighted_mean
 from . import paper

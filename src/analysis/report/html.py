@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from ..buoyancy import PARTS, reference_friction, reference_inclination
-from ..cases import case_table
+from ..finished_cases import case_table
 from . import paper
 from .formatting import plus_minus
 from .headline import (

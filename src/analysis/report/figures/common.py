@@ -22,7 +22,7 @@ import xarray as xr
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ...bulk_region import free_surface_height
-from ...cases import is_steady, steady_state_status
+from ...finished_cases import is_steady, steady_state_status
 
 #: axis label of each variable, with its table-1 unit
 LABEL = {

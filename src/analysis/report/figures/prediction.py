@@ -7,7 +7,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ...cases import is_steady
+from ...finished_cases import is_steady
 from .common import (
     LABEL,
     below_free_surface,

@@ -1,4 +1,4 @@
-"""Reading DEM cases for the analyses and the settings every analysis shares.
+"""Finished DEM cases read for the analyses, and the settings every analysis shares.
 
 Only cases whose fields say ``steady_state_status == "steady"`` enter a fit; the others
 ('jammed', 'accelerating', 'not_converged') are kept, flagged, for the report
