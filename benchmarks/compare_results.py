@@ -17,7 +17,6 @@ import numpy as np
 import xarray as xr
 
 #: variables and attributes that measure wall time (or when the file was written)
-
 WALL = {"wall_seconds", "block_wall_seconds", "history", "date_created", "bracket_wall_seconds"}
 a_root, b_root = Path(sys.argv[1]), Path(sys.argv[2])
 files = sorted(p.relative_to(a_root) for p in a_root.rglob("*.nc"))
