@@ -7,9 +7,12 @@ scenes:
   # ---------------------------------------------------------------------------------
   quick:
     description: >
-      Small box, short runs: every rule of the pipeline in a few minutes on 2 cores.
-      Qualitative only (too short for its mixture's bracket to meet: reported one-sided).
-    box: {length_x: 8.0, length_z: 8.0}
+      The default scene: the paper's main result in minutes on 2 cores, in thin layers of a
+      small box. Base flows at 23 and 25 degrees (H = 10), one 50:50 m_H = 3 mixture at 25
+      degrees (H = 6) certified by a bracket of two warm starts and compared with the
+      continuum prediction, heavy tracers (m_H = 20) for c. Thin layers: see the README for
+      which of its numbers to trust.
+    box: {length_x: 6.0, length_z: 6.0}
     bin_width: 1.0
     seed: 2013
     contact: &paper_contact
@@ -20,14 +23,14 @@ scenes:
       timestep_fraction: 0.02
     protocol:
       spinup_time: 5.0
-      segment_time: 2.0
+      segment_time: 5.0
       steady_window: 6
-      min_equilibration_time: 12.0
-      max_equilibration_time: 30.0
-      production_time: 15.0
+      min_equilibration_time: 30.0
+      max_equilibration_time: 900.0
+      production_time: 30.0
       n_blocks: 5
       sample_interval: 0.1
-      msd_max_lag: 1.5
+      msd_max_lag: 2.0
       msd_fit_start: 0.5
       msd_origin_interval: 0.5
     stability:
@@ -40,20 +43,21 @@ scenes:
       base:
         height: 10.0
         sweeps:
-          - {theta_deg: [24.0, 26.0]}
+          - {theta_deg: [23.0, 25.0]}
       mixture:
-        height: 12.0
+        height: 6.0
         certification: bracket
         bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:
-        runs: 3
+        runs: 12
+        per_run: 2
         sweeps:
-          - {theta_deg: [24.0], mass_ratio: [5.0], tracer_height: [5.0]}
+          - {theta_deg: [25.0], mass_ratio: [20.0], tracer_height: [5.0]}
     continuum: {b: 0.041, c: 3.0}
-    # thin layers (H = 10-12 d): 2 d of bulk exclusion leaves ~6 bins per case
-    analysis: {bulk_exclusion: 2.0, target_relative_error: 0.02}
+    # thin layers (H = 6-10 d): 1 d of bulk exclusion leaves 3-7 bins per case
+    analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
   medium:
