@@ -80,3 +80,15 @@ def bulk_limits(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) ->
 def bulk_mask(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> np.ndarray:
     """Boolean mask over ``ds.y``: bin centres inside the bulk."""
     return bulk_bins(ds["y"].values, ds["packing_fraction"].values, exclusion, surface_ratio)
+
+
+def bulk_mean_packing_fraction(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> tuple[float, float]:
+    """Mean φ over the bulk bins of the fields ``ds`` and its standard error (the bins'
+    errors combined as independent); (NaN, NaN) without a bulk bin."""
+    mask = bulk_mask(ds, exclusion, surface_ratio)
+    phi = ds["packing_fraction"].values[mask]
+    err = ds["packing_fraction_stderr"].values[mask] if "packing_fraction_stderr" in ds else np.full(phi.shape, np.nan)
+    ok = np.isfinite(phi)
+    if not ok.any():
+        return math.nan, math.nan
+    return float(np.mean(phi[ok])), float(np.sqrt(np.nansum(err[ok] ** 2)) / ok.sum())

@@ -30,8 +30,18 @@ import xarray as xr
 from .fields import rebuild_fields
 
 
-def jackknife_stderr(replicates) -> float:
-    """Jackknife standard error from the leave-one-out estimates (NaN if any is NaN or n < 2)."""
+def jackknife_stderr(replicates, axis: int | None = None):
+    """Jackknife standard error from the leave-one-out estimates (NaN if any is NaN or n < 2).
+
+    With ``axis`` the replicates run along that axis of an array (e.g. (replicate, y)
+    profiles) and the error is returned per remaining element, NaN where any replicate is.
+    """
+    if axis is not None:
+        r = np.moveaxis(np.asarray(replicates, dtype=float), axis, 0)
+        n = r.shape[0]
+        if n < 2:
+            return np.full(r.shape[1:], np.nan)
+        return np.sqrt((n - 1) / n * np.sum((r - r.mean(axis=0)) ** 2, axis=0))
     r = np.asarray(replicates, dtype=float).ravel()
     if r.size < 2 or not np.all(np.isfinite(r)):
         return math.nan

@@ -193,9 +193,15 @@ CATALOGUE: dict[str, Variable] = {
     "n_cases": _number("cases used"),
     "chi2_reduced": _number("reduced chi-square of the fit"),
     "drag_coefficient": _number("Stokes drag coefficient c used"),
+    "c_replicate": _number("c of the inclination refitted with one tracer run left out (jackknife replicate)"),
+    "c_of_phi_intercept_replicate": _number("intercept of c(phi) refitted with one tracer run left out (jackknife replicate)"),
+    "c_of_phi_slope_replicate": _number("slope dc/dphi refitted with one tracer run left out (jackknife replicate)"),
     # diffusivity fit (fig 12)
     "pair_diffusivity_light": _reduced(DIFFUSIVITY, "D_L of a bin where both species diffuse"),
     "pair_diffusivity_heavy": _reduced(DIFFUSIVITY, "D_H of the same bin"),
+    "in_paper_subset": _number("1 for a point of the paper's fig-12 cases (theta = 25 deg, m_H 1.5-3, 50:50 mixture)"),
+    "b_replicate": _number("pooled b of D = b shear rate refitted with one block left out (jackknife replicate)"),
+    "b_paper_subset_replicate": _number("b of the paper's fig-12 cases refitted with one block left out (jackknife replicate)"),
     # effective temperature (figs 9, 11)
     "temperature_ratio": _number("temperature ratio T_E / T_K"),
     "in_bulk": _number("1 for the bulk bins"),
@@ -215,7 +221,11 @@ CATALOGUE: dict[str, Variable] = {
     # prediction against DEM (figs 15-17)
     "rms_difference": _number("RMS of predicted minus DEM over the bulk bins (in the reduced units of the variable, variable_units)"),
     "max_abs_difference": _number("largest |predicted minus DEM| over the bulk bins (in the reduced units of the variable, variable_units)"),
-    "rms_normalised_difference": _number("RMS of (predicted minus DEM) / DEM standard error over the bulk"),
+    "rms_normalised_difference": _number("RMS of (predicted minus DEM) / combined standard error over the bulk; combined error sqrt(DEM stderr^2 + model band^2)"),
+    "rms_normalised_difference_dem_only": _number("RMS of (predicted minus DEM) / DEM standard error over the bulk (model band left out)"),
+    "model_band": _number("jackknife standard error of the prediction from the errors of the fitted b and c, RMS over the bulk bins (in the reduced units of the variable, variable_units)"),
+    "velocity_offset": _reduced(LENGTH, "offset delta of the predictor's no-slip plane above the DEM's y = 0: predicted v_x(y - delta) fitted to the DEM v_x over the bulk"),
+    "velocity_offset_chi2_reduced": _number("reduced chi-square of the fit of the velocity offset"),
     # time-dependent continuum model
     "steady_heavy_fraction": _number("steady heavy fraction from predict() at the cell centres"),
     "distance_to_steady": _number("distance to the steady state E(t) = (1/H) int |f - f_steady| dy"),

@@ -107,6 +107,18 @@ MAX_REYNOLDS_NUMBER = PaperValue(0.185, None, "§4.1",
 #: b of D = b γ̇ (3.24, 3.31), fitted on the bulk bins of fig 12
 DIFFUSIVITY_SLOPE = PaperValue(0.041, None, "§4.2, fig 12", "'gives b = 0.041 from the slope'",
                                printed="0.041")
+#: the cases of fig 12 that give b = 0.041: θ = 25°, 50:50 mixtures of m_H = 1.5, 2 and 3
+DIFFUSIVITY_SLOPE_INCLINATION = PaperValue(25.0, None, "§4.2, fig 12 caption",
+                                           "'for a 50 : 50 mixture (by volume) at inclination "
+                                           "angle θ = 25°'")
+#: mass ratios of fig 12 (m_H, in m_L): 1.5 (triangles), 2 (squares), 3 (circles)
+DIFFUSIVITY_SLOPE_MASS_RATIOS = PaperValue((1.5, 3.0), None, "§4.2, fig 12 caption",
+                                           "'Circles denote to mass ratio m_H = 3, squares a mass "
+                                           "ratio m_H = 2, and triangles a mass ratio m_H = 1.5'")
+#: composition of fig 12: 50:50 by volume, i.e. f_T = 0.5 for particles of equal size
+DIFFUSIVITY_SLOPE_HEAVY_FRACTION = PaperValue(0.5, None, "§4.2, fig 12 caption",
+                                              "'a 50 : 50 mixture (by volume)'; equal diameters, "
+                                              "so the number fraction f_T = 0.5")
 #: D_H / D_L
 DIFFUSIVITY_SPECIES_RATIO = PaperValue(1.0, 0.0, "§4.2, fig 8",
                                        "'the diffusivity of the heavy particles (D_H) is equal to "
