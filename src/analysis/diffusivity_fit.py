@@ -7,8 +7,21 @@ exceeds ``heavy_fraction_limit`` (a D from one or two particles of a
 species is noise; D_H is undefined where there are no heavy particles).  b is the weighted least-squares slope through the origin with errors
 in both coordinates (:func:`analysis.regression.fit_proportional`), and its standard error
 the delete-one-block jackknife of the whole fit (:mod:`analysis.resampling`; the fit's own
-Birge-inflated error is kept as ``b_stderr_fit``).  Paper: b = 0.041 from m_H = 1.5, 2 and 3
-at θ = 25°.
+Birge-inflated error is kept as ``b_stderr_fit``).
+
+Two fits of b are made (§4.2, fig 12):
+
+* the **paper's subset** (the headline b): the steady 50:50 mixtures at θ = 25° with
+  1.5 ≤ m_H ≤ 3, the cases of fig 12 from which the paper's b = 0.041 comes
+  (:func:`in_paper_subset`; the limits are ``paper.DIFFUSIVITY_SLOPE_*``);
+* the **pooled** fit: every steady mixture and every steady base flow of the paper's
+  friction μp = 0.5 (``paper.FRICTION``).  Base flows of another friction (table 4) are
+  never pooled: b is a property of the μp = 0.5 material the predictor models.
+
+The predictor uses the subset b where the scene has such cases, else the pooled b (see
+:mod:`analysis.coefficients`), as the paper used its fig-12 value.  Each case left out of a
+fit is listed with its reason (``excluded_cases``: not steady, friction, no bulk bin with a
+diffusivity; ``paper_subset_excluded_cases``: outside θ, m_H or f_T of fig 12).
 
 The paper also states that D_H = D_L except at the steepest inclinations (fig 8);
 :func:`species_comparison` fits D_H = k D_L over the bins where both are defined (k = 1
@@ -33,22 +46,64 @@ from .variables import describe
 
 #: per-point columns of the pooled (shear rate, D) points (metadata: analysis.variables)
 _POINT_COLUMNS = ("shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr", "y",
-                  "theta_deg", "mass_ratio", "heavy_fraction_total", "heavy_fraction")
+                  "theta_deg", "mass_ratio", "heavy_fraction_total", "heavy_fraction", "friction")
+
+#: tolerance on θ (degrees), m_H and f_T when matching the cases of fig 12
+_PARAMETER_TOLERANCE = 1e-6
+
+
+def in_paper_subset(study: str, theta_deg: float, mass_ratio: float, heavy_fraction_total: float) -> bool:
+    """True for a case of the kind that gives the paper's b = 0.041 (§4.2, fig 12 caption):
+    a mixture at θ = 25°, 1.5 ≤ m_H ≤ 3, 50:50 (f_T = 0.5)."""
+    low, high = paper.DIFFUSIVITY_SLOPE_MASS_RATIOS.value
+    tol = _PARAMETER_TOLERANCE
+    return (study == "mixture"
+            and abs(theta_deg - paper.DIFFUSIVITY_SLOPE_INCLINATION.value) <= tol
+            and low - tol <= mass_ratio <= high + tol
+            and abs(heavy_fraction_total - paper.DIFFUSIVITY_SLOPE_HEAVY_FRACTION.value) <= tol)
+
+
+def paper_subset_description() -> str:
+    """The cases of the paper's b in words (for notes and attributes)."""
+    low, high = paper.DIFFUSIVITY_SLOPE_MASS_RATIOS.value
+    return (f"mixtures at theta = {paper.DIFFUSIVITY_SLOPE_INCLINATION.value:g} deg, m_H {low:g}-{high:g}, "
+            f"f_T = {paper.DIFFUSIVITY_SLOPE_HEAVY_FRACTION.value:g} "
+            f"({paper.DIFFUSIVITY_SLOPE_INCLINATION.source})")
+
+
+def _left_out_reason(ds: xr.Dataset, steady_only: bool) -> str:
+    """Why case ``ds`` gives no point to the pooled b fit ('' if it may)."""
+    if steady_only and not is_steady(ds):
+        return str(ds.attrs.get("steady_state_status"))
+    friction = float(ds.attrs.get("friction", paper.FRICTION.value))
+    if ds.attrs.get("study") == "base" and abs(friction - paper.FRICTION.value) > _PARAMETER_TOLERANCE:
+        return f"base flow of friction mu_p = {friction:g}, not the paper's {paper.FRICTION.value:g}"
+    return ""
 
 
 def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool = True) -> xr.Dataset:
     """Pooled (γ̇, D) points of the bulk bins of every steady case, both species.
 
-    ``datasets`` are fields Datasets (base and mixture).  Non-steady cases are skipped and
-    listed in the ``excluded_cases`` attribute (with ``steady_only=False`` they are kept).
+    ``datasets`` are fields Datasets (base and mixture).  Non-steady cases (with
+    ``steady_only=False`` they are kept), base flows of friction μp ≠ 0.5 and cases without
+    a bulk bin holding a diffusivity are left out and listed with the reason in the
+    ``excluded_cases`` attribute.  ``in_paper_subset`` marks the points of the paper's
+    fig-12 cases; the subset's left-out cases are in ``paper_subset_excluded_cases``.
     """
     columns = {k: [] for k in _POINT_COLUMNS}
-    species, cases, studies = [], [], []
-    excluded = []
+    species, cases, studies, subset = [], [], [], []
+    excluded, subset_excluded = [], []
     for ds in datasets:
-        if steady_only and not is_steady(ds):
-            excluded.append(f"{ds.attrs.get('case')} ({ds.attrs.get('steady_state_status')})")
+        reason = _left_out_reason(ds, steady_only)
+        if reason:
+            excluded.append(f"{ds.attrs.get('case')} ({reason})")
             continue
+        case_in_subset = in_paper_subset(str(ds.attrs.get("study")), float(ds.attrs.get("theta_deg", np.nan)),
+                                         float(ds.attrs.get("mass_ratio", np.nan)),
+                                         float(ds.attrs.get("heavy_fraction_total", np.nan)))
+        if not case_in_subset:
+            subset_excluded.append(f"{ds.attrs.get('case')} (not one of the fig-12 cases)")
+        n_case = 0
         lower, upper = bulk_limits(ds, settings.bulk_exclusion, settings.surface_ratio)
         y = ds["y"].values
         in_bulk = (y >= lower) & (y <= upper)
@@ -71,21 +126,33 @@ def diffusivity_points(datasets, settings: AnalysisSettings, steady_only: bool =
             columns["heavy_fraction"].append(ds["heavy_fraction"].values[keep])
             for attr in ("theta_deg", "mass_ratio", "heavy_fraction_total"):
                 columns[attr].append(np.full(n, float(ds.attrs.get(attr, np.nan))))
+            columns["friction"].append(np.full(n, float(ds.attrs.get("friction", paper.FRICTION.value))))
             species += [name] * n
             cases += [str(ds.attrs.get("case"))] * n
             studies += [str(ds.attrs.get("study"))] * n
+            subset += [int(case_in_subset)] * n
+            n_case += n
+        if n_case == 0:
+            excluded.append(f"{ds.attrs.get('case')} (no bulk bin with a diffusivity)")
     data = {k: ("point", np.concatenate(v) if v else np.zeros(0)) for k, v in columns.items()}
     points = xr.Dataset(data)
     points["species"] = ("point", np.asarray(species, dtype=str))
     points["case"] = ("point", np.asarray(cases, dtype=str))
     points["study"] = ("point", np.asarray(studies, dtype=str))
+    points["in_paper_subset"] = ("point", np.asarray(subset, dtype=int))
     points["diffusivity"].attrs["comment"] = "y self-diffusivity of the species in the bin"
     points["y"].attrs["comment"] = "bin centre"
     points.attrs.update({
         "bulk_exclusion": settings.bulk_exclusion, "surface_ratio": settings.surface_ratio,
         "excluded_cases": "; ".join(excluded),
+        "paper_subset_excluded_cases": "; ".join(subset_excluded),
     })
     return describe(points)
+
+
+def paper_subset(points: xr.Dataset) -> xr.Dataset:
+    """The points of the paper's fig-12 cases (:func:`in_paper_subset`)."""
+    return points.isel(point=np.flatnonzero(points["in_paper_subset"].values == 1))
 
 
 def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
@@ -97,13 +164,20 @@ def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
 
 
 def jackknife_diffusivity_slope(replicates, settings: AnalysisSettings):
-    """(b, species ratio) jackknife errors over the replicates (lists of fields Datasets)."""
-    b_rep, k_rep = [], []
+    """Jackknife of the b fits over the replicates (lists of fields Datasets).
+
+    Returns a dict: ``b_stderr``, ``species_ratio_stderr``, ``b_subset_stderr`` and the
+    replicate values ``b_replicates`` (pooled) and ``b_subset_replicates`` (paper's subset).
+    """
+    b_rep, k_rep, subset_rep = [], [], []
     for datasets in replicates:
         rep = diffusivity_points(datasets, settings)  # weights recomputed: the whole fit is resampled
         b_rep.append(fit_diffusivity_slope(rep, settings).slope)
         k_rep.append(species_comparison(rep, settings)[0].slope)
-    return jackknife_stderr(b_rep), jackknife_stderr(k_rep), b_rep
+        subset_rep.append(fit_diffusivity_slope(paper_subset(rep), settings).slope)
+    return {"b_stderr": jackknife_stderr(b_rep), "species_ratio_stderr": jackknife_stderr(k_rep),
+            "b_subset_stderr": jackknife_stderr(subset_rep),
+            "b_replicates": b_rep, "b_subset_replicates": subset_rep}
 
 
 def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
@@ -130,14 +204,20 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
     """
     points = diffusivity_points(datasets, settings)
     fit = fit_diffusivity_slope(points, settings)
+    subset_points = paper_subset(points)
+    subset_fit = fit_diffusivity_slope(subset_points, settings)
     ratio, (dl, dl_err, dh, dh_err) = species_comparison(points, settings)
     if replicates:
-        b_err, k_err, _ = jackknife_diffusivity_slope(replicates, settings)
+        jack = jackknife_diffusivity_slope(replicates, settings)
+        b_err, k_err, subset_err = jack["b_stderr"], jack["species_ratio_stderr"], jack["b_subset_stderr"]
         method = f"delete-one-block jackknife over {len(replicates)} blocks"
     else:
-        b_err, k_err = fit.slope_stderr, ratio.slope_stderr
+        jack = {"b_replicates": [], "b_subset_replicates": []}
+        b_err, k_err, subset_err = fit.slope_stderr, ratio.slope_stderr, subset_fit.slope_stderr
         method = "weighted fit, Birge-inflated (no block means to resample)"
     out = points.copy()
+    out["b_replicate"] = ("replicate", np.asarray(jack["b_replicates"], dtype=float))
+    out["b_paper_subset_replicate"] = ("replicate", np.asarray(jack["b_subset_replicates"], dtype=float))
     out["pair_diffusivity_light"] = ("pair", dl)
     out["pair_diffusivity_light_stderr"] = ("pair", dl_err)
     out["pair_diffusivity_heavy"] = ("pair", dh)
@@ -153,6 +233,14 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "b_chi2_reduced": fit.chi2_reduced, "b_n_points": fit.n_points,
         "b_units": "d^2 (dimensionless: D in d (g d)^0.5, shear rate in (g/d)^0.5)",
         "paper_b": paper.DIFFUSIVITY_SLOPE.value,
+        "b_paper_subset": subset_fit.slope, "b_paper_subset_stderr": subset_err,
+        "b_paper_subset_stderr_fit": subset_fit.slope_stderr,
+        "b_paper_subset_chi2_reduced": subset_fit.chi2_reduced,
+        "b_paper_subset_n_points": subset_fit.n_points,
+        "b_paper_subset_cases": "; ".join(sorted(set(subset_points["case"].values.tolist()))),
+        "b_paper_subset_description": paper_subset_description(),
+        "b_pooled_description": (f"every steady mixture and every steady base flow of mu_p = "
+                                 f"{paper.FRICTION.value:g}"),
         "species_ratio": ratio.slope, "species_ratio_stderr": k_err,
         "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",

@@ -16,6 +16,10 @@ fit = diffusivity_fit_dataset(cases, settings, replicates)
 logging.info("b = %s +- %s (%s) from %d points (chi2_red %s); D_H/D_L = %s +- %s",
              fit.attrs["b"], fit.attrs["b_stderr"], fit.attrs["b_error_method"], fit.attrs["b_n_points"],
              fit.attrs["b_chi2_reduced"], fit.attrs["species_ratio"], fit.attrs["species_ratio_stderr"])
+logging.info("b on the paper's subset (%s) = %s +- %s from %d points of %s",
+             fit.attrs["b_paper_subset_description"], fit.attrs["b_paper_subset"],
+             fit.attrs["b_paper_subset_stderr"], fit.attrs["b_paper_subset_n_points"],
+             fit.attrs["b_paper_subset_cases"] or "no case")
 if fit.attrs["excluded_cases"]:
-    logging.warning("left out (not steady): %s", fit.attrs["excluded_cases"])
+    logging.warning("left out of the b fits: %s", fit.attrs["excluded_cases"])
 write_netcdf_atomic(fit, snakemake.output.fit)  # noqa: F821
