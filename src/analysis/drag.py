@@ -23,10 +23,21 @@ weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 dec
 
 Tracer cases are used when their base flow is steady and their mean height lies in the bulk
 of the base flow (:mod:`analysis.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
-for boundary effects).
+for boundary effects).  Every case left out keeps its reason (``reason``: the base flow's
+status, the height, no tracer recorded, no viscosity) and its sinking velocity, and the note of
+its inclination names it (:func:`left_out_text`), so a missing c says why it is missing
+wherever it is shown (headline note, fig 4/5, log).
+
+The jackknife replicates (one per left-out run) of c per inclination and of the c(φ) line
+are kept (``c_replicate``, ``c_of_phi_*_replicate``): the predictor's band is recomputed from
+them (:func:`analysis.comparison.prediction_band`).
 
 Reynolds number (§4.1): Re = ρ_m |v| / η with ρ_m = φ ρ_L, ρ_L = m_L / V = 6/π (table 1
-units, d = 1); the paper's maximum is 0.185.
+units, d = 1); the paper's maximum is 0.185.  Which density: the paper writes Re = ρ_m v/η
+without restating ρ_m; its only definition for a tracer in light particles is the effective
+medium's ρ_m = φ ρ_L (§3.1, before eq. 3.1; eq. 3.8 with f = 0), so ρ_m is the bulk density of
+the light medium at the tracer's height (φ of the base flow), not the tracer's density
+m_H/V (which would make Re larger by m_H/φ), and the length is d = 1.
 """
 
 from __future__ import annotations
@@ -41,6 +52,7 @@ from .finished_cases import AnalysisSettings, is_steady
 from .contact import PARTICLE_VOLUME
 from .regression import LineFit, fit_line, fit_proportional, weighted_mean
 from .report import paper
+from .report.formatting import plus_minus
 from .resampling import jackknife_covariance, jackknife_stderr
 from .variables import describe
 
@@ -81,7 +93,9 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         reasons.append(f"base flow {base.attrs.get('steady_state_status')}")
     if not lower <= y_mean <= upper:
         reasons.append(f"mean height {y_mean:.2f} d outside the bulk [{lower:.2f}, {upper:.2f}] d")
-    if not np.isfinite(np.nanmean(run_means)):
+    if velocity.size == 0:
+        reasons.append("no tracer recorded")
+    elif not np.isfinite(np.nanmean(run_means)):
         reasons.append("no viscosity at the tracer heights")
     eta_mean = float(np.nanmean(eta))
     phi_mean = float(np.nanmean(phi))
@@ -98,6 +112,28 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         "reynolds_number": phi_mean * LIGHT_DENSITY * abs(v_mean) / eta_mean if eta_mean > 0 else math.nan,
         "used": not reasons, "reason": "; ".join(reasons) if reasons else "used",
     }
+
+
+def left_out_text(points: list[dict]) -> str:
+    """The left-out tracer cases of ``points``, each with its reason and how fast its
+    tracers sank: 'case (base flow not_converged; sank at 0.109 ± 0.025, 48 tracers)'."""
+    return "; ".join(
+        f"{p['case']} ({p['reason']}; sank at {plus_minus(p['sinking_velocity'], p['sinking_velocity_stderr'], 3)}"
+        f" d/(d/g)^0.5, {p['n_tracers']} tracers)" for p in points if not p["used"])
+
+
+def _inclination_note(points: list[dict], c_pi: float) -> str:
+    """Why c of an inclination is missing, and which of its tracer cases were left out."""
+    used = [p for p in points if p["used"]]
+    left = left_out_text(points)
+    if math.isfinite(c_pi):
+        return f"left out: {left}" if left else ""
+    if not used:
+        return f"no usable tracer case: {left}" if left else "no tracer case"
+    velocities = ", ".join(f"{p['case']} v = {plus_minus(p['sinking_velocity'], p['sinking_velocity_stderr'], 3)}"
+                           for p in used)
+    return (f"no positive slope: the {len(used)} used tracer case(s) did not sink on average ({velocities})"
+            + (f"; left out: {left}" if left else ""))
 
 
 def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
@@ -121,8 +157,7 @@ def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
         "packing_fraction": float(np.mean(phis)) if phis.size else math.nan,
         "packing_fraction_spread": float(np.std(phis, ddof=1)) if phis.size > 1 else math.nan,
         "mobility_slope": k, "mobility_slope_stderr": k_err, "chi2_reduced": fit.chi2_reduced,
-        "note": ("" if math.isfinite(c_pi) else
-                 "no positive slope: the tracers did not sink on average (or no usable case)"),
+        "note": _inclination_note(points, c_pi),
     }
 
 
@@ -155,6 +190,8 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     run_sets = [set(np.unique(t["block"].values).tolist()) for t, _ in tracer_cases]
     runs = sorted(set.intersection(*run_sets)) if run_sets else []
     method = "weighted fit, Birge-inflated (fewer than two runs)"
+    c_replicates = np.zeros((0, len(inclinations)))
+    line_replicates = np.zeros((0, 2))
     if len(runs) >= 2:
         # delete-one-run jackknife of the whole fit (point errors recomputed in each replicate)
         replicates = []
@@ -176,6 +213,8 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
             "covariance": jackknife_covariance([ln.intercept for ln in lines], [ln.slope for ln in lines]),
         }
         method = f"delete-one-run jackknife over {len(runs)} runs"
+        c_replicates = np.array([[r["c"] for r in rep] for rep in replicates], dtype=float)
+        line_replicates = np.array([[ln.intercept, ln.slope] for ln in lines], dtype=float)
     # units and long names: analysis.variables; what the per-case columns are taken from:
     case_columns = {
         "theta_deg": None, "mass_ratio": None, "tracer_height": None, "mean_height": None,
@@ -201,6 +240,9 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         ds[key + ("_of_inclination" if key in ds else "")] = (
             "inclination", np.array([r[key] for r in inclinations], dtype=float))
     ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str))
+    ds["c_replicate"] = (("replicate", "inclination"), c_replicates)
+    ds["c_of_phi_intercept_replicate"] = ("replicate", line_replicates[:, 0])
+    ds["c_of_phi_slope_replicate"] = ("replicate", line_replicates[:, 1])
     used_re = ds["reynolds_number"].where(ds["used"] == 1)
     max_re = float(used_re.max()) if np.isfinite(used_re).any() else math.nan
     ds.attrs.update({
@@ -260,3 +302,34 @@ class DragCoefficientModel:
         phi = np.clip(phi, *self.phi_range)
         value = self.intercept + self.slope * phi
         return value if np.ndim(value) else float(value)
+
+
+def drag_model_replicates(coefficients: dict) -> list[DragCoefficientModel]:
+    """The c model of each delete-one-run jackknife replicate of the tracer fit: the c of
+    every inclination and the c(φ) line refitted with run j left out (``c_replicates``,
+    ``c_of_phi.*_replicates`` of coefficients.json), in the same
+    :class:`DragCoefficientModel` rules.  Empty when c is the configured value, or when the
+    replicates are missing or incomplete (then the predictor's band has no c part)."""
+    if DragCoefficientModel(coefficients).kind == "configured c":
+        return []
+    rows = [p for p in coefficients.get("c") or [] if p.get("c") is not None]
+    lengths = {len(p.get("c_replicates") or []) for p in rows}
+    fit = coefficients.get("c_of_phi")
+    if fit:
+        lengths |= {len(fit.get("intercept_replicates") or []), len(fit.get("slope_replicates") or [])}
+    n = min(lengths) if lengths else 0
+    if n < 2 or len(lengths) != 1:
+        return []
+    values = [p["c_replicates"] for p in rows] + ([fit["intercept_replicates"], fit["slope_replicates"]] if fit else [])
+    if any(v is None for column in values for v in column):
+        return []
+    models = []
+    for j in range(n):
+        doc = dict(coefficients)
+        doc["c"] = [{**p, "c": p["c_replicates"][j]} if p.get("c") is not None else p
+                    for p in coefficients["c"]]
+        if fit:
+            doc["c_of_phi"] = {**fit, "intercept": fit["intercept_replicates"][j],
+                               "slope": fit["slope_replicates"][j]}
+        models.append(DragCoefficientModel(doc))
+    return models

@@ -16,4 +16,7 @@ for theta, c, err in zip(fit["inclination"].values, fit["c"].values, fit["c_stde
     logging.info("theta %g: c = %.4g +- %.2g", theta, c, err)
 for case, reason in zip(fit["tracer_case"].values, fit["reason"].values):
     logging.info("%s: %s", case, reason)
+for theta, note in zip(fit["inclination"].values, fit["note"].values):
+    if str(note):
+        logging.warning("theta %g: %s", theta, note)
 write_netcdf_atomic(fit, snakemake.output.fit)  # noqa: F821

@@ -4,6 +4,7 @@ slopes cπ (fig 4, eq. 3.28) and c against φ with the linear fit c(φ) (fig 5).
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -12,6 +13,26 @@ import xarray as xr
 from .. import paper
 from ..formatting import plus_minus
 from .common import case_colours, save_figure
+
+
+#: characters per line of the left-out caption (keeps the figure's width)
+CAPTION_WIDTH = 110
+
+
+def left_out_caption(drag: xr.Dataset) -> str:
+    """One text line per inclination whose tracer cases were left out or whose c is missing:
+    the note of the fit (:func:`analysis.drag.left_out_text`: each case and why)."""
+    lines = [textwrap.fill(f"θ = {theta:g}°: {note}", width=CAPTION_WIDTH)
+             for theta, note in zip(drag["inclination"].values, drag["note"].values) if str(note)]
+    return "\n".join(lines)
+
+
+def _caption(fig, drag: xr.Dataset) -> None:
+    """The left-out cases and their reasons under the axes (nothing if every case is used)."""
+    text = left_out_caption(drag)
+    if text:
+        fig.text(0.01, 0.005, text, fontsize=6, va="bottom", ha="left", color="0.25", wrap=True)
+        fig.subplots_adjust(bottom=0.12 + 0.04 * text.count("\n"))
 
 
 def plot_drag(drag: xr.Dataset, path) -> str:
@@ -46,6 +67,7 @@ def plot_drag(drag: xr.Dataset, path) -> str:
     ax.axvline(0, color="k", lw=0.4)
     ax.legend(loc="upper left")
     ax.set_title("Drag on heavy tracers (analogue of fig 4, eq. 3.28)")
+    _caption(fig, drag)
     return save_figure(fig, path)
 
 
@@ -71,10 +93,11 @@ def plot_drag_coefficient(drag: xr.Dataset, coefficients: dict, path) -> str:
     ax.set_xlabel(r"$\phi$ (base flow at the tracer heights)")
     ax.set_ylabel(r"$c$")
     if not ok.any():
-        ax.text(0.5, 0.7, "no inclination gave a positive drag slope\n(tracers did not sink on average)",
+        ax.text(0.5, 0.7, "no inclination gave a c (reasons below)",
                 transform=ax.transAxes, ha="center", color="0.3")
         ax.set_xlim(0.45, 0.62)
         ax.set_ylim(0, 6)
     ax.legend(loc="best")
     ax.set_title(r"Stokes coefficient $c$ against $\phi$ (analogue of fig 5)")
+    _caption(fig, drag)
     return save_figure(fig, path)
