@@ -3,18 +3,28 @@
 Keys
 ----
 b, b_stderr, b_error_method, b_stderr_fit, b_stderr_statistical, b_chi2_reduced, b_n_points
-    slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`) and its standard
-    error (delete-one-block jackknife; the fit's own errors for comparison); null when the
-    scene has no mixture study or too few points.
-b_used, b_source
-    the b the predictor uses: the fitted one, else the configured ``continuum.b``.
+    the **pooled** slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`):
+    every steady mixture and every steady base flow of μp = 0.5; its standard error
+    (delete-one-block jackknife; the fit's own errors for comparison); null when the scene
+    has no mixture study or too few points.  ``b_replicates``: the jackknife replicates.
+b_paper_subset
+    {b, b_stderr, b_stderr_fit, chi2_reduced, n_points, cases, description, replicates}: b
+    fitted on the paper's fig-12 cases only (θ = 25°, m_H 1.5–3, 50:50), the headline b;
+    null when the scene has none of them.
+b_used, b_source, b_used_fit, b_used_replicates
+    the b the predictor uses: the paper's subset b where the scene has it (the paper's
+    0.041 is that fit, and §4.3 uses it), else the pooled b, else the configured
+    ``continuum.b``; ``b_used_fit`` says which ("paper_subset", "pooled", "configured"), and
+    ``b_used_replicates`` are its jackknife replicates (empty for the configured b).
 c, c_error_method
-    list of {theta_deg, packing_fraction, c, c_stderr, c_pi, c_pi_stderr, n_cases}, one per
-    inclination with tracer cases (eq. 3.28, fig 4; :mod:`analysis.drag`); errors from the
-    delete-one-run jackknife.
+    list of {theta_deg, packing_fraction, c, c_stderr, c_pi, c_pi_stderr, n_cases, note,
+    c_replicates}, one per inclination with tracer cases (eq. 3.28, fig 4;
+    :mod:`analysis.drag`); errors from the delete-one-run jackknife, whose replicate values
+    are ``c_replicates``; ``note`` names the left-out tracer cases and why.
 c_of_phi
-    {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points}
-    of c(φ) = intercept + slope φ (fig 5); null without two fitted inclinations.
+    {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points,
+    intercept_replicates, slope_replicates} of c(φ) = intercept + slope φ (fig 5); null
+    without two fitted inclinations.
 c_configured, c_source, c_model
     the configured ``continuum.c`` (used when the scene has no tracers), where the c used
     downstream comes from, and its description (:class:`analysis.drag.DragCoefficientModel`).
@@ -61,6 +71,11 @@ def _records(ds: xr.Dataset, dim: str, names) -> list[dict]:
     return out
 
 
+def _numbers(values) -> list:
+    """A JSON list of numbers (NaN -> null)."""
+    return [_number(v) for v in np.asarray(values, dtype=float).ravel()]
+
+
 def coefficients_document(scene_name: str, settings: AnalysisSettings,
                           diffusivity: xr.Dataset | None = None,
                           drag: xr.Dataset | None = None) -> dict:
@@ -78,15 +93,34 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
             "case", "study", "species", "theta_deg", "mass_ratio", "heavy_fraction_total", "y",
             "shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr"))
         doc["diffusivity_excluded_cases"] = a.get("excluded_cases", "")
+        doc["b_pooled_description"] = str(a.get("b_pooled_description", ""))
+        doc["b_replicates"] = _numbers(diffusivity["b_replicate"].values) if "b_replicate" in diffusivity else []
+        subset_b = _number(a.get("b_paper_subset"))
+        doc["b_paper_subset"] = None if subset_b is None else {
+            "b": subset_b, "b_stderr": _number(a.get("b_paper_subset_stderr")),
+            "b_stderr_fit": _number(a.get("b_paper_subset_stderr_fit")),
+            "chi2_reduced": _number(a.get("b_paper_subset_chi2_reduced")),
+            "n_points": _number(a.get("b_paper_subset_n_points")),
+            "cases": str(a.get("b_paper_subset_cases", "")),
+            "description": str(a.get("b_paper_subset_description", "")),
+            "replicates": (_numbers(diffusivity["b_paper_subset_replicate"].values)
+                           if "b_paper_subset_replicate" in diffusivity else []),
+        }
     else:
         doc.update({"b": None, "b_stderr": None, "b_stderr_statistical": None,
                     "b_chi2_reduced": None, "b_n_points": 0, "species_ratio": None,
-                    "diffusivity_points": []})
-    b = doc["b"]
-    if b is not None and b > 0:
-        doc["b_used"], doc["b_source"] = b, "fitted (section 4.2, fig 12)"
+                    "diffusivity_points": [], "b_paper_subset": None, "b_replicates": []})
+    b, subset = doc["b"], doc["b_paper_subset"]
+    if subset is not None and subset["b"] > 0:
+        doc["b_used"], doc["b_used_fit"] = subset["b"], "paper_subset"
+        doc["b_used_replicates"] = subset["replicates"]
+        doc["b_source"] = f"fitted on the paper's subset, {subset['description']} (section 4.2, fig 12)"
+    elif b is not None and b > 0:
+        doc["b_used"], doc["b_used_fit"], doc["b_used_replicates"] = b, "pooled", doc["b_replicates"]
+        doc["b_source"] = ("fitted on the pooled cases (" + doc.get("b_pooled_description", "")
+                           + "): the scene has none of the paper's fig-12 cases (section 4.2)")
     else:
-        doc["b_used"] = settings.diffusivity_slope
+        doc["b_used"], doc["b_used_fit"], doc["b_used_replicates"] = settings.diffusivity_slope, "configured", []
         doc["b_source"] = (f"configured continuum.b = {settings.diffusivity_slope:g}: "
                            + ("the scene has no mixture study" if diffusivity is None else
                               "too few usable bins for a fit"))
@@ -102,6 +136,7 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
                 "c_pi_stderr": _number(drag["c_pi_stderr"].values[i]),
                 "n_cases": _number(drag["n_cases"].values[i]),
                 "note": str(drag["note"].values[i]),
+                "c_replicates": (_numbers(drag["c_replicate"].values[:, i]) if "c_replicate" in drag else []),
             })
         doc["c"] = c_rows
         a = drag.attrs
@@ -109,6 +144,9 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
             doc["c_of_phi"] = {k: _number(a.get(f"c_of_phi_{k}")) for k in (
                 "intercept", "slope", "intercept_stderr", "slope_stderr", "covariance",
                 "chi2_reduced", "n_points")}
+            for k in ("intercept", "slope"):
+                name = f"c_of_phi_{k}_replicate"
+                doc["c_of_phi"][f"{k}_replicates"] = _numbers(drag[name].values) if name in drag else []
         else:
             doc["c_of_phi"] = None
         doc["max_reynolds_number"] = _number(a.get("max_reynolds_number"))
@@ -120,7 +158,9 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
             "reynolds_number", "used", "reason"))
         doc["c_source"] = "tracer fit (section 4.1, figs 4-5)"
         if not any(r["c"] is not None for r in c_rows):
-            doc["c_source"] = "no usable tracer fit: configured continuum.c used"
+            why = "; ".join(f"theta = {r['theta_deg']:g} deg: {r['note']}" for r in c_rows if r["note"])
+            doc["c_source"] = ("no usable tracer fit" + (f" ({why})" if why else "")
+                               + ": configured continuum.c used")
     else:
         doc.update({"c": [], "c_of_phi": None, "max_reynolds_number": None, "drag_points": [],
                     "c_source": (f"configured continuum.c = {settings.drag_coefficient:g}: "
