@@ -14,6 +14,29 @@ I = γ̇ / sqrt(P/ρ_mix), ρ_mix = [f m_H + (1 − f)]/V, from the DEM fields f
     normalised RMS = sqrt(mean_bulk ((X_model − X_DEM)/σ_DEM)²)
 
 (the last is ≈ 1 when the model is right within the DEM's statistical errors).
+
+Model band (:func:`predict_with_band`).  b and c(φ) are fitted with delete-one-block /
+delete-one-run jackknives; the prediction is recomputed for each replicate b_(−j) (c held)
+and each replicate c(φ)_(−j) (b held), and at each height
+
+    σ_model(y)² = σ_b(y)² + σ_c(y)²,   σ_b² = (n − 1)/n Σ_j (X_(−j)(y) − X̄(y))²
+
+(b and c come from different runs, so their parts add in quadrature).  The normalised RMS
+then uses σ² = σ_DEM² + σ_model², so "agree" (RMS/σ ≤ 2) means agreement within both the
+DEM's and the model's uncertainty.  With configured b and c there are no replicates and the
+band is zero (``band_note`` says so).
+
+c(φ) at the DEM's φ.  The model's φ is uniform, the table-2 φ(θ) of eq. 3.34, while the
+tracer fit gives c as a function of the measured φ; c is evaluated at the DEM case's bulk φ
+(:func:`analysis.bulk_region.bulk_mean_packing_fraction`), and both φ and both c values are
+kept in the attributes, with their difference in ``drag_coefficient_packing_note``.
+
+The no-slip plane.  The DEM's y = 0 is the plane through the highest base-particle centre;
+the model's v_x = 0 at its y = 0 (3.43), and where the DEM layer really slips or sticks is
+not fixed by the paper.  :func:`fit_velocity_offset` measures it: the shift δ for which the
+predicted v_x(y − δ) best matches the DEM's v_x over the bulk (weighted least squares, error
+from the curvature of χ², Birge-inflated), stored as ``velocity_offset`` (δ > 0: the model's
+no-slip plane lies above the DEM's y = 0).  The comparison itself is made unshifted.
 """
 
 from __future__ import annotations
@@ -23,13 +46,20 @@ import math
 import numpy as np
 import xarray as xr
 
-from .bulk_region import bulk_mask
+from scipy.optimize import minimize_scalar
+
+from .bulk_region import bulk_mask, bulk_mean_packing_fraction
 from .finished_cases import AnalysisSettings, steady_state_status
 from .continuum import PARTICLE_VOLUME, predict
+from .resampling import jackknife_stderr
 from .variables import describe, reduced_units
 
 COMPARED = ("heavy_fraction", "velocity_x", "shear_rate", "shear_stress", "packing_fraction",
             "inertial_number")
+#: predicted profiles that get a model band (``<name>_stderr`` in prediction.nc)
+BANDED = COMPARED + ("effective_temperature", "diffusivity")
+#: largest no-slip offset |δ| searched (d)
+MAX_VELOCITY_OFFSET = 5.0
 
 
 def dem_inertial_number(dem: xr.Dataset):
@@ -45,22 +75,121 @@ def dem_inertial_number(dem: xr.Dataset):
     return np.where(pressure > 0, value, np.nan), np.where(pressure > 0, err, np.nan)
 
 
-def predict_for_case(dem: xr.Dataset, b: float, drag_model) -> xr.Dataset:
+def predict_for_case(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings) -> xr.Dataset:
     """Predictor at the DEM case's θ, m_H, f_T (its fields' attributes) with H matched to
-    the DEM inventory."""
+    the DEM inventory and c = c(φ) at the DEM case's bulk φ (table-2 φ(θ) if the DEM has no
+    bulk bin)."""
     theta_deg, mass_ratio = float(dem.attrs["theta_deg"]), float(dem.attrs["mass_ratio"])
     heavy_fraction = float(dem.attrs["heavy_fraction_total"])
     nominal_height = float(dem.attrs["layer_height_nominal"])
     solid_height = float((dem["packing_fraction"].fillna(0.0) * dem.attrs["bin_width"]).sum())
     first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=drag_model)
+    phi_rheology = float(first.attrs["packing_fraction_value"])
+    c_rheology = float(first.attrs["c"])
+    phi_dem, _ = bulk_mean_packing_fraction(dem, settings.bulk_exclusion, settings.surface_ratio)
+    c_dem = float(drag_model(phi_dem)) if math.isfinite(phi_dem) else c_rheology
     height = solid_height / float(first["packing_fraction"].mean())
-    prediction = predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=drag_model)
+    prediction = predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=c_dem)
+    description = getattr(drag_model, "description", str(drag_model))
     prediction.attrs.update({
         "height_source": "DEM inventory: height = integral(phi dy) / phi_model",
         "dem_solid_height": solid_height, "dem_case": str(dem.attrs.get("case", "")),
-        "drag_coefficient_model": getattr(drag_model, "description", str(drag_model)),
+        "drag_coefficient_model": description,
+        "packing_fraction_dem_bulk": phi_dem, "packing_fraction_rheology": phi_rheology,
+        "c_at_dem_packing_fraction": c_dem, "c_at_rheology_packing_fraction": c_rheology,
+        "drag_coefficient_packing_note": drag_packing_note(phi_dem, c_dem, phi_rheology, c_rheology),
     })
     return prediction
+
+
+def drag_packing_note(phi_dem, c_dem, phi_rheology, c_rheology) -> str:
+    """The two φ and c values of a prediction in words, with their relative difference."""
+    if not math.isfinite(phi_dem):
+        return (f"c = {c_rheology:.4g} at the table-2 phi = {phi_rheology:.3f} "
+                "(the DEM case has no bulk bin)")
+    relative = (c_dem - c_rheology) / c_rheology if c_rheology else math.nan
+    return (f"c = {c_dem:.4g} at the DEM bulk phi = {phi_dem:.3f} "
+            f"(table-2 phi = {phi_rheology:.3f} would give c = {c_rheology:.4g}, "
+            f"{100 * relative:+.2g} %)")
+
+
+def predict_with_band(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings,
+                      b_replicates=(), drag_replicates=()) -> xr.Dataset:
+    """:func:`predict_for_case` with the model band: ``<name>_stderr`` for each name of
+    :data:`BANDED`, the jackknife error of the prediction over the replicates of b (c held)
+    and of the c model (b held), added in quadrature (see the module docstring)."""
+    prediction = predict_for_case(dem, b, drag_model, settings)
+    y = prediction["y"].values
+
+    def spread(replicate_predictions):
+        if len(replicate_predictions) < 2:
+            return {name: np.zeros(y.size) for name in BANDED}
+        return {name: jackknife_stderr([np.interp(y, r["y"].values, r[name].values) for r in replicate_predictions],
+                                       axis=0) for name in BANDED}
+
+    b_reps = [float(v) for v in b_replicates if v is not None and math.isfinite(v) and v > 0]
+    from_b = spread([predict_for_case(dem, v, drag_model, settings) for v in b_reps])
+    from_c = spread([predict_for_case(dem, b, model, settings) for model in drag_replicates])
+    for name in BANDED:
+        prediction[f"{name}_stderr"] = ("y", np.sqrt(from_b[name] ** 2 + from_c[name] ** 2), {
+            "comment": "model band: jackknife of the prediction over the replicates of the fitted b and c"})
+    parts = []
+    if len(b_reps) >= 2:
+        parts.append(f"{len(b_reps)} jackknife replicates of b")
+    if len(drag_replicates) >= 2:
+        parts.append(f"{len(drag_replicates)} of c")
+    prediction.attrs["band_note"] = (
+        "model band from " + " and ".join(parts) if parts else
+        "model band zero: no jackknife replicates of b or c (configured values, or fits without blocks)")
+    if parts and len(parts) == 1:
+        prediction.attrs["band_note"] += ("; c has none (configured or unreplicated)" if len(b_reps) >= 2
+                                          else "; b has none (configured or unreplicated)")
+    prediction.attrs["band_b_replicates"] = len(b_reps)
+    prediction.attrs["band_c_replicates"] = len(drag_replicates)
+    return describe(prediction)
+
+
+def fit_velocity_offset(y, velocity, velocity_stderr, model_y, model_velocity,
+                        max_offset: float = MAX_VELOCITY_OFFSET):
+    """Shift δ of the no-slip plane: minimise χ²(δ) = Σ_i [(v_i − v_model(y_i − δ))/σ_i]²
+    over the given bins (v_model = 0 below its base, no extrapolation above its top).
+
+    ``y``, ``velocity``, ``velocity_stderr``: the DEM bins to fit (bulk); ``model_y``,
+    ``model_velocity``: the prediction.  Returns (δ, σ_δ, χ²/ν): σ_δ² = 1/Σ_i (v'_model/σ_i)²,
+    inflated by sqrt(χ²/ν) when χ²/ν > 1 (unweighted, from the scatter, without DEM errors).
+    NaN without two usable bins.
+    """
+    y, v, err = (np.asarray(a, dtype=float) for a in (y, velocity, velocity_stderr))
+    model_y, model_v = np.asarray(model_y, dtype=float), np.asarray(model_velocity, dtype=float)
+    ok = np.isfinite(y) & np.isfinite(v)
+    y, v, err = y[ok], v[ok], err[ok]
+    if y.size < 2:
+        return math.nan, math.nan, math.nan
+    weighted = np.isfinite(err) & (err > 0)
+    sigma = np.where(weighted, err, np.median(err[weighted]) if weighted.any() else 1.0)
+
+    def model(shifted):
+        return np.interp(shifted, model_y, model_v, left=0.0, right=np.nan)
+
+    def chi2(delta):
+        r = (v - model(y - delta)) / sigma
+        return float(np.sum(np.where(np.isfinite(r), r, 1e6) ** 2))
+
+    grid = np.linspace(-max_offset, max_offset, 201)
+    start = grid[int(np.argmin([chi2(d) for d in grid]))]
+    step = grid[1] - grid[0]
+    best = minimize_scalar(chi2, bounds=(max(start - step, -max_offset), min(start + step, max_offset)),
+                           method="bounded", options={"xatol": 1e-8})
+    delta = float(best.x)
+    slope = np.gradient(model_v, model_y)
+    derivative = np.interp(y - delta, model_y, slope, left=0.0, right=np.nan)
+    information = float(np.nansum((derivative / sigma) ** 2))
+    dof = y.size - 1
+    chi2_red = chi2(delta) / dof
+    stderr = math.sqrt(1.0 / information) if information > 0 else math.nan
+    if not weighted.any() or chi2_red > 1.0:
+        stderr *= math.sqrt(chi2_red)
+    return delta, stderr, chi2_red
 
 
 def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
@@ -71,28 +200,43 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     out = xr.Dataset(coords={
         "y": ("y", y, {"comment": "DEM bin centres"}), "variable": ("variable", list(COMPARED))})
     out["in_bulk"] = ("y", mask.astype(int))
-    rms, max_abs, rms_norm, n_bins = [], [], [], []
+    rms, max_abs, rms_norm, rms_norm_dem, band_rms, n_bins = [], [], [], [], [], []
     for name in COMPARED:
         if name == "inertial_number":
             value, err = dem_inertial_number(dem)
         else:
             value, err = dem[name].values, dem[f"{name}_stderr"].values
         model = np.interp(y, y_model, prediction[name].values, left=np.nan, right=np.nan)
+        band_name = f"{name}_stderr"
+        band = (np.interp(y, y_model, prediction[band_name].values, left=np.nan, right=np.nan)
+                if band_name in prediction else np.zeros(y.size))
         diff = model - value
         out[f"dem_{name}"] = ("y", value)
         out[f"dem_{name}_stderr"] = ("y", err)
         out[f"predicted_{name}"] = ("y", model)
+        out[f"predicted_{name}_stderr"] = ("y", band, {"comment": "model band from the errors of b and c"})
         out[f"difference_{name}"] = ("y", diff)
         ok = mask & np.isfinite(diff)
         n = int(ok.sum())
         n_bins.append(n)
         rms.append(float(np.sqrt(np.mean(diff[ok] ** 2))) if n else math.nan)
         max_abs.append(float(np.max(np.abs(diff[ok]))) if n else math.nan)
+        band_rms.append(float(np.sqrt(np.nanmean(band[ok] ** 2))) if n else math.nan)
         ok_err = ok & np.isfinite(err) & (err > 0)
-        rms_norm.append(float(np.sqrt(np.mean((diff[ok_err] / err[ok_err]) ** 2))) if ok_err.any() else math.nan)
+        combined = np.sqrt(err**2 + np.nan_to_num(band) ** 2)
+        rms_norm.append(float(np.sqrt(np.mean((diff[ok_err] / combined[ok_err]) ** 2))) if ok_err.any() else math.nan)
+        rms_norm_dem.append(float(np.sqrt(np.mean((diff[ok_err] / err[ok_err]) ** 2))) if ok_err.any() else math.nan)
     out["rms_difference"] = ("variable", rms)
     out["max_abs_difference"] = ("variable", max_abs)
     out["rms_normalised_difference"] = ("variable", rms_norm)
+    out["rms_normalised_difference_dem_only"] = ("variable", rms_norm_dem)
+    out["model_band"] = ("variable", band_rms)
+    delta, delta_err, delta_chi2 = fit_velocity_offset(
+        y[mask], dem["velocity_x"].values[mask], dem["velocity_x_stderr"].values[mask],
+        y_model, prediction["velocity_x"].values)
+    out["velocity_offset"] = ((), delta)
+    out["velocity_offset_stderr"] = ((), delta_err)
+    out["velocity_offset_chi2_reduced"] = ((), delta_chi2)
     out["n_bulk_bins"] = ("variable", n_bins)
     out["variable_units"] = ("variable", [reduced_units(n) for n in COMPARED])
     out.attrs.update({
@@ -103,6 +247,11 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         "steady_state_status": steady_state_status(dem),
         "b": float(prediction.attrs["b"]), "c": float(prediction.attrs["c"]),
         "drag_coefficient_model": prediction.attrs.get("drag_coefficient_model", ""),
+        "drag_coefficient_packing_note": prediction.attrs.get("drag_coefficient_packing_note", ""),
+        "band_note": prediction.attrs.get("band_note", "no model band computed"),
+        "velocity_offset_note": (
+            "no-slip plane of the model at y = delta of the DEM (best v_x(y - delta) over the bulk): "
+            f"delta = {delta:.3g} +- {delta_err:.2g} d, chi2/nu = {delta_chi2:.3g}"),
         "prediction_height": float(prediction.attrs["height"]),
         "bulk_exclusion": settings.bulk_exclusion,
     })

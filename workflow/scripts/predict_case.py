@@ -1,5 +1,6 @@
 """Snakemake adapter: continuum prediction (§3.3, §4.3) for one DEM mixture case with the
-fitted b and c(phi), and its comparison with the DEM fields."""
+fitted b and c(phi) (c at the case's bulk phi), its band from the jackknife replicates of b
+and c, and its comparison with the DEM fields."""
 import logging
 import sys
 
@@ -7,8 +8,8 @@ import xarray as xr
 
 from analysis.finished_cases import AnalysisSettings
 from analysis.coefficients import read_coefficients
-from analysis.comparison import compare, predict_for_case
-from analysis.drag import DragCoefficientModel
+from analysis.comparison import compare, predict_with_band
+from analysis.drag import DragCoefficientModel, drag_model_replicates
 from analysis.netcdf import write_netcdf_atomic
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
@@ -17,13 +18,18 @@ inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 dem = xr.load_dataset(inp.fields)
-prediction = predict_for_case(dem, coefficients["b_used"], drag_model)
+settings = AnalysisSettings(**p.analysis)
+prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings,
+                               b_replicates=coefficients.get("b_used_replicates") or [],
+                               drag_replicates=drag_model_replicates(coefficients))
 prediction.attrs["b_source"] = coefficients["b_source"]
-comparison = compare(dem, prediction, AnalysisSettings(**p.analysis))
+comparison = compare(dem, prediction, settings)
 comparison.attrs["b_source"] = coefficients["b_source"]
 logging.info("prediction for %s: H = %.3f d, b = %.4g (%s), c = %.4g (%s)", dem.attrs["case"],
              prediction.attrs["height"], prediction.attrs["b"], coefficients["b_source"],
              prediction.attrs["c"], drag_model.description)
+logging.info("  %s; %s", prediction.attrs["drag_coefficient_packing_note"], prediction.attrs["band_note"])
+logging.info("  %s", comparison.attrs["velocity_offset_note"])
 for name, rms, worst in zip(comparison["variable"].values, comparison["rms_difference"].values,
                             comparison["max_abs_difference"].values):
     logging.info("  %-17s RMS %.4g  max %.4g", name, rms, worst)

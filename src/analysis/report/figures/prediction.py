@@ -21,7 +21,9 @@ from .common import (
 
 def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", figure="15", *,
                     surface_ratio: float) -> str:
-    """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines)."""
+    """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines),
+    with the model band (± the jackknife error from b and c, ``<name>_stderr`` of the
+    prediction; :func:`analysis.comparison.predict_with_band`) shaded."""
     names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
     fig, axes = panels(len(names))
     for ds, colour in zip(cases, case_colours(len(cases))):
@@ -39,6 +41,10 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
             if pred is not None:
                 ax.plot(pred[var].values, pred["y"].values, color=style["color"], lw=1.2,
                         ls=style["linestyle"], label=f"model {label}")
+                band = pred.get(f"{var}_stderr")
+                if band is not None and np.nanmax(np.nan_to_num(band.values)) > 0:
+                    ax.fill_betweenx(pred["y"].values, pred[var].values - band.values,
+                                     pred[var].values + band.values, color=style["color"], alpha=0.2, lw=0)
     for ax, var, tag in zip(axes, names, "abcdef"):
         ax.set_xlabel(LABEL[var])
         ax.set_title(f"({tag})")
@@ -46,6 +52,7 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
     axes[2].legend(fontsize=6, loc="best")
     first = next(iter(comparisons.values()), None)
     coeff = (f"b = {first.attrs['b']:.4g}, c = {first.attrs['c']:.3g} ({first.attrs.get('drag_coefficient_model', '')})"
+             f"\nshaded: {first.attrs.get('band_note', 'no model band')}"
              if first is not None else "")
     fig.suptitle(f"Predictor (lines) against DEM (symbols), analogue of fig {figure}; {coeff}", fontsize=8)
     return save_figure(fig, path)
