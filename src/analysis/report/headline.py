@@ -23,6 +23,27 @@ than 22° and 29° the reference is the paper's own rheology (table 2, eq. 3.34)
 when the scene's tracer sweep reaches the paper's (m_H = 20, θ = 22–29°); otherwise the
 paper's claim Re < 1 is tested.
 
+Only what the scene measures is shown: :func:`split_measured` moves every row without a
+verdict (not simulated, no steady case, no tracer study, one inclination only, a case not
+steady, …) out of the table into one list of {quantity, reason} ("left_out" of
+headline.json), printed under the table as one line, "Not measured by this scene: …"
+(:func:`not_measured_line`).
+
+b (§4.2, fig 12): the headline b is the fit on the paper's own subset (θ = 25°, 50:50
+mixtures of m_H 1.5–3, the cases that gave 0.041), the pooled fit (every steady mixture and
+μp = 0.5 base flow) a separate row; each names the cases left out and why.
+
+Definitions where the paper is ambiguous (stated in the notes):
+
+* T_K (eq. 4.1) = ½ [f m_H u_H² + (1 − f) m_L u_L²] with u_s² the mean square of the *whole*
+  fluctuation velocity vector (three components, about the local mean velocity), i.e. the
+  fluctuation kinetic energy per particle: the paper calls u_H, u_L "the r.m.s. fluctuation
+  velocities", which reads as the full vector.  The per-component (kinetic-theory)
+  temperature would be 1/3 of u² and T_E/T_K three times larger.
+* Re = ρ_m v/η with ρ_m = φ ρ_L, the effective medium's density at the tracer (§3.1).
+* The predictor's no-slip plane against the DEM's y = 0: measured as the offset δ of
+  :func:`analysis.comparison.fit_velocity_offset` and shown in the comparison's note.
+
 No plotting here: the rows are plain dicts (quantity, paper, measured, verdict, note,
 section); :mod:`analysis.report.html` renders them.
 """
@@ -34,7 +55,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from ..bulk_region import bulk_mask
+from ..bulk_region import bulk_mean_packing_fraction
 from ..finished_cases import AnalysisSettings, is_steady
 from ..continuum import TABLE2, predict
 from ..regression import weighted_mean
@@ -43,6 +64,10 @@ from .formatting import is_finite_number, plus_minus
 
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
 NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
+#: T_K as computed (eq. 4.1; see the module docstring), for the notes
+GRANULAR_TEMPERATURE_DEFINITION = ("T_K = ½[f m_H u_H² + (1 − f) u_L²] (eq. 4.1) with u² the mean square of "
+                                   "the full 3-component fluctuation velocity; per-component u² would make "
+                                   "T_E/T_K 3 times larger")
 
 
 def rheology_packing_fraction(theta_deg: float) -> float:
@@ -77,16 +102,6 @@ def _row(quantity, paper_text, measured, verdict_text, note="", section=""):
     """One row of the headline table (the keys of headline.json)."""
     return {"quantity": quantity, "paper": paper_text, "measured": measured, "verdict": verdict_text,
             "note": note, "section": section}
-
-
-def _bulk_packing(ds: xr.Dataset, settings: AnalysisSettings):
-    mask = bulk_mask(ds, settings.bulk_exclusion, settings.surface_ratio)
-    phi = ds["packing_fraction"].values[mask]
-    err = ds["packing_fraction_stderr"].values[mask]
-    ok = np.isfinite(phi)
-    if not ok.any():
-        return math.nan, math.nan
-    return float(np.mean(phi[ok])), float(np.sqrt(np.nansum(err[ok] ** 2)) / ok.sum())
 
 
 def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
@@ -220,17 +235,35 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
 
 
 def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
+    """b of D = b γ̇: the paper's subset (headline b; listed first when the scene has it) and
+    the pooled fit; D_H/D_L.  Each note names the cases left out of the fit and why."""
     section = "section 4.2, figs 8, 12"
     b_ref, ratio_ref = paper.DIFFUSIVITY_SLOPE, paper.DIFFUSIVITY_SPECIES_RATIO
     if diffusivity is None:
         return [_row("b of D = b γ̇", f"{b_ref.value:g}", "not fitted", INSUFFICIENT,
                      "scene has no mixture study: the configured b is used", section)]
     a = diffusivity.attrs
-    rows = [_row("b of D = b γ̇", f"{b_ref.value:g}", plus_minus(a["b"], a["b_stderr"], 4),
-                 verdict(a["b"], a["b_stderr"], b_ref.value, b_ref.uncertainty),
-                 f"{a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}"
-                 + (f"; fit χ²/ν = {a['b_chi2_reduced']:.2g}" if is_finite_number(a["b_chi2_reduced"]) else ""),
-                 section)]
+    excluded = a.get("excluded_cases", "")
+    chi2 = lambda value: f"; fit χ²/ν = {value:.2g}" if is_finite_number(value) else ""  # noqa: E731
+    subset_name = f"b of D = b γ̇, the paper's subset ({a.get('b_paper_subset_description', 'fig-12 cases')})"
+    subset_b = a.get("b_paper_subset", math.nan)
+    if is_finite_number(subset_b):
+        subset = _row(subset_name, f"{b_ref.value:g}",
+                      plus_minus(subset_b, a.get("b_paper_subset_stderr", math.nan), 4),
+                      verdict(subset_b, a.get("b_paper_subset_stderr", math.nan), b_ref.value, b_ref.uncertainty),
+                      f"headline b: the paper's 0.041 comes from these cases; {a.get('b_paper_subset_n_points', 0)} "
+                      f"bulk bins of {a.get('b_paper_subset_cases', '')}; error: {a.get('b_error_method', '')}"
+                      + chi2(a.get("b_paper_subset_chi2_reduced")), section)
+    else:
+        subset = _row(subset_name, f"{b_ref.value:g}", "no such case", INSUFFICIENT,
+                      "the scene has no steady case of the paper's fig-12 kind"
+                      + (f" (left out: {excluded})" if excluded else ""), section)
+    pooled = _row(f"b of D = b γ̇, pooled ({a.get('b_pooled_description', 'every steady case')})",
+                  f"{b_ref.value:g}", plus_minus(a["b"], a["b_stderr"], 4),
+                  verdict(a["b"], a["b_stderr"], b_ref.value, b_ref.uncertainty),
+                  f"the paper's value is from its fig-12 subset; {a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}" + chi2(a["b_chi2_reduced"])
+                  + (f"; left out: {excluded}" if excluded else ""), section)
+    rows = [subset, pooled] if is_finite_number(subset_b) else [pooled, subset]
     rows.append(_row("D_H / D_L (slope of D_H against D_L)",
                      f"{ratio_ref.value:g} (equal, except at the steepest θ)",
                      plus_minus(a["species_ratio"], a["species_ratio_stderr"]),
@@ -244,7 +277,7 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
     by_theta = {}
     for ds in fields:
         if ds.attrs.get("study") in ("base", "mixture") and is_steady(ds):
-            by_theta.setdefault(float(ds.attrs["theta_deg"]), []).append(_bulk_packing(ds, settings))
+            by_theta.setdefault(float(ds.attrs["theta_deg"]), []).append(bulk_mean_packing_fraction(ds, settings.bulk_exclusion, settings.surface_ratio))
     stated = paper.PACKING_FRACTION_RANGE
     low, high = min(stated), max(stated)
     paper_text = f"{stated[low].printed} (θ = {low:g}°) → {stated[high].printed} (θ = {high:g}°)"
@@ -293,7 +326,8 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     med = a["bulk_temperature_ratio_median"]
     return [_row("T_E / T_K (median over bulk bins)", f"{lo:g}-{hi:g} (one to two orders of magnitude)",
                  f"{med:.3g} (range {a['bulk_temperature_ratio_min']:.3g}-{a['bulk_temperature_ratio_max']:.3g}, {n} bins)",
-                 AGREE if lo <= med <= hi else DISAGREE, f"c: {a.get('drag_coefficient_model', '')}", section)]
+                 AGREE if lo <= med <= hi else DISAGREE,
+                 f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section)]
 
 
 def segregation_rows(check: xr.Dataset | None) -> list[dict]:
@@ -329,9 +363,17 @@ def comparison_rows(comparisons) -> list[dict]:
             v = INSUFFICIENT
         else:
             v = AGREE if norm <= 2.0 else DISAGREE
+        offset = ""
+        if "velocity_offset" in comp:
+            offset = (f"; no-slip plane of the model at δ = "
+                      f"{plus_minus(float(comp['velocity_offset']), float(comp['velocity_offset_stderr']), 2)} d "
+                      "above the DEM's y = 0 (best v_x(y − δ) over the bulk)")
         rows.append(_row(f"predictor vs DEM f(y), {comp.attrs['case']}", "matches well (no number given)",
                          f"RMS {rms:.3g}, max {comp['max_abs_difference'].values[i]:.3g}, RMS/σ = {norm:.3g}",
-                         v, f"agree = within 2σ of the DEM on average (RMS/σ ≤ 2); other RMS: {others}"
+                         v, "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
+                         + comp.attrs.get("band_note", "no model band") + "; "
+                         + comp.attrs.get("drag_coefficient_packing_note", "") + offset
+                         + f"; other RMS: {others}"
                          + ("" if status == "steady" else f"; case {status}"), section))
     return rows
 
@@ -369,21 +411,34 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     return rows
 
 
-def collapse_not_simulated(rows) -> list[dict]:
-    """The rows for values the scene does not simulate merged into one row (at the place of
-    the first), listing each quantity with the paper's value; the other rows unchanged."""
-    missing = [r for r in rows if r["measured"] == NOT_SIMULATED]
-    if len(missing) < 2:
-        return list(rows)
-    sections = list(dict.fromkeys(r["section"] for r in missing))
-    merged = _row(f"{len(missing)} values at parameters this scene does not simulate",
-                  "; ".join(f"{r['quantity']}: {r['paper']}" for r in missing), NOT_SIMULATED,
-                  INSUFFICIENT, "the scene has no case at these parameters", "; ".join(sections))
-    out, placed = [], False
-    for r in rows:
-        if r["measured"] != NOT_SIMULATED:
-            out.append(r)
-        elif not placed:
-            out.append(merged)
-            placed = True
-    return out
+def left_out_reason(row: dict) -> str:
+    """Why a row has no verdict, in words: its note, and the value it could not compare."""
+    measured, note = str(row["measured"]), str(row["note"])
+    if measured == NOT_SIMULATED:
+        return NOT_SIMULATED
+    if "±" in measured:
+        return f"{note}; measured {measured}, not compared" if note else f"measured {measured}, no verdict"
+    return "; ".join(x for x in (measured, note) if x)
+
+
+def split_measured(rows) -> tuple[list[dict], list[dict]]:
+    """(rows with a verdict, [{quantity, reason, paper, section}] of the rows without one).
+
+    The first go into the headline table; the second are what the scene does not measure
+    (:func:`not_measured_line`)."""
+    shown = [r for r in rows if r["verdict"] != INSUFFICIENT]
+    left_out = [{"quantity": r["quantity"], "reason": left_out_reason(r), "paper": r["paper"],
+                 "section": r["section"]} for r in rows if r["verdict"] == INSUFFICIENT]
+    return shown, left_out
+
+
+def not_measured_line(left_out) -> str:
+    """'Not measured by this scene: <quantity> (<reason>); …' ('' when everything is
+    measured); quantities with the same reason are listed together before it."""
+    if not left_out:
+        return ""
+    by_reason: dict[str, list[str]] = {}
+    for r in left_out:  # quantities sharing a reason ('not simulated') are named together
+        by_reason.setdefault(r["reason"], []).append(r["quantity"])
+    return "Not measured by this scene: " + "; ".join(
+        f"{', '.join(quantities)} ({reason})" for reason, quantities in by_reason.items())

@@ -22,7 +22,8 @@ from .headline import (
     DISAGREE,
     INCONCLUSIVE,
     INSUFFICIENT,
-    collapse_not_simulated,
+    not_measured_line,
+    split_measured,
 )
 
 STYLE = ("body{font-family:sans-serif;font-size:13px;margin:1em}"
@@ -97,8 +98,9 @@ def buoyancy_tables_html(buoyancy: xr.Dataset) -> str:
 
 # ----------------------------------------------------------------------------- headline
 def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
-    """The headline table (and the sources of b and c, and flagged cases) as an HTML page."""
-    shown = collapse_not_simulated(rows)
+    """The headline table of the rows with a verdict (and the sources of b and c, and
+    flagged cases) as an HTML page; the rows without one as one line under the table."""
+    shown, left_out = split_measured(rows)
     counts = {}
     for r in shown:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
@@ -123,12 +125,13 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
                        html.escape(r["note"])], css_class=VERDICT_CLASS.get(r["verdict"], ""))
             for r in shown]
     legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
-              "paper's ± or half its last digit); insufficient data: the scene cannot measure it; "
-              "inconclusive: sign test within 2σ of zero.</p>")
+              "paper's ± or half its last digit); inconclusive: sign test within 2σ of zero.</p>")
     headline_table = table(["quantity", "paper", "measured", "verdict", "where", "note"], body,
                            table_id="headline-table")
+    line = not_measured_line(left_out)
+    missing = f"<p id='not-measured'>{html.escape(line)}.</p>" if line else ""
     return html_page(f"Headline: the paper's numbers against scene {scene_name}",
-                     "".join(intro) + headline_table + legend)
+                     "".join(intro) + headline_table + missing + legend)
 
 
 def case_status_html(fields) -> str:
