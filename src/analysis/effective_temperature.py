@@ -11,7 +11,9 @@ diffusivity is undefined and D is the other's.  Kinetic granular temperature (4.
 
     T_K = ½ [f m_H u_H² + (1 − f) m_L u_L²]
 
-(``granular_temperature`` of the fields).  The paper finds T_E/T_K ≈ 10–100 (one to two
+(``granular_temperature`` of the fields), with u_s² the mean square of the full three-component
+fluctuation velocity of species s (see :mod:`analysis.fields`; the paper does not say total or
+per component, and a per-component u² would make T_E/T_K three times larger).  The paper finds T_E/T_K ≈ 10–100 (one to two
 orders of magnitude).  Errors are propagated to first order from the independent errors of
 η, D_H, D_L and T_K (c is treated as exact here; its error is in coefficients.json).
 """

@@ -20,7 +20,10 @@ the fields of the paper, each with a block-average standard error:
 * ``granular_temperature`` T_K = ½ [f m_H u_H² + (1 - f) m_L u_L²] (eq. 4.1), u_s² the mean
   square of the fluctuation velocity (all three components) of species s about the local
   mean-velocity profile (a linear fit of v against y inside each bin, so the mean shear
-  across a bin is not counted as fluctuation)
+  across a bin is not counted as fluctuation).  The paper calls u_H, u_L "the r.m.s.
+  fluctuation velocities" without saying total or per component; the full vector is its
+  most likely meaning (½ m u² is then the fluctuation kinetic energy per particle) and is
+  what is computed.  A per-component u² (the kinetic-theory temperature) is 1/3 of it.
 * ``contact_force_y``, ``_normal``, ``_tangential``: mean y-force from contacts per particle,
   split into the parts along and across the contact normals (tables 3-4; F_b/cosθ ≈ 1).
 """
