@@ -11,11 +11,23 @@ from analysis.buoyancy import case_buoyancy
 from analysis.bulk_region import bulk_limits, free_surface_height
 from analysis.finished_cases import AnalysisSettings
 from analysis.coefficients import coefficients_document
-from analysis.comparison import compare
+from analysis.comparison import compare, fit_velocity_offset, predict_for_case, predict_with_band
 from analysis.continuum import predict
 from analysis.convergence import target_time
 from analysis.drag import DragCoefficientModel
-from analysis.report.headline import AGREE, DISAGREE, INCONCLUSIVE, INSUFFICIENT, drag_rows, sign_verdict, verdict
+from analysis.report.headline import (
+    AGREE,
+    DISAGREE,
+    INCONCLUSIVE,
+    INSUFFICIENT,
+    NOT_SIMULATED,
+    drag_rows,
+    not_measured_line,
+    sign_verdict,
+    split_measured,
+    verdict,
+)
+from analysis.report.html import headline_html
 from analysis.report.paper import digit_uncertainty
 from analysis.segregation_check import case_check, segregation_gradient
 
@@ -145,3 +157,121 @@ def test_scene_without_tracers_uses_the_configured_c_and_says_so():
     assert doc["b"] is None and doc["b_used"] == settings.diffusivity_slope
     rows = drag_rows(doc, None)
     assert rows[0]["verdict"] == INSUFFICIENT and "no tracer study" in rows[0]["note"]
+
+
+# ----------------------------------------------------------------------------- headline: only what is measured
+def _headline_row(quantity, measured, verdict_text, note=""):
+    return {"quantity": quantity, "paper": "1", "measured": measured, "verdict": verdict_text,
+            "note": note, "section": "s"}
+
+
+def test_headline_keeps_rows_with_a_verdict_and_lists_the_rest_with_their_reason():
+    rows = [_headline_row("F_b at 23°", NOT_SIMULATED, INSUFFICIENT, "scene has no base case here"),
+            _headline_row("F_b at 25°", "1.02 ± 0.03", INSUFFICIENT, "base flow not_converged"),
+            _headline_row("F_b at 27°", NOT_SIMULATED, INSUFFICIENT),
+            _headline_row("b", "0.0400 ± 0.0010", AGREE),
+            _headline_row("φ range over θ", "one inclination only", INSUFFICIENT)]
+    shown, left_out = split_measured(rows)
+    assert [r["quantity"] for r in shown] == ["b"]
+    assert [r["quantity"] for r in left_out] == ["F_b at 23°", "F_b at 25°", "F_b at 27°", "φ range over θ"]
+    assert left_out[1]["reason"] == "base flow not_converged; measured 1.02 ± 0.03, not compared"
+    assert not_measured_line(left_out) == (
+        "Not measured by this scene: F_b at 23°, F_b at 27° (not simulated); "
+        "F_b at 25° (base flow not_converged; measured 1.02 ± 0.03, not compared); "
+        "φ range over θ (one inclination only)")
+    assert not_measured_line([]) == ""
+    page = headline_html("s", rows, {"b_used": 0.041, "b_source": "x", "c_model": "y"}, [])
+    assert page.count("<tr class='agree'>") == 1 and INSUFFICIENT not in page.split("id='not-measured'")[0]
+    assert "Not measured by this scene: F_b at 23°, F_b at 27° (not simulated)" in page
+
+
+# ----------------------------------------------------------------------------- predictor: band, φ, offset
+def _dem_case(prediction, y_bins, shift=0.0, phi=None, noise=0.0, rng=None):
+    """Fields-like DEM case sampled from a prediction, v_x shifted by ``shift`` (v(y - shift))."""
+    dem = _dem_like(prediction, y_bins)
+    v = np.interp(y_bins - shift, prediction["y"].values, prediction["velocity_x"].values, left=0.0)
+    if noise:
+        v = v + rng.normal(0, noise, y_bins.size)
+    dem["velocity_x"] = ("y", v)
+    dem["velocity_x_stderr"] = ("y", np.full(y_bins.size, noise or 0.01))
+    if phi is not None:
+        dem["packing_fraction"] = ("y", np.where(y_bins < prediction.attrs["height"], phi, 0.0))
+    dem.attrs["layer_height_nominal"] = float(prediction.attrs["height"])
+    return dem
+
+
+def _fitted_drag_model():
+    return DragCoefficientModel({"c": [{"theta_deg": 23.0, "packing_fraction": 0.50, "c": 3.5},
+                                       {"theta_deg": 27.0, "packing_fraction": 0.62, "c": 2.9}],
+                                 "c_of_phi": {"intercept": 6.0, "slope": -5.0}})
+
+
+def test_c_is_evaluated_at_the_dem_bulk_packing_fraction():
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    model = _fitted_drag_model()
+    reference = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
+    dem = _dem_case(reference, np.arange(0.5, 20.0, 1.0), phi=0.55)
+    prediction = predict_for_case(dem, 0.041, model, settings)
+    a = prediction.attrs
+    assert a["packing_fraction_dem_bulk"] == pytest.approx(0.55)
+    assert a["packing_fraction_rheology"] == pytest.approx(float(reference.attrs["packing_fraction_value"]))
+    assert a["c"] == pytest.approx(6.0 - 5.0 * 0.55) == pytest.approx(a["c_at_dem_packing_fraction"])
+    assert a["c_at_rheology_packing_fraction"] == pytest.approx(6.0 - 5.0 * a["packing_fraction_rheology"])
+    assert "DEM bulk phi = 0.550" in a["drag_coefficient_packing_note"]
+
+
+def test_prediction_band_is_zero_for_equal_replicates_and_grows_with_their_spread():
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    reference = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
+    dem = _dem_case(reference, np.arange(0.5, 20.0, 1.0))
+    model = DragCoefficientModel({"c_configured": 3.0})
+    none = predict_with_band(dem, 0.041, model, settings)
+    assert np.all(none["heavy_fraction_stderr"].values == 0) and "zero" in none.attrs["band_note"]
+    equal = predict_with_band(dem, 0.041, model, settings, b_replicates=[0.041] * 6)
+    assert np.max(np.abs(equal["heavy_fraction_stderr"].values)) < 1e-12
+    spread = np.array([-1, 1, -1, 1, -1, 1], dtype=float)
+    small = predict_with_band(dem, 0.041, model, settings, b_replicates=0.041 + 0.0005 * spread)
+    large = predict_with_band(dem, 0.041, model, settings, b_replicates=0.041 + 0.001 * spread)
+    band_small, band_large = small["heavy_fraction_stderr"].values, large["heavy_fraction_stderr"].values
+    assert np.max(band_small) > 1e-3
+    inner = band_small > 1e-4
+    assert np.allclose(band_large[inner] / band_small[inner], 2.0, rtol=0.05)  # linear in the spread
+    # φ and I are uniform constants of the rheology (3.34, 3.41): no band; v_x feels b through
+    # the composition (ρ_mix), less than f does
+    for name in ("packing_fraction", "inertial_number"):
+        assert np.max(np.abs(small[f"{name}_stderr"].values)) < 1e-12, name
+    assert 0 < np.max(small["velocity_x_stderr"].values) < 0.1 * np.max(small["velocity_x"].values)
+    # c replicates add to it in quadrature
+    c_models = [DragCoefficientModel({"c": [{"theta_deg": 25.0, "packing_fraction": 0.56, "c": c}]})
+                for c in 3.0 + 0.05 * spread]
+    both = predict_with_band(dem, 0.041, model, settings, b_replicates=0.041 + 0.0005 * spread,
+                             drag_replicates=c_models)
+    only_c = predict_with_band(dem, 0.041, model, settings, drag_replicates=c_models)
+    np.testing.assert_allclose(both["heavy_fraction_stderr"].values ** 2,
+                               band_small ** 2 + only_c["heavy_fraction_stderr"].values ** 2, atol=1e-12)
+    # the comparison divides by the combined error: a model band shrinks RMS/σ
+    comparison = compare(dem.assign(heavy_fraction=dem["heavy_fraction"] + 0.02), large, settings)
+    i = list(comparison["variable"].values).index("heavy_fraction")
+    assert comparison["rms_normalised_difference"].values[i] < comparison["rms_normalised_difference_dem_only"].values[i]
+    assert comparison["rms_normalised_difference_dem_only"].values[i] == pytest.approx(2.0)
+    assert comparison["model_band"].values[i] > 0
+
+
+def test_velocity_offset_fit_recovers_a_known_shift():
+    rng = np.random.default_rng(1)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    prediction = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
+    y_bins = np.arange(0.5, 20.0, 1.0)
+    for true_shift in (0.0, 0.7, -0.4):
+        dem = _dem_case(prediction, y_bins, shift=true_shift, noise=0.02, rng=rng)
+        delta, err, chi2 = fit_velocity_offset(y_bins, dem["velocity_x"].values, dem["velocity_x_stderr"].values,
+                                               prediction["y"].values, prediction["velocity_x"].values)
+        assert abs(delta - true_shift) < 4 * err, (true_shift, delta, err)
+        assert 0 < err < 0.05 and 0.2 < chi2 < 3.0
+        comparison = compare(dem, prediction, settings)
+        assert float(comparison["velocity_offset"]) == pytest.approx(true_shift, abs=4 * float(comparison["velocity_offset_stderr"]))
+        assert comparison["velocity_offset"].attrs["long_name"].startswith("offset delta")
+    exact = _dem_case(prediction, y_bins, shift=0.7)
+    delta, _, _ = fit_velocity_offset(y_bins[3:16], exact["velocity_x"].values[3:16], np.full(13, 0.01),
+                                      prediction["y"].values, prediction["velocity_x"].values)
+    assert delta == pytest.approx(0.7, abs=1e-4)

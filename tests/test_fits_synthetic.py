@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from analysis.coefficients import coefficients_document
 from analysis.finished_cases import AnalysisSettings
 from analysis.diffusivity_fit import diffusivity_fit_dataset
-from analysis.drag import DragCoefficientModel, drag_fit_dataset
+from analysis.drag import DragCoefficientModel, drag_fit_dataset, drag_model_replicates
 from analysis.regression import fit_line, fit_proportional
+from analysis.report.headline import INSUFFICIENT, diffusivity_rows, drag_rows, not_measured_line, split_measured
+from analysis.resampling import jackknife_stderr
 
 N_DRAWS = 500
 # binomial 1σ of a fraction over 500 draws is 0.021: the windows below are ~3σ wide
@@ -299,3 +302,107 @@ def test_b_jackknife_coverage():
         covered += abs(fit.attrs["b"] - 0.041) <= fit.attrs["b_stderr"]
     # 100 draws: binomial 1σ 0.048
     assert 0.50 <= covered / n <= 0.82, covered / n
+
+
+# ----------------------------------------------------------------------------- b: the paper's subset
+def _case_at(b, case, rng, theta=25.0, mass_ratio=3.0, study="mixture", friction=0.5):
+    ds = synthetic_fields(b, case, rng, mass_ratio=mass_ratio, noise=1e-4)
+    ds.attrs.update(theta_deg=theta, study=study, friction=friction)
+    return ds
+
+
+def test_headline_b_uses_only_the_papers_fig12_cases_and_no_base_flow_of_other_friction():
+    """b on the subset ignores an m_H = 5 and a θ = 22° mixture (both with b = 0.08); the pooled
+    b takes them (and the μp = 0.5 base flow); a μp = 1 base flow enters neither."""
+    rng = np.random.default_rng(11)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    cases = [_case_at(0.041, "theta25_mH3", rng), _case_at(0.041, "theta25_mH1.5", rng, mass_ratio=1.5),
+             _case_at(0.08, "theta25_mH5", rng, mass_ratio=5.0), _case_at(0.08, "theta22_mH3", rng, theta=22.0),
+             _case_at(0.08, "theta25_mu0.5", rng, study="base"),
+             _case_at(0.3, "theta25_mu1", rng, study="base", friction=1.0)]
+    fit = diffusivity_fit_dataset(cases, settings)
+    a = fit.attrs
+    assert abs(a["b_paper_subset"] - 0.041) < 3 * a["b_paper_subset_stderr"]
+    assert a["b_paper_subset_cases"] == "theta25_mH1.5; theta25_mH3"
+    assert a["b"] > 0.055  # the pooled fit sees the b = 0.08 cases
+    assert "theta25_mu1" not in set(fit["case"].values)
+    assert "theta25_mu1 (base flow of friction mu_p = 1" in a["excluded_cases"]
+    assert "theta25_mH5 (not one of the fig-12 cases)" in a["paper_subset_excluded_cases"]
+    doc = coefficients_document("s", settings, diffusivity=fit)
+    assert doc["b_used"] == pytest.approx(a["b_paper_subset"]) and doc["b_used_fit"] == "paper_subset"
+    assert doc["b_paper_subset"]["n_points"] == int((fit["in_paper_subset"] == 1).sum())
+    # without a fig-12 case the predictor falls back to the pooled b
+    pooled_only = coefficients_document("s", settings, diffusivity=diffusivity_fit_dataset(cases[2:], settings))
+    assert pooled_only["b_paper_subset"] is None and pooled_only["b_used_fit"] == "pooled"
+    rows = diffusivity_rows(diffusivity_fit_dataset(cases[2:], settings))
+    assert rows[0]["quantity"].startswith("b of D = b γ̇, pooled") and rows[0]["verdict"] != INSUFFICIENT
+    assert rows[1]["verdict"] == INSUFFICIENT and "theta25_mu1" in rows[1]["note"]
+
+
+def test_b_jackknife_replicates_are_kept_and_give_the_error():
+    rng = np.random.default_rng(2)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    n_blocks = 6
+    builders = [block_case(0.041, f"case{i}", rng, n_blocks) for i in range(3)]
+    full = [build(range(n_blocks)) for build in builders]
+    replicates = [[build([k for k in range(n_blocks) if k != j]) for build in builders] for j in range(n_blocks)]
+    fit = diffusivity_fit_dataset(full, settings, replicates)
+    assert fit["b_replicate"].size == n_blocks
+    assert jackknife_stderr(fit["b_replicate"].values) == pytest.approx(fit.attrs["b_stderr"])
+    # every case is a fig-12 case (θ = 25°, m_H = 3, f_T = 0.5): the subset is the pool
+    np.testing.assert_allclose(fit["b_paper_subset_replicate"].values, fit["b_replicate"].values)
+    doc = coefficients_document("s", settings, diffusivity=fit)
+    assert doc["b_used_replicates"] == pytest.approx(list(fit["b_paper_subset_replicate"].values))
+
+
+# ----------------------------------------------------------------------------- c: why it is missing
+def test_a_left_out_tracer_case_names_its_reason_in_the_note_the_model_and_the_headline():
+    """Tracers that sank in a case whose base flow is not converged: c is missing, and the
+    note says which case was left out, why, and how fast its tracers sank."""
+    rng = np.random.default_rng(8)
+    base = base_flow(25.0)
+    base.attrs["steady_state_status"] = "not_converged"
+    tracers = tracer_case(25.0, 20.0, 10.0, 3.0, base, rng)
+    drag = drag_fit_dataset([(tracers, base)], AnalysisSettings(bulk_exclusion=3.0))
+    note = str(drag["note"].values[0])
+    assert not np.isfinite(drag["c"].values[0])
+    assert "no usable tracer case: theta25_mH20_y10 (base flow not_converged; sank at" in note
+    assert "16 tracers" in note and "did not sink" not in note
+    doc = coefficients_document("s", AnalysisSettings(), drag=drag)
+    assert "theta25_mH20_y10 (base flow not_converged" in doc["c_source"]
+    assert "theta25_mH20_y10 (base flow not_converged" in doc["c_model"]
+    rows = drag_rows(doc, drag)
+    _, left_out = split_measured(rows)
+    reasons = {r["quantity"]: r["reason"] for r in left_out}
+    c_row = next(q for q in reasons if q.startswith("c at θ = 25°"))
+    assert "theta25_mH20_y10 (base flow not_converged" in reasons[c_row]
+    assert "theta25_mH20_y10 (base flow not_converged" in not_measured_line(left_out)
+
+
+def test_a_used_case_that_did_not_sink_is_named_with_its_velocity():
+    rng = np.random.default_rng(8)
+    base = base_flow(25.0)
+    rising = tracer_case(25.0, 5.0, 10.0, -3.0, base, rng)  # negative c: the tracers rise
+    drag = drag_fit_dataset([(rising, base)], AnalysisSettings(bulk_exclusion=3.0))
+    note = str(drag["note"].values[0])
+    assert note.startswith("no positive slope: the 1 used tracer case(s) did not sink on average")
+    assert "theta25_mH5_y10 v = -" in note
+
+
+def test_c_jackknife_replicates_are_kept_and_rebuild_the_drag_models():
+    rng = np.random.default_rng(5)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    inclinations = [(23.0, 0.58), (27.0, 0.53)]
+    drag = drag_fit_dataset(_drag_cases(rng, inclinations, runs=5), settings)
+    assert drag["c_replicate"].shape == (5, 2)
+    for i in range(2):
+        assert jackknife_stderr(drag["c_replicate"].values[:, i]) == pytest.approx(drag["c_stderr"].values[i])
+    assert jackknife_stderr(drag["c_of_phi_slope_replicate"].values) == pytest.approx(
+        drag.attrs["c_of_phi_slope_stderr"])
+    doc = coefficients_document("s", settings, drag=drag)
+    models = drag_model_replicates(doc)
+    assert len(models) == 5
+    j = 2
+    fit = doc["c_of_phi"]
+    assert models[j](0.55) == pytest.approx(fit["intercept_replicates"][j] + fit["slope_replicates"][j] * 0.55)
+    assert drag_model_replicates(coefficients_document("s", settings)) == []  # configured c: none

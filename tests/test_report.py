@@ -88,16 +88,18 @@ def test_report_figures_are_sharp_labelled_and_tables_are_html(report):
     assert "<table" in stability and "restitution_error" in stability
 
 
-def test_headline_html_collapses_the_values_the_scene_does_not_simulate(report, test_scene_workdir):
+def test_headline_shows_only_measured_rows_and_lists_the_rest_on_one_line(report, test_scene_workdir):
     _, results = report
     headline = _decode(results["headline.html"]).decode()
-    rows = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())["rows"]
-    missing = [row for row in rows if row["measured"] == "not simulated"]
-    assert len(missing) >= 2  # the test scene runs one inclination of tables 3-4
-    assert headline.count("<td>not simulated</td>") == 1
-    assert f"{len(missing)} values at parameters this scene does not simulate" in headline
-    for row in missing:  # each still named, with the paper's value
-        assert html.escape(f"{row['quantity']}: {row['paper']}") in headline
+    doc = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())
+    rows, left_out = doc["rows"], doc["left_out"]
+    assert all(row["verdict"] != "insufficient data" for row in rows)
+    assert "insufficient data" not in headline
+    by_name = {row["quantity"]: row["reason"] for row in left_out}
+    assert by_name["F_b/cosθ at θ = 23°, μp = 0.5"] == "not simulated"  # the test scene runs one inclination
+    assert headline.count("Not measured by this scene:") == 1
+    for row in left_out:  # each named, with its reason
+        assert html.escape(row["quantity"]) in headline and html.escape(row["reason"]) in headline
 
 
 def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scene_workdir):
@@ -106,16 +108,14 @@ def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scen
     assert "headline-table" in headline
     for quantity in HEADLINE_QUANTITIES:
         assert quantity in headline, quantity
-    rows = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())["rows"]
-    verdicts = {row["verdict"] for row in rows}
-    assert verdicts <= {"agree", "disagree", "insufficient data", "inconclusive", "information"}
+    doc = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())
+    verdicts = {row["verdict"] for row in doc["rows"]}
+    assert verdicts <= {"agree", "disagree", "inconclusive", "information"}
     # the tiny scene cannot measure most of the paper's numbers: it must say so
-    assert "insufficient data" in verdicts
-    by_name = {row["quantity"]: row for row in rows}
-    assert by_name["F_b/cosθ at θ = 23°, μp = 0.5"]["measured"] == "not simulated"
+    assert doc["left_out"]
     # the test scene's mixture starts heavy-on-top and has no time to segregate
-    f_rows = [row for row in rows if row["quantity"].startswith("predictor vs DEM f(y)")]
-    assert f_rows and all(row["verdict"] in ("disagree", "insufficient data") for row in f_rows)
+    f_rows = [row for row in doc["rows"] + doc["left_out"] if row["quantity"].startswith("predictor vs DEM f(y)")]
+    assert f_rows and all(row.get("verdict", "disagree") == "disagree" for row in f_rows)
 
 
 def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
@@ -126,6 +126,7 @@ def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
     for row in doc["c"]:
         assert {"theta_deg", "packing_fraction", "c", "c_stderr"} <= set(row)
     assert doc["b_n_points"] == len(doc["diffusivity_points"]) > 0
+    assert doc["b_used_fit"] in ("paper_subset", "pooled") and "b_paper_subset" in doc
     for name in ("diffusivity", "drag", "buoyancy", "effective_temperature", "segregation_check",
                  "convergence"):
         with xr.open_dataset(scene / "fits" / f"{name}.nc") as ds:
@@ -138,8 +139,14 @@ def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
                                                 "shear_stress", "packing_fraction"}
         assert np.isfinite(comp["rms_difference"]).all()
         assert comp.attrs["b"] == pytest.approx(doc["b_used"])
+        assert comp["velocity_offset"].attrs["long_name"] and "delta =" in comp.attrs["velocity_offset_note"]
+        assert (comp["rms_normalised_difference"] <= comp["rms_normalised_difference_dem_only"] + 1e-12).all()
     with xr.open_dataset(scene / "continuum" / "theta25_mH3_fT0.5" / "prediction.nc") as pred:
         assert pred.attrs["b"] == pytest.approx(doc["b_used"])
+        assert pred.attrs["c"] == pytest.approx(pred.attrs["c_at_dem_packing_fraction"])
+        assert 0.3 < pred.attrs["packing_fraction_dem_bulk"] < 0.7
+        for name in ("heavy_fraction", "velocity_x", "effective_temperature"):
+            assert (pred[f"{name}_stderr"] >= 0).all() and pred[f"{name}_stderr"].attrs["long_name"]
 
 
 def _dry_run(tmp_path, drop):
