@@ -80,10 +80,15 @@ def plot_diffusivity_shear_rate(diffusivity: xr.Dataset, path) -> str:
     top = float(np.nanmax(x_all)) * 1.1 if x_all.size and np.isfinite(x_all).any() else 1.0
     xs = np.linspace(0, top, 20)
     if np.isfinite(b):
-        ax.plot(xs, b * xs, "C1", label=f"fit: b = {plus_minus(b, b_err, 4)}")
+        ax.plot(xs, b * xs, "C1", label=f"pooled fit: b = {plus_minus(b, b_err, 4)}")
         ax.fill_between(xs, (b - b_err) * xs, (b + b_err) * xs, color="C1", alpha=0.25, lw=0)
     else:
         no_data(ax, "no bulk bins to fit")
+    subset_b = diffusivity.attrs.get("b_paper_subset", np.nan)
+    if np.isfinite(subset_b):
+        ax.plot(xs, subset_b * xs, "C3--",
+                label=f"paper's subset (θ 25°, m_H 1.5-3): b = "
+                      f"{plus_minus(subset_b, diffusivity.attrs.get('b_paper_subset_stderr', np.nan), 4)}")
     b_paper = paper.DIFFUSIVITY_SLOPE.value
     ax.plot(xs, b_paper * xs, "k:", label=f"paper: b = {b_paper:g}")
     ax.set_xlabel(LABEL["shear_rate"])
