@@ -406,3 +406,19 @@ def test_c_jackknife_replicates_are_kept_and_rebuild_the_drag_models():
     fit = doc["c_of_phi"]
     assert models[j](0.55) == pytest.approx(fit["intercept_replicates"][j] + fit["slope_replicates"][j] * 0.55)
     assert drag_model_replicates(coefficients_document("s", settings)) == []  # configured c: none
+
+
+def test_a_c_without_an_error_says_which_replicates_gave_none():
+    """Two runs, one of whose tracers rise: c from both is finite, the replicate keeping the
+    rising run has none, so c has no error and the note says why."""
+    rng = np.random.default_rng(3)
+    base = base_flow(25.0)
+    sinking = tracer_case(25.0, 5.0, 10.0, 3.0, base, rng, runs=2, noise=0.01)
+    sinking["sinking_velocity"] = sinking["sinking_velocity"].where(sinking["block"] == 0,
+                                                                    -0.2 * sinking["sinking_velocity"])
+    drag = drag_fit_dataset([(sinking, base)], AnalysisSettings(bulk_exclusion=3.0))
+    assert np.isfinite(drag["c"].values[0]) and not np.isfinite(drag["c_stderr"].values[0])
+    assert str(drag["note"].values[0]).startswith("no error estimate: 1 of 2 delete-one-run replicates gave no c")
+    _, left_out = split_measured(drag_rows(coefficients_document("s", AnalysisSettings(), drag=drag), drag))
+    reason = next(r["reason"] for r in left_out if r["quantity"].startswith("c at θ = 25°"))
+    assert "no error estimate: 1 of 2" in reason and reason.endswith("not compared")

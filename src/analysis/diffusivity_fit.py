@@ -239,6 +239,7 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "b_paper_subset_n_points": subset_fit.n_points,
         "b_paper_subset_cases": "; ".join(sorted(set(subset_points["case"].values.tolist()))),
         "b_paper_subset_description": paper_subset_description(),
+        "b_paper_subset_units": "d^2 (dimensionless: as b_units)",
         "b_pooled_description": (f"every steady mixture and every steady base flow of mu_p = "
                                  f"{paper.FRICTION.value:g}"),
         "species_ratio": ratio.slope, "species_ratio_stderr": k_err,

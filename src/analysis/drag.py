@@ -203,6 +203,11 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
             err = jackknife_stderr([rep[i]["c"] for rep in replicates])
             row["c_stderr_fit"], row["c_stderr"] = row["c_stderr"], err
             row["c_pi_stderr"] = math.pi * err
+            missing = sum(not math.isfinite(rep[i]["c"]) for rep in replicates)
+            if math.isfinite(row["c"]) and missing:
+                row["note"] = "; ".join(x for x in (
+                    f"no error estimate: {missing} of {len(replicates)} delete-one-run replicates "
+                    "gave no c (the tracers of the remaining runs did not sink on average)", row["note"]) if x)
         line = fit_drag_coefficient_of_packing(inclinations, settings)
         fixed = [row["c_stderr"] for row in inclinations]
         lines = [fit_drag_coefficient_of_packing(

@@ -6,6 +6,9 @@ from __future__ import annotations
 import math
 import numbers
 
+#: what :func:`plus_minus` prints after a value whose error is missing
+NO_ERROR_ESTIMATE = "(no error estimate)"
+
 
 def is_finite_number(x) -> bool:
     """True for a finite real number (Python or NumPy scalar, or a 0-d array)."""
@@ -20,5 +23,5 @@ def plus_minus(value, error, digits: int = 3) -> str:
     if not is_finite_number(value):
         return "n/a"
     if not is_finite_number(error):
-        return f"{value:.{digits}f} (no error estimate)"
+        return f"{value:.{digits}f} {NO_ERROR_ESTIMATE}"
     return f"{value:.{digits}f} ± {error:.{digits}f}"

@@ -60,7 +60,7 @@ from ..finished_cases import AnalysisSettings, is_steady
 from ..continuum import TABLE2, predict
 from ..regression import weighted_mean
 from . import paper
-from .formatting import is_finite_number, plus_minus
+from .formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
 
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
 NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
@@ -370,11 +370,11 @@ def comparison_rows(comparisons) -> list[dict]:
                       "above the DEM's y = 0 (best v_x(y − δ) over the bulk)")
         rows.append(_row(f"predictor vs DEM f(y), {comp.attrs['case']}", "matches well (no number given)",
                          f"RMS {rms:.3g}, max {comp['max_abs_difference'].values[i]:.3g}, RMS/σ = {norm:.3g}",
-                         v, "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
+                         v, ("" if status == "steady" else f"case {status}; ")
+                         + "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
                          + comp.attrs.get("band_note", "no model band") + "; "
                          + comp.attrs.get("drag_coefficient_packing_note", "") + offset
-                         + f"; other RMS: {others}"
-                         + ("" if status == "steady" else f"; case {status}"), section))
+                         + f"; other RMS: {others}", section))
     return rows
 
 
@@ -416,7 +416,7 @@ def left_out_reason(row: dict) -> str:
     measured, note = str(row["measured"]), str(row["note"])
     if measured == NOT_SIMULATED:
         return NOT_SIMULATED
-    if "±" in measured:
+    if "±" in measured or NO_ERROR_ESTIMATE in measured:
         return f"{note}; measured {measured}, not compared" if note else f"measured {measured}, no verdict"
     return "; ".join(x for x in (measured, note) if x)
 
