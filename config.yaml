@@ -60,6 +60,55 @@ scenes:
     analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}
 
   # ---------------------------------------------------------------------------------
+  reference:
+    description: >
+      Every kind of headline number in about 2 hours on 2 cores: base flows at 22, 25 and
+      28 degrees (H = 20; phi(theta), F_b/cos(theta)), heavy tracers at the paper's dilution
+      at those inclinations (c at three packing fractions and its trend, Re), and the
+      paper's 50:50 m_H = 3 mixture at 25 degrees (H = 25) certified by a bracket of two
+      flowing warm starts (b, D_H/D_L, T_E/T_K, figs 13-14, the predictor). A 6 d x 6 d box
+      is what fits the budget: the medium scene (10 d x 10 d) checks the box size.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 2000.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    stability:
+      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
+      timestep_fraction: [0.04, 0.02, 0.01]
+      mass_ratios: [3.0, 20.0, 50.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
+      chute: {height: 6.0, duration: 2.0}
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [22.0, 25.0, 28.0]}
+      mixture:
+        height: 25.0
+        certification: bracket
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+      tracer:
+        runs: 16
+        sweeps:
+          - {theta_deg: [22.0, 25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
+
+  # ---------------------------------------------------------------------------------
   medium:
     description: >
       10d x 10d box at the paper's heights, run lengths for a quantitative comparison and a
