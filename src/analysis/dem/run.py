@@ -17,7 +17,7 @@ import xarray as xr
 
 from ..contact import ContactModel
 from ..files import atomic_path
-from ..netcdf import netcdf_safe, write_netcdf_atomic
+from ..netcdf import TITLES, netcdf_safe, write_netcdf_atomic
 from ..variables import describe
 from .base import load_base
 from .case import ChuteCase, Protocol, TracerSetup
@@ -114,7 +114,7 @@ def run_case(config: dict, base_file: str, fields_out: str,
         if sim.rank == 0:
             if tracers_out:
                 write_netcdf_atomic(tracer_dataset(production["tracers"], case), tracers_out)
-            write_netcdf_atomic(ds, fields_out)
+            write_netcdf_atomic(ds, fields_out, title=TITLES["fields.nc"])
         sim.discard_checkpoints()
         LOG.info("case %s finished: %s, %.1f (d/g)^0.5 simulated (%.1f of production) in "
                  "%.0f s of wall time; fields in %s", case.name,
@@ -146,7 +146,7 @@ def run_bracketed_case(config: dict, base_file: str, fields_out: str, lammps_log
     base = load_base(base_file)
     ds.attrs["base_file"] = os.path.basename(base_file)
     ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
-    write_netcdf_atomic(ds, fields_out)
+    write_netcdf_atomic(ds, fields_out, title=TITLES["fields.nc"])
     bracket.finish(discard=True)
     if checkpoint_dir and Path(checkpoint_dir).is_dir() and not any(Path(checkpoint_dir).iterdir()):
         Path(checkpoint_dir).rmdir()
