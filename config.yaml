@@ -34,9 +34,9 @@ scenes:
       msd_fit_start: 0.5
       msd_origin_interval: 0.5
     stability:
-      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
-      timestep_fraction: [0.04, 0.02, 0.01]
-      mass_ratios: [3.0, 20.0, 50.0]
+      normal_stiffness: [200000.0, 20000000.0]
+      timestep_fraction: [0.04, 0.02]
+      mass_ratios: [3.0, 50.0]
       gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
       chute: {height: 6.0, duration: 2.0}
     studies:
@@ -47,7 +47,8 @@ scenes:
       mixture:
         height: 6.0
         certification: bracket
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
+        # the under-segregated start relaxes 2-3 times slower: it starts nearer
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:

@@ -46,6 +46,14 @@ from warm_start import add_case_arguments, common_bulk
 OUTPUT = Path(__file__).resolve().parent / "output"
 
 
+def numbers(value) -> list[float]:
+    """A 1-D numeric attribute (files written before it was stored as numbers hold its text,
+    e.g. '[4.94 4.85]')."""
+    if isinstance(value, str):
+        return [float(v) for v in value.strip("[]").split()]
+    return [float(v) for v in np.atleast_1d(value)]
+
+
 def case_configuration(args) -> dict:
     """The case configuration (analysis.campaign.case_config format) of the bracket."""
     return {
@@ -135,7 +143,7 @@ def main(argv=None) -> int:
     ds = xr.load_dataset(fields)
     result = {"case": ds.attrs["case"], "seed": args.seed, "status": ds.attrs["steady_state_status"],
               "bracket_time": float(ds.attrs["simulated_time_to_verdict"]),
-              "bracket_separation": [float(v) for v in np.atleast_1d(ds.attrs["bracket_separation"])],
+              "bracket_separation": numbers(ds.attrs["bracket_separation"]),
               "bracket_window_segments": int(ds.attrs.get("bracket_window", -1)),
               "wall_seconds_per_start": float(ds.attrs["wall_seconds"])}
     if args.heavy_on_top:

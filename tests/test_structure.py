@@ -146,3 +146,46 @@ def test_an_output_is_written_complete_or_not_at_all(tmp_path):
     with atomic_path(target, commit=False, unique=False) as tmp:
         tmp.write_text("other rank")
     assert target.read_text() == "new" and tmp.exists()
+
+
+def test_the_cost_line_never_prices_a_step_below_a_dense_flow():
+    """A calibration whose thin layer came out cheaper per atom than the thick one (a
+    negative fixed cost) prices every size at the thick run's cost per atom-step; a line
+    with a positive fixed cost is used as measured."""
+    from analysis.cost_estimate import cost_line, seconds_for  # noqa: PLC0415
+
+    runs = [{"atoms": 432, "steps": 16000, "seconds": 0.44},
+            {"atoms": 1208, "steps": 16000, "seconds": 3.17}]
+    slope = (3.17 - 0.44) / 16000 / (1208 - 432)
+    negative = {"seconds_per_step": 0.44 / 16000 - slope * 432, "seconds_per_atom_step": slope,
+                "runs": runs}
+    assert negative["seconds_per_step"] < 0
+    per_atom = 3.17 / (16000 * 1208)
+    assert cost_line(negative) == (0.0, per_atom)
+    assert seconds_for(negative, 292, 10000) == pytest.approx(292 * 10000 * per_atom)
+    assert seconds_for(negative, 292, 10000) > 292 * 10000 * 0.44 / (16000 * 432)
+    positive = {"seconds_per_step": 2e-5, "seconds_per_atom_step": 1.5e-7, "runs": runs}
+    assert seconds_for(positive, 1000, 100) == pytest.approx(100 * (2e-5 + 1.5e-7 * 1000))
+
+
+def test_a_bracket_may_start_its_under_segregated_side_nearer():
+    """``bracket.shift_above`` moves only the predicted_above start; unset, it stays out of
+    the case configuration (a finished case is not rerun) and both starts use ``shift``."""
+    import copy  # noqa: PLC0415
+
+    from analysis.campaign import CaseSpec, case_config, load_config  # noqa: PLC0415
+    from analysis.dem.bracket import side_cases  # noqa: PLC0415
+
+    scene = load_config(PROJECT / "config.yaml")["scenes"]["test"]
+    spec = CaseSpec("mixture", 25.0, 0.5, 3.0, 0.5)
+    scene["studies"]["mixture"]["bracket"].update(starts=["predicted_below", "predicted_above"],
+                                                  shift=1.0)
+    plain = case_config(scene, spec)
+    assert "shift_above" not in plain["bracket"]
+    assert [c.profile_shift for c in side_cases(plain)] == [1.0, -1.0]
+    nearer = copy.deepcopy(scene)
+    nearer["studies"]["mixture"]["bracket"]["shift_above"] = 0.5
+    config = case_config(nearer, spec)
+    assert config["bracket"]["shift_above"] == 0.5 and config != plain
+    below, above = side_cases(config)
+    assert (below.profile_shift, above.profile_shift) == (1.0, -0.5)

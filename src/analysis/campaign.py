@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .continuum import flowing_range
+from .dem.case import start_shift
 from .report import paper
 
 STUDIES = ("base", "mixture", "tracer")
@@ -153,13 +154,14 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
         mixture = studies["mixture"]
         if mixture["certification"] == "bracket":
             config["certification"] = "bracket"
-            config["bracket"] = dict(mixture["bracket"])
+            # an unset optional setting stays out, so that it never reruns a finished case
+            config["bracket"] = {k: v for k, v in mixture["bracket"].items() if v is not None}
             arrangements = list(mixture["bracket"]["starts"])
         else:
             arrangements = [mixture["initial_arrangement"]]
             config["initial_arrangement"] = arrangements[0]
             if arrangements[0] in ("predicted_below", "predicted_above"):
-                config["warm_start_shift"] = mixture["bracket"]["shift"]
+                config["warm_start_shift"] = start_shift(mixture["bracket"], arrangements[0])
         if any(a.startswith("predicted") for a in arrangements):
             config["continuum"] = {"b": scene["continuum"]["b"], "c": scene["continuum"]["c"]}
     return copy.deepcopy(config)

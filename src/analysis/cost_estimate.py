@@ -165,14 +165,26 @@ def calibration(refresh: bool = False) -> dict:
     return result
 
 
+def cost_line(calib: dict) -> tuple[float, float]:
+    """(seconds per step, seconds per atom-step) of the calibration.
+
+    A negative fixed cost per step is an artefact, not a saving: the thinner calibration
+    layer, young and partly dilute after its spin-up, has fewer contacts per atom than a
+    dense flow and costs less per atom-step (measured: 64 against 164 ns on this machine,
+    while dense flows of 290 to 2900 atoms cost 160-170 ns).  Then the line goes through the
+    origin and the thicker run, the one whose contacts are those of a dense flow."""
+    fixed, per_atom = calib["seconds_per_step"], calib["seconds_per_atom_step"]
+    if fixed >= 0:
+        return fixed, per_atom
+    thick = max(calib["runs"], key=lambda r: r["atoms"])
+    return 0.0, thick["seconds"] / (thick["steps"] * thick["atoms"])
+
+
 def seconds_for(calib: dict, atoms: int, steps: int) -> float:
-    """Wall seconds of ``steps`` steps of ``atoms`` atoms: the calibrated line, and below the
-    smaller calibration run that run's cost per atom-step (the line's intercept is an
-    artefact of two points, not a fixed cost)."""
-    smallest = min(calib["runs"], key=lambda r: r["atoms"])
-    if atoms < smallest["atoms"]:
-        return steps * atoms * smallest["seconds"] / (smallest["steps"] * smallest["atoms"])
-    return steps * (calib["seconds_per_step"] + calib["seconds_per_atom_step"] * atoms)
+    """Wall seconds of ``steps`` steps of ``atoms`` atoms on the calibrated line
+    (:func:`cost_line`)."""
+    fixed, per_atom = cost_line(calib)
+    return steps * (fixed + per_atom * atoms)
 
 
 # ----------------------------------------------------------------------------- budgets
@@ -342,8 +354,9 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
         f"_t{fmt(scene['base_thickness'])}_seed{scene['seed']}.npz")
     n_base = base_particle_count(scene, base_file)
     factor, n_measured = throughput_correction(results_root, calib)
-    calib = {**calib, "seconds_per_step": calib["seconds_per_step"] * factor,
-             "seconds_per_atom_step": calib["seconds_per_atom_step"] * factor,
+    fixed, per_atom = cost_line(calib)
+    calib = {**calib, "seconds_per_step": fixed * factor,
+             "seconds_per_atom_step": per_atom * factor,
              "runs": [{**r, "seconds": r["seconds"] * factor} for r in calib["runs"]]}
     jobs = []
     for study, cases in case_configs(scene).items():

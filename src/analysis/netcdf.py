@@ -56,8 +56,10 @@ def netcdf_safe(attrs: dict) -> dict:
             out[key] = int(value)
         elif isinstance(value, (int, float, str, np.integer, np.floating)):
             out[key] = value
-        elif isinstance(value, (list, tuple)) and all(isinstance(v, (int, float)) for v in value):
-            out[key] = np.asarray(value)
+        elif isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) == 1 and all(
+                isinstance(v, (int, float, np.integer, np.floating))
+                and not isinstance(v, (bool, np.bool_)) for v in value):
+            out[key] = np.asarray(value)  # a 1-D numeric attribute (NetCDF stores it as such)
         else:
             out[key] = str(value)
     return out

@@ -145,6 +145,7 @@ $defs:
                 properties:
                   starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
                   shift: {type: number, minimum: 0, default: 2.0, description: "d by which predicted_below / predicted_above shift the predicted f(y) down / up"}
+                  shift_above: {type: [number, "null"], minimum: 0, default: null, description: "d by which predicted_above shifts the predicted f(y) up, where it differs from shift (null: shift); the under-segregated side relaxes slower in the DEM, so it may start nearer"}
                   precision: {type: number, exclusiveMinimum: 0, default: 0.02, description: "largest RMS standard error of each start's bulk f(y) over the test window"}
                   separation_precision: {type: number, exclusiveMinimum: 0, default: 0.05, description: "largest standard error of each start's segregation order parameter over the test window, d"}
               sweeps:

@@ -47,6 +47,7 @@ LOG = logging.getLogger(__name__)
 
 def side_cases(config: dict):
     """The two :class:`ChuteCase` of a bracketed mixture configuration."""
+    from .case import start_shift  # noqa: PLC0415
     from .run import chute_case  # noqa: PLC0415
 
     bracket = config["bracket"]
@@ -54,7 +55,7 @@ def side_cases(config: dict):
     for start in bracket["starts"]:
         case = chute_case(config)
         cases.append(dataclasses.replace(case, initial_arrangement=start,
-                                         warm_start_shift=float(bracket["shift"])))
+                                         warm_start_shift=start_shift(bracket, start)))
     return cases
 
 
@@ -291,6 +292,8 @@ def bracket_dataset(results: list[dict], config: dict):
              "bracket_starts": ", ".join(starts),
              "production_start": starts[0],
              "bracket_shift": float(config["bracket"]["shift"]),
+             **({"bracket_shift_above": float(config["bracket"]["shift_above"])}
+                if config["bracket"].get("shift_above") is not None else {}),
              "bracket_precision": float(config["bracket"]["precision"]),
              "bracket_separation_precision": float(config["bracket"]["separation_precision"]),
              "simulated_time_to_verdict": float(config["protocol"]["spinup_time"]

@@ -158,6 +158,14 @@ class ChuteCase:
         return attrs
 
 
+def start_shift(bracket: dict, arrangement: str) -> float:
+    """d by which the start ``arrangement`` shifts the predicted f(y): ``shift``, or
+    ``shift_above`` for predicted_above where it is set."""
+    if arrangement == "predicted_above" and bracket.get("shift_above") is not None:
+        return float(bracket["shift_above"])
+    return float(bracket["shift"])
+
+
 def flowing_particle_count(case: ChuteCase) -> int:
     """N = φ_nominal L_x L_z H / V_p flowing particles of a new layer."""
     return int(round(case.protocol.nominal_packing_fraction * case.length_x * case.length_z
