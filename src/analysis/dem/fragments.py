@@ -14,6 +14,7 @@ install as in a wheel.
 
 from __future__ import annotations
 
+import functools
 import string
 from importlib import resources
 
@@ -23,8 +24,10 @@ import numpy as np
 INPUTS_FOLDER = "lammps_inputs"
 
 
+@functools.lru_cache(maxsize=None)
 def fragment_text(fragment: str) -> str:
-    """Text of ``lammps_inputs/<fragment>.lmp``."""
+    """Text of ``lammps_inputs/<fragment>.lmp`` (read once per process: the tracer protocol
+    renders its mass fragment for every tracer of every block)."""
     path = resources.files(__package__).joinpath(INPUTS_FOLDER, f"{fragment}.lmp")
     if not path.is_file():
         raise FileNotFoundError(f"LAMMPS fragment {INPUTS_FOLDER}/{fragment}.lmp not found in "
