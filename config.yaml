@@ -78,7 +78,7 @@ scenes:
       segment_time: 10.0
       steady_window: 6
       min_equilibration_time: 100.0
-      max_equilibration_time: 2000.0
+      max_equilibration_time: 2500.0
       production_time: 100.0
       n_blocks: 5
       sample_interval: 0.1
@@ -99,11 +99,11 @@ scenes:
       mixture:
         height: 25.0
         certification: bracket
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:
-        runs: 16
+        runs: 48
         sweeps:
           - {theta_deg: [22.0, 25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
     continuum: {b: 0.041, c: 3.0}
