@@ -354,8 +354,9 @@ def validate_scene(name: str, scene: dict) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m analysis.campaign estimate|case``: the cost of a scene before launch, or
-    the configuration of one case (what its simulate job receives)."""
+    """``python -m analysis.campaign estimate|case|publish``: the cost of a scene before
+    launch, the configuration of one case (what its simulate job receives), or a finished
+    scene's small outputs copied into a folder (:mod:`analysis.publish`)."""
     import argparse  # noqa: PLC0415
     import json  # noqa: PLC0415
     import os  # noqa: PLC0415
@@ -373,6 +374,15 @@ def main(argv: list[str] | None = None) -> int:
                      help="every case of the scene, finished or not")
     est.add_argument("--recalibrate", action="store_true",
                      help="measure this machine's throughput again")
+    pub = sub.add_parser("publish", help="copy a finished scene's small outputs (headline, "
+                                         "coefficients, summaries, figures) into a folder")
+    pub.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    pub.add_argument("--results", default="results", help="results folder (default results)")
+    pub.add_argument("--to", required=True, type=Path, help="destination folder, e.g. reference")
+    pub.add_argument("--snakemake-log", type=Path,
+                     help="the run's Snakemake log (.snakemake/log/…): its wall time is recorded")
+    pub.add_argument("--with-fields", action="store_true", help="also the per-case fields files")
+    pub.add_argument("--notes", type=Path, help="a Markdown file put under the README's heading")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -385,6 +395,16 @@ def main(argv: list[str] | None = None) -> int:
         name, scene = get_scene(config, args.scene)
     except SceneError as error:
         parser.exit(2, f"{error}\n")
+    if args.command == "publish":
+        from .publish import PublishError, publish  # noqa: PLC0415
+
+        try:
+            provenance = publish(Path(args.results) / name, args.to, args.snakemake_log,
+                                 args.with_fields, args.notes.read_text() if args.notes else "")
+        except (PublishError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(json.dumps(provenance, indent=1))
+        return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})
         if args.case not in cases:

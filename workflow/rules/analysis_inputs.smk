@@ -2,13 +2,20 @@
 # each scene needs.  A scene without mixtures has no b fit, effective temperature, segregation
 # check or comparison; a scene without tracers has no drag fit (c comes from continuum.c).
 import glob as _glob
+import os as _os
 
 from analysis.finished_cases import AnalysisSettings
+from analysis.report.headline import REFERENCE_HEADLINE, read_reference
 
 ANALYSIS = AnalysisSettings.from_scene(SCENE).as_dict()
 FITS = f"{RESULTS}/fits"
 FIGURES = f"{RESULTS}/figures"
 HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
+#: the committed results of the reference scene (beside every other scene's headline), if any
+REFERENCE = _os.path.join(workflow.basedir, REFERENCE_HEADLINE)
+_REFERENCE_DOC = read_reference(REFERENCE)
+if _REFERENCE_DOC is None or _REFERENCE_DOC.get("scene") == SCENE_NAME:
+    REFERENCE = None
 
 
 def fields_files(*studies):
@@ -56,6 +63,8 @@ def headline_inputs(wildcards=None):
                      comparisons=comparison_files())
     if HAS["tracer"]:
         files["drag"] = f"{FITS}/drag.nc"
+    if REFERENCE:
+        files["reference"] = REFERENCE
     return files
 
 

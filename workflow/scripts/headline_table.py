@@ -7,7 +7,8 @@ import xarray as xr
 from analysis.finished_cases import AnalysisSettings, open_cases
 from analysis.coefficients import read_coefficients
 from analysis.files import write_json_atomic, write_text_atomic
-from analysis.report.headline import headline_rows, not_measured_line, split_measured
+from analysis.report.headline import (beside_reference, headline_rows, not_measured_line, read_reference,
+                                      split_measured)
 from analysis.report.html import case_status_html, headline_html
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
@@ -23,13 +24,16 @@ rows = headline_rows(coefficients, AnalysisSettings(**p.analysis), fields,
                      segregation=optional["segregation"],
                      comparisons=open_cases(inp.get("comparisons") or []),
                      convergence=optional["convergence"])
+reference = read_reference(inp.get("reference"))
+rows = beside_reference(rows, reference)
 shown, left_out = split_measured(rows)
 for row in shown:
     logging.info("%-60s paper %-25s measured %-30s %s", row["quantity"], row["paper"],
                  row["measured"], row["verdict"])
 if left_out:
     logging.warning("%s", not_measured_line(left_out))
-for path, text in ((out.headline, headline_html(p.scene, rows, coefficients, fields)),
+for path, text in ((out.headline, headline_html(p.scene, rows, coefficients, fields, reference)),
                    (out.cases, case_status_html(fields))):
     write_text_atomic(path, text)
-write_json_atomic({"scene": p.scene, "rows": shown, "left_out": left_out}, out.rows)
+write_json_atomic({"scene": p.scene, "rows": shown, "left_out": left_out,
+                   "reference_scene": reference["scene"] if reference else None}, out.rows)

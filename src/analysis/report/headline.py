@@ -50,7 +50,9 @@ section); :mod:`analysis.report.html` renders them.
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -98,10 +100,12 @@ def sign_verdict(value, err, expected_sign: int, k: float = 2.0) -> str:
     return INCONCLUSIVE
 
 
-def _row(quantity, paper_text, measured, verdict_text, note="", section=""):
-    """One row of the headline table (the keys of headline.json)."""
+def _row(quantity, paper_text, measured, verdict_text, note="", section="", key=""):
+    """One row of the headline table (the keys of headline.json).  ``key`` names the quantity
+    independently of the scene's wording (``c/theta25`` for the c at 25° whatever the φ of
+    the label), so that the rows of two scenes can be matched (:func:`beside_reference`)."""
     return {"quantity": quantity, "paper": paper_text, "measured": measured, "verdict": verdict_text,
-            "note": note, "section": section}
+            "note": note, "section": section, "key": key or quantity}
 
 
 def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
@@ -131,21 +135,26 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
             return paper.BUOYANCY_TABLE4[mu][part]
         return None
 
-    def compared(label, entry, hit):
+    def key(part, theta, mu):
+        return f"buoyancy_{part}/theta{theta:g}_mu{mu:g}"
+
+    def compared(label, entry, hit, row_key):
         if hit is None:
             return _row(label, plus_minus(entry.value, entry.error, 2), NOT_SIMULATED, INSUFFICIENT,
-                        "scene has no base case here", section)
+                        "scene has no base case here", section, row_key)
         v, e, status, _ = hit
         return _row(label, plus_minus(entry.value, entry.error, 2), plus_minus(v, e),
                     verdict(v, e, entry.value, entry.uncertainty) if status == "steady" else INSUFFICIENT,
-                    "" if status == "steady" else f"base flow {status}", section)
+                    "" if status == "steady" else f"base flow {status}", section, row_key)
 
     for theta, (total, _, _) in sorted(paper.BUOYANCY_TABLE3.items()):
-        rows.append(compared(f"F_b/cosθ at θ = {theta:g}°, μp = {mu_3:g}", total, lookup(theta, mu_3)))
+        rows.append(compared(f"F_b/cosθ at θ = {theta:g}°, μp = {mu_3:g}", total, lookup(theta, mu_3),
+                             key("total", theta, mu_3)))
     for mu, (total, _, _) in sorted(paper.BUOYANCY_TABLE4.items()):
         if mu == mu_3:
             continue  # same entry as table 3 at 25°
-        rows.append(compared(f"F_b/cosθ at θ = {theta_4:g}°, μp = {mu:g}", total, lookup(theta_4, mu)))
+        rows.append(compared(f"F_b/cosθ at θ = {theta_4:g}°, μp = {mu:g}", total, lookup(theta_4, mu),
+                             key("total", theta_4, mu)))
     theory = paper.BUOYANCY_THEORY
     for (theta, mu), i in sorted(measured.items()):
         v, e, status, _ = lookup(theta, mu)
@@ -153,7 +162,8 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
             rows.append(_row(f"F_b/cosθ at θ = {theta:g}°, μp = {mu:g}", f"{theory.value:g} (theory, eq. 3.25)",
                              plus_minus(v, e),
                              verdict(v, e, theory.value, theory.uncertainty) if status == "steady" else INSUFFICIENT,
-                             "inclination not in table 3: compared with the theory", section))
+                             "inclination not in table 3: compared with the theory", section,
+                             key("total", theta, mu)))
         var = "buoyancy_tangential_over_cos_theta"
         t, te = float(buoyancy[var].values[i]), float(buoyancy[f"{var}_stderr"].values[i])
         ref = paper_entry(theta, mu, 2)
@@ -161,7 +171,8 @@ def buoyancy_rows(buoyancy: xr.Dataset | None) -> list[dict]:
             rows.append(_row(f"F_t/cosθ at θ = {theta:g}°, μp = {mu:g} (tangential part)",
                              plus_minus(ref.value, ref.error, 2), plus_minus(t, te),
                              verdict(t, te, ref.value, ref.uncertainty) if status == "steady" else INSUFFICIENT,
-                             "buoyancy from normal forces; tangential part negligible", section))
+                             "buoyancy from normal forces; tangential part negligible", section,
+                             key("tangential", theta, mu)))
     return rows
 
 
@@ -172,11 +183,11 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
     if drag is None:
         return [
             _row("c (Stokes drag coefficient)", c_paper, f"configured c = {coefficients['c_configured']:g}",
-                 INSUFFICIENT, coefficients["c_source"], section),
+                 INSUFFICIENT, coefficients["c_source"], section, "c"),
             _row("trend of c with φ", "c decreases with φ", "not measured", INSUFFICIENT,
-                 "scene has no tracer study", section),
+                 "scene has no tracer study", section, "c/trend"),
             _row("max Re = ρ_m v/η", f"{re_ref.value:g}", "not measured", INSUFFICIENT,
-                 "scene has no tracer study", section),
+                 "scene has no tracer study", section, "reynolds_number/max"),
         ]
     rows = []
     c_points = [p for p in coefficients["c"] if p["c"] is not None]
@@ -185,23 +196,25 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
                          c_paper, plus_minus(p["c"], p["c_stderr"]),
                          verdict(p["c"], p["c_stderr"], c_ref.value, c_ref.uncertainty),
                          "; ".join(x for x in (p.get("note", ""), f"{p['n_cases']:.0f} tracer case(s); error: "
-                                               + coefficients.get("c_error_method", "")) if x), section))
+                                               + coefficients.get("c_error_method", "")) if x), section,
+                         f"c/theta{p['theta_deg']:g}"))
     if len(c_points) >= 2:
         pooled, pooled_err = weighted_mean([p["c"] for p in c_points],
                                            [p["c_stderr"] if p["c_stderr"] is not None else np.nan for p in c_points])
         rows.append(_row("c, weighted mean over θ", c_paper, plus_minus(pooled, pooled_err),
-                         verdict(pooled, pooled_err, c_ref.value, c_ref.uncertainty), "", section))
+                         verdict(pooled, pooled_err, c_ref.value, c_ref.uncertainty), "", section, "c/mean"))
     fit = coefficients.get("c_of_phi")
     if fit:
         rows.append(_row("trend of c with φ: slope dc/dφ", "negative (c decreases with φ)",
                          plus_minus(fit["slope"], fit["slope_stderr"], 2),
                          sign_verdict(fit["slope"], fit["slope_stderr"], int(paper.DRAG_COEFFICIENT_TREND.value)),
                          f"c(φ) = {fit['intercept']:.3g} + ({fit['slope']:.3g}) φ over {fit['n_points']} inclinations",
-                         section))
+                         section, "c/trend"))
     else:
         rows.append(_row("trend of c with φ: slope dc/dφ", "negative (c decreases with φ)",
                          "not measurable", INSUFFICIENT,
-                         f"c fitted at {len(c_points)} inclination(s); a trend needs two or more", section))
+                         f"c fitted at {len(c_points)} inclination(s); a trend needs two or more", section,
+                         "c/trend"))
     used = drag["used"].values == 1
     re = drag["reynolds_number"].values
     if used.any() and np.isfinite(re[used]).any():
@@ -216,7 +229,7 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
         if comparable:
             rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g}", plus_minus(re[i], re_err),
                              verdict(re[i], re_err, re_ref.value, re_ref.uncertainty),
-                             f"at {drag['tracer_case'].values[i]}", section))
+                             f"at {drag['tracer_case'].values[i]}", section, "reynolds_number/max"))
         else:
             ok = is_finite_number(re_err)
             rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g} (claim: Re ≪ 1)",
@@ -227,10 +240,10 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
                              + (f"{thetas.min():g}" if thetas.min() == thetas.max() else f"{thetas.min():g}-{thetas.max():g}")
                              + "°; "
                              f"paper m_H ≤ {paper_masses[1]:g}, θ = {paper_thetas[0]:g}-{paper_thetas[1]:g}°): "
-                             "tested Re < 1", section))
+                             "tested Re < 1", section, "reynolds_number/max"))
     else:
         rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g}", "no usable tracer case",
-                         INSUFFICIENT, "", section))
+                         INSUFFICIENT, "", section, "reynolds_number/max"))
     return rows
 
 
@@ -241,7 +254,7 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
     b_ref, ratio_ref = paper.DIFFUSIVITY_SLOPE, paper.DIFFUSIVITY_SPECIES_RATIO
     if diffusivity is None:
         return [_row("b of D = b γ̇", f"{b_ref.value:g}", "not fitted", INSUFFICIENT,
-                     "scene has no mixture study: the configured b is used", section)]
+                     "scene has no mixture study: the configured b is used", section, "b/paper_subset")]
     a = diffusivity.attrs
     excluded = a.get("excluded_cases", "")
     chi2 = lambda value: f"; fit χ²/ν = {value:.2g}" if is_finite_number(value) else ""  # noqa: E731
@@ -253,22 +266,23 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                       verdict(subset_b, a.get("b_paper_subset_stderr", math.nan), b_ref.value, b_ref.uncertainty),
                       f"headline b: the paper's 0.041 comes from these cases; {a.get('b_paper_subset_n_points', 0)} "
                       f"bulk bins of {a.get('b_paper_subset_cases', '')}; error: {a.get('b_error_method', '')}"
-                      + chi2(a.get("b_paper_subset_chi2_reduced")), section)
+                      + chi2(a.get("b_paper_subset_chi2_reduced")), section, "b/paper_subset")
     else:
         subset = _row(subset_name, f"{b_ref.value:g}", "no such case", INSUFFICIENT,
                       "the scene has no steady case of the paper's fig-12 kind"
-                      + (f" (left out: {excluded})" if excluded else ""), section)
+                      + (f" (left out: {excluded})" if excluded else ""), section, "b/paper_subset")
     pooled = _row(f"b of D = b γ̇, pooled ({a.get('b_pooled_description', 'every steady case')})",
                   f"{b_ref.value:g}", plus_minus(a["b"], a["b_stderr"], 4),
                   verdict(a["b"], a["b_stderr"], b_ref.value, b_ref.uncertainty),
                   f"the paper's value is from its fig-12 subset; {a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}" + chi2(a["b_chi2_reduced"])
-                  + (f"; left out: {excluded}" if excluded else ""), section)
+                  + (f"; left out: {excluded}" if excluded else ""), section, "b/pooled")
     rows = [subset, pooled] if is_finite_number(subset_b) else [pooled, subset]
     rows.append(_row("D_H / D_L (slope of D_H against D_L)",
                      f"{ratio_ref.value:g} (equal, except at the steepest θ)",
                      plus_minus(a["species_ratio"], a["species_ratio_stderr"]),
                      verdict(a["species_ratio"], a["species_ratio_stderr"], ratio_ref.value, ratio_ref.uncertainty),
-                     f"{a['species_ratio_n_points']} bins holding both species", section))
+                     f"{a['species_ratio_n_points']} bins holding both species", section,
+                     "diffusivity_species_ratio"))
     return rows
 
 
@@ -282,7 +296,8 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
     low, high = min(stated), max(stated)
     paper_text = f"{stated[low].printed} (θ = {low:g}°) → {stated[high].printed} (θ = {high:g}°)"
     if not by_theta:
-        return [_row("φ range over θ", paper_text, "no steady case", INSUFFICIENT, "", section)]
+        return [_row("φ range over θ", paper_text, "no steady case", INSUFFICIENT, "", section,
+                     "packing_fraction/range")]
     rheology_sigma = abs(rheology_packing_fraction(high) - stated[high].value)
     rows = []
     ends = sorted({min(by_theta), max(by_theta)})
@@ -303,9 +318,11 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
                     f"rheology (eq. 3.34), ± {rheology_sigma:.3f} (its miss at {high:g}°)")
         which = "only" if len(ends) == 1 else ("lowest" if theta == ends[0] else "highest")
         rows.append(_row(f"bulk φ at θ = {theta:g}° ({which} θ of the scene)",
-                         paper_value, plus_minus(phi, err), verdict(phi, err, ref, ref_sigma), note, section))
+                         paper_value, plus_minus(phi, err), verdict(phi, err, ref, ref_sigma), note, section,
+                         f"packing_fraction/theta{theta:g}"))
     if len(ends) == 1:
-        rows.append(_row("φ range over θ", paper_text, "one inclination only", INSUFFICIENT, "", section))
+        rows.append(_row("φ range over θ", paper_text, "one inclination only", INSUFFICIENT, "", section,
+                         "packing_fraction/range"))
     return rows
 
 
@@ -313,7 +330,8 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     section = "section 4.2, figs 9, 11"
     lo, hi = paper.TEMPERATURE_RATIO_RANGE.value
     if temperatures is None:
-        return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no mixture study", INSUFFICIENT, "", section)]
+        return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no mixture study", INSUFFICIENT, "", section,
+                     "temperature_ratio")]
     a = temperatures.attrs
     n = a["bulk_temperature_ratio_n_bins"]
     if not n:
@@ -322,12 +340,13 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
                    if st != "steady"]
         return [_row("T_E / T_K", f"{lo:g}-{hi:g}", "no bulk bin of a steady mixture", INSUFFICIENT,
                      ("not steady: " + ", ".join(flagged) + " (profiles shown in figs 9, 11)") if flagged else "",
-                     section)]
+                     section, "temperature_ratio")]
     med = a["bulk_temperature_ratio_median"]
     return [_row("T_E / T_K (median over bulk bins)", f"{lo:g}-{hi:g} (one to two orders of magnitude)",
                  f"{med:.3g} (range {a['bulk_temperature_ratio_min']:.3g}-{a['bulk_temperature_ratio_max']:.3g}, {n} bins)",
                  AGREE if lo <= med <= hi else DISAGREE,
-                 f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section)]
+                 f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section,
+                 "temperature_ratio")]
 
 
 def segregation_rows(check: xr.Dataset | None) -> list[dict]:
@@ -345,7 +364,7 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
         rows.append(_row(f"slope of [f(1-f)]⁻¹df/dy vs 1/T_E over -(m_H-1)cosθ, {case}",
                          f"{ref.value:g} (no fitted parameter)",
                          text, v, f"{int(r['n_points'])} bins" + ("" if status == "steady" else f"; case {status}"),
-                         section))
+                         section, f"segregation_slope/{case}"))
     return rows
 
 
@@ -374,7 +393,7 @@ def comparison_rows(comparisons) -> list[dict]:
                          + "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
                          + comp.attrs.get("band_note", "no model band") + "; "
                          + comp.attrs.get("drag_coefficient_packing_note", "") + offset
-                         + f"; other RMS: {others}", section))
+                         + f"; other RMS: {others}", section, f"prediction/{comp.attrs['case']}"))
     return rows
 
 
@@ -393,7 +412,7 @@ def convergence_rows(convergence: xr.Dataset | None) -> list[dict]:
                          f"{100 * a[f'{name}_relative_error_final']:.2g} %)",
                          "information", f"σ ∝ t^-½ extrapolated from {a[f'{name}_prefixes_with_error']} "
                          f"prefix(es); includes {a[f'{name}_overhead_wall_seconds']:.3g} s of spin-up/equilibration",
-                         "error against run time"))
+                         "error against run time", f"wall_time_to_target/{name}"))
     return rows
 
 
@@ -442,3 +461,39 @@ def not_measured_line(left_out) -> str:
         by_reason.setdefault(r["reason"], []).append(r["quantity"])
     return "Not measured by this scene: " + "; ".join(
         f"{', '.join(quantities)} ({reason})" for reason, quantities in by_reason.items())
+
+
+# ----------------------------------------------------------------------------- the reference scene
+#: where the committed results of the reference scene live, relative to the workflow's directory
+REFERENCE_HEADLINE = "reference/headline.json"
+
+
+def read_reference(path) -> dict | None:
+    """The reference scene's published headline document (``reference/headline.json``: its
+    scene name, rows and provenance), or None where there is no such file."""
+    if path is None or not Path(path).is_file():
+        return None
+    doc = json.loads(Path(path).read_text())
+    if "rows" not in doc:
+        raise ValueError(f"{path}: not a headline document (no 'rows')")
+    return doc
+
+
+def beside_reference(rows, reference: dict | None) -> list[dict]:
+    """``rows`` with ``"reference"`` added to each: the reference scene's measured value and
+    verdict of the row with the same key (``None`` where the reference has no such row, or
+    where there is no reference).  Rows without a key match on their quantity."""
+    by_key = {r.get("key", r["quantity"]): r for r in (reference or {}).get("rows", [])}
+    out = []
+    for row in rows:
+        ref = by_key.get(row.get("key", row["quantity"]))
+        out.append({**row, "reference": None if ref is None else
+                    {"measured": ref["measured"], "verdict": ref["verdict"]}})
+    return out
+
+
+def reference_only(rows, reference: dict | None) -> list[dict]:
+    """The reference scene's rows (with a verdict) whose quantity this scene does not
+    measure: the reference's answer where the scene has none."""
+    own = {r.get("key", r["quantity"]) for r in rows if r["verdict"] != INSUFFICIENT}
+    return [r for r in (reference or {}).get("rows", []) if r.get("key", r["quantity"]) not in own]

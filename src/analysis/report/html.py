@@ -23,6 +23,7 @@ from .headline import (
     INCONCLUSIVE,
     INSUFFICIENT,
     not_measured_line,
+    reference_only,
     split_measured,
 )
 
@@ -97,9 +98,13 @@ def buoyancy_tables_html(buoyancy: xr.Dataset) -> str:
 
 
 # ----------------------------------------------------------------------------- headline
-def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
+def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: dict | None = None) -> str:
     """The headline table of the rows with a verdict (and the sources of b and c, and
-    flagged cases) as an HTML page; the rows without one as one line under the table."""
+    flagged cases) as an HTML page; the rows without one as one line under the table.
+
+    With ``reference`` (the reference scene's headline document, :func:`read_reference`) each
+    row shows the reference scene's value and verdict of the same quantity beside the
+    scene's own, and a second table lists what only the reference scene measures."""
     shown, left_out = split_measured(rows)
     counts = {}
     for r in shown:
@@ -120,18 +125,47 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields) -> str:
                          for c in flagged) + "</p>")
     else:
         intro.append("<p>Every case reached a steady state.</p>")
+    def reference_cell(r):
+        ref = r.get("reference")
+        return "—" if ref is None else f"{html.escape(ref['measured'])} ({html.escape(ref['verdict'])})"
+
+    with_reference = reference is not None and reference.get("scene") != scene_name
     body = [table_row([html.escape(r["quantity"]), html.escape(r["paper"]), html.escape(r["measured"]),
-                       f"<b>{html.escape(r['verdict'])}</b>", html.escape(r["section"]),
-                       html.escape(r["note"])], css_class=VERDICT_CLASS.get(r["verdict"], ""))
+                       f"<b>{html.escape(r['verdict'])}</b>"]
+                      + ([reference_cell(r)] if with_reference else [])
+                      + [html.escape(r["section"]), html.escape(r["note"])],
+                      css_class=VERDICT_CLASS.get(r["verdict"], ""))
             for r in shown]
     legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
               "paper's ± or half its last digit); inconclusive: sign test within 2σ of zero.</p>")
-    headline_table = table(["quantity", "paper", "measured", "verdict", "where", "note"], body,
-                           table_id="headline-table")
+    header = (["quantity", "paper", "measured", "verdict"]
+              + ([f"reference scene ({html.escape(reference['scene'])})"] if with_reference else [])
+              + ["where", "note"])
+    headline_table = table(header, body, table_id="headline-table")
     line = not_measured_line(left_out)
     missing = f"<p id='not-measured'>{html.escape(line)}.</p>" if line else ""
     return html_page(f"Headline: the paper's numbers against scene {scene_name}",
-                     "".join(intro) + headline_table + missing + legend)
+                     "".join(intro) + headline_table + missing + legend
+                     + (reference_html(rows, reference) if with_reference else ""))
+
+
+def reference_html(rows, reference: dict) -> str:
+    """Where the reference scene's values come from, and a table of the quantities only it
+    measures (its rows whose key this scene's rows with a verdict do not have)."""
+    provenance = reference.get("provenance", {})
+    origin = ", ".join(f"{k}: {html.escape(str(v))}" for k, v in provenance.items())
+    text = (f"<h3 id='reference'>Reference scene</h3><p>The column 'reference scene' holds the values of "
+            f"the committed run of scene {html.escape(reference['scene'])} (reference/headline.json"
+            + (f"; {origin}" if origin else "") + ") for the same quantity; — where it has none.</p>")
+    extra = reference_only(rows, reference)
+    if not extra:
+        return text
+    body = [table_row([html.escape(r["quantity"]), html.escape(r["paper"]), html.escape(r["measured"]),
+                       f"<b>{html.escape(r['verdict'])}</b>", html.escape(r["section"]), html.escape(r["note"])],
+                      css_class=VERDICT_CLASS.get(r["verdict"], "")) for r in extra]
+    return (text + "<p>Measured by the reference scene only:</p>"
+            + table(["quantity", "paper", "reference scene", "verdict", "where", "note"], body,
+                    table_id="reference-only"))
 
 
 def case_status_html(fields) -> str:

@@ -1,0 +1,129 @@
+"""Publish a finished scene's small outputs into a folder of the repository (``reference/``).
+
+A run's ``results/<scene>/`` holds restarts, checkpoints and LAMMPS logs (hundreds of MB); what
+other scenes, readers and tools need is a few MB: the headline document (``headline.json``,
+with the run's provenance added), ``coefficients.json``, the fit and comparison summaries
+(NetCDF, CF attributes), the figures and HTML tables, the stability table, each job's
+benchmark (wall time) and, optionally, the per-case fields files.  :func:`publish` copies
+them and writes a ``README.md`` whose table is the headline's: quantity, paper, this
+measurement ± error, verdict.
+
+The folder is assembled beside its destination and renamed into place, so an interrupted
+publication never leaves a folder that looks complete; a scene without its headline
+document (not finished) is refused before anything is copied.
+
+The reference scene's ``headline.json`` is what every other scene's headline table shows
+beside its own (:func:`analysis.report.headline.beside_reference`).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from datetime import datetime
+from pathlib import Path
+
+#: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
+SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison.nc", "figures/*.png",
+                 "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv")
+FIELDS = ("base/*/fields.nc", "mixture/*/fields.nc", "tracer/*/fields.nc", "tracer/*/tracers.nc")
+#: a timestamp line of a Snakemake log: [Tue Dec 15 09:58:55 2026]
+_STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
+
+
+class PublishError(ValueError):
+    """The scene cannot be published (not finished, or the destination is not a folder)."""
+
+
+def snakemake_wall_time(log: Path) -> dict:
+    """First and last job timestamp of a Snakemake log and the seconds between them (the
+    campaign's wall time as Snakemake saw it)."""
+    stamps = [datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
+              for line in Path(log).read_text().splitlines() if (m := _STAMP.match(line.strip()))]
+    if len(stamps) < 2:
+        raise PublishError(f"{log}: fewer than two job timestamps; not a Snakemake log of a run")
+    if "steps (100%) done" not in Path(log).read_text():
+        raise PublishError(f"{log}: the run did not finish (no '100%) done' line)")
+    return {"snakemake_started": stamps[0].isoformat(), "snakemake_finished": stamps[-1].isoformat(),
+            "snakemake_wall_seconds": (stamps[-1] - stamps[0]).total_seconds()}
+
+
+def git_commit(directory: Path) -> str | None:
+    """The commit checked out in ``directory`` (None outside a git repository)."""
+    try:
+        out = subprocess.run(["git", "-C", str(directory), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return out.stdout.strip()
+
+
+def readme_table(doc: dict) -> str:
+    """The headline rows as a Markdown table (quantity, paper, measured ± error, verdict),
+    then the line of what the scene does not measure."""
+    def cell(text):
+        return str(text).replace("|", "\\|").replace("\n", " ")
+
+    lines = ["| quantity | paper | this measurement ± error | verdict |", "|---|---|---|---|"]
+    lines += [f"| {cell(r['quantity'])} | {cell(r['paper'])} | {cell(r['measured'])} | {cell(r['verdict'])} |"
+              for r in doc["rows"]]
+    if doc.get("left_out"):
+        lines += ["", "Not measured by this scene: " + "; ".join(
+            f"{r['quantity']} ({r['reason']})" for r in doc["left_out"]) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
+            with_fields: bool = False, notes: str = "") -> dict:
+    """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
+    ``destination``, replacing it; return the provenance written into its headline.json."""
+    results, destination = Path(results), Path(destination)
+    headline = results / "fits" / "headline.json"
+    if not headline.is_file():
+        raise PublishError(f"{headline} does not exist: the scene has not finished (run Snakemake first)")
+    if destination.exists() and not destination.is_dir():
+        raise PublishError(f"{destination} exists and is not a folder")
+    doc = json.loads(headline.read_text())
+    provenance = {"scene": doc["scene"], "commit": git_commit(results),
+                  "published": datetime.now().isoformat(timespec="seconds")}
+    if snakemake_log is not None:
+        provenance.update(snakemake_wall_time(snakemake_log))
+    staging = destination.with_name(f".{destination.name}.partial")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    copied = []
+    for pattern in SMALL_OUTPUTS + (FIELDS if with_fields else ()):
+        for path in sorted(results.glob(pattern)):
+            target = staging / path.relative_to(results)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, target)
+            copied.append(str(path.relative_to(results)))
+    # the headline document the other scenes read sits at the top of the folder
+    (staging / "fits" / "headline.json").unlink()
+    doc["provenance"] = provenance
+    (staging / "headline.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+    wall = provenance.get("snakemake_wall_seconds")
+    readme = [f"# Results of scene `{doc['scene']}`", "",
+              f"Published by `python -m analysis.campaign publish` from commit {provenance['commit']}"
+              + (f"; Snakemake wall time {wall / 60:.1f} min ({provenance['snakemake_started']} → "
+                 f"{provenance['snakemake_finished']})" if wall is not None else "") + ".", ""]
+    if notes:
+        readme += [notes.strip(), ""]
+    readme += [readme_table(doc), "## Files", "",
+               "`headline.json` (the table above, read by every other scene's headline), "
+               "`fits/` (coefficients and fit summaries), `continuum/*/comparison.nc` (predictor "
+               "against DEM), `figures/` (the report's figures and tables), `stability/`, "
+               "`benchmarks/` (wall time of every job)"
+               + (", and the per-case `fields.nc` / `tracers.nc`" if with_fields else "") + ".", ""]
+    (staging / "README.md").write_text("\n".join(readme))
+    if destination.exists():
+        old = destination.with_name(f".{destination.name}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        destination.rename(old)
+        staging.rename(destination)
+        shutil.rmtree(old)
+    else:
+        staging.rename(destination)
+    return provenance
