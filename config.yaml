@@ -107,7 +107,10 @@ scenes:
         sweeps:
           - {theta_deg: [22.0, 25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
     continuum: {b: 0.041, c: 3.0}
-    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
+    # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
+    # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
+    # 6 % below; README "MSD fit window")
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
   # ---------------------------------------------------------------------------------
   medium:
@@ -159,7 +162,10 @@ scenes:
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [2.0, 5.0, 10.0], tracer_height: [10.0, 14.0]}
     continuum: {b: 0.041, c: 3.0}
-    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02}
+    # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
+    # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
+    # 6 % below; README "MSD fit window")
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
   # ---------------------------------------------------------------------------------
   paper:

@@ -12,6 +12,12 @@ b and its error for both windows, their difference in combined errors, and the s
 range γ̇τ of each window at the bulk's median shear rate.
 
     python benchmarks/msd_window.py --theta 23 25 --height 10 --length 6   # the quick scene's base flows
+    python benchmarks/msd_window.py --fields results/reference/base/*/fields.nc --fit-start 0.25 --max-lag 1
+
+With ``--fields`` no DEM is run: the given (finished) fields files are analysed, each with its
+own lags (the long window must fit in them).  ``--min-strain`` adds a window set by strain
+rather than time: per bin the lags with γ̇τ ≥ min_strain up to the longest lag (bins whose
+window holds fewer than ``MIN_STRAIN_WINDOW_LAGS`` lags are left out).
 
 Writes ``<output>/msd_window.json``; prints a table and, as its last line, the JSON object.
 """
@@ -37,6 +43,7 @@ from analysis.regression import fit_proportional
 
 OUTPUT = Path(__file__).resolve().parent / "output" / "msd_window"
 LIGHT = 0  # species index of block_msd (fields.py: light, heavy)
+MIN_STRAIN_WINDOW_LAGS = 5  # fewest lags of a bin's strain window
 
 
 def run(theta: float, args) -> str:
@@ -72,6 +79,35 @@ def b_for_window(ds: xr.Dataset, fit_start: float, max_lag: float, exclusion: fl
             "strain_range": [fit_start * median_rate, max_lag * median_rate]}
 
 
+def b_for_strain_window(ds: xr.Dataset, min_strain: float, exclusion: float,
+                        max_strain: float = np.inf) -> dict:
+    """b with each bin's MSD fitted over the lags min_strain ≤ γ̇(y) τ ≤ max_strain (up to
+    the longest lag)."""
+    lags = ds["lag_time"].values
+    msd = ds["block_msd"].values[:, LIGHT]  # (block, lag, y)
+    rate_profile = ds["shear_rate"].values
+    lower, upper = bulk_limits(ds, exclusion)
+    y = ds["y"].values
+    per_block = np.full((msd.shape[0], y.size), np.nan)
+    starts = np.full(y.size, np.nan)
+    for j in np.flatnonzero((y >= lower) & (y <= upper) & (rate_profile > 0)):
+        start, end = min_strain / rate_profile[j], max_strain / rate_profile[j]
+        keep = lags <= end
+        if np.count_nonzero(lags[keep] >= start) < MIN_STRAIN_WINDOW_LAGS:
+            continue
+        starts[j] = start
+        per_block[:, j] = diffusivity_from_msd(lags[keep], msd[:, keep, j:j + 1], start)[:, 0]
+    d, d_err = block_mean_and_stderr(per_block)
+    bulk = np.isfinite(d)
+    result = {"min_strain": min_strain, "max_strain": None if np.isinf(max_strain) else max_strain,
+              "max_lag": float(lags[-1]), "bulk_bins": int(bulk.sum())}
+    if bulk.sum() < 2:
+        return {**result, "b": float("nan"), "b_stderr": float("nan"), "fit_start_range": None}
+    fit = fit_proportional(rate_profile[bulk], d[bulk], d_err[bulk], x_err=ds["shear_rate_stderr"].values[bulk])
+    return {**result, "b": float(fit.slope), "b_stderr": float(fit.slope_stderr),
+            "fit_start_range": [float(np.nanmin(starts)), float(np.nanmax(starts))]}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--theta", type=float, nargs="+", default=[23.0, 25.0])
@@ -86,15 +122,22 @@ def main(argv=None) -> int:
     parser.add_argument("--exclusion", type=float, default=1.0, help="bulk exclusion, d")
     parser.add_argument("--output", type=Path, default=OUTPUT)
     parser.add_argument("--analyse-only", action="store_true")
+    parser.add_argument("--fields", type=Path, nargs="+",
+                        help="analyse these finished fields files instead of running base flows")
+    parser.add_argument("--min-strain", type=float, help="also a window set by strain γ̇τ ≥ this")
+    parser.add_argument("--max-strain", type=float, default=np.inf, help="... and ≤ this")
     args = parser.parse_args(argv)
     args.output.mkdir(parents=True, exist_ok=True)
-    if not args.analyse_only:
+    if args.fields:
+        files = {float(xr.open_dataset(f).attrs["theta_deg"]): f for f in args.fields}
+        args.theta = sorted(files)
+    elif not args.analyse_only:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
             list(pool.map(run, args.theta, [args] * len(args.theta)))
     rows = []
     for theta in args.theta:
-        ds = xr.load_dataset(args.output / f"theta{theta:g}.nc")
+        ds = xr.load_dataset(files[theta] if args.fields else args.output / f"theta{theta:g}.nc")
         short = b_for_window(ds, args.fit_start, args.max_lag, args.exclusion)
         long = b_for_window(ds, args.factor * args.fit_start, args.factor * args.max_lag,
                             args.exclusion)
@@ -108,7 +151,18 @@ def main(argv=None) -> int:
               f"{long['b_stderr']:.4f} (strain {long['strain_range'][0]:.2f}-"
               f"{long['strain_range'][1]:.2f}); change {rows[-1]['relative_change']:+.1%} = "
               f"{z:+.1f} errors")
+        if args.min_strain is not None:
+            strain = b_for_strain_window(ds, args.min_strain, args.exclusion, args.max_strain)
+            rows[-1]["strain_window"] = strain
+            print(f"theta {theta:g}: strain window {args.min_strain:g} ≤ γ̇τ ≤ {args.max_strain:g}: b = {strain['b']:.4f} ± "
+                  f"{strain['b_stderr']:.4f} over {strain['bulk_bins']} bins, fit start "
+                  f"{strain['fit_start_range']}")
     result = {"height": args.height, "length": args.length, "seed": args.seed, "rows": rows}
+    if args.fields:
+        first = xr.open_dataset(args.fields[0]).attrs
+        result.update(height=float(first.get("layer_height_nominal", args.height)),
+                      length=float(first.get("box_length_x", args.length)),
+                      seed=int(first.get("seed", args.seed)), fields=[str(f) for f in args.fields])
     (args.output / "msd_window.json").write_text(json.dumps(result, indent=1))
     print(json.dumps(result))
     return 0

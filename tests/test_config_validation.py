@@ -47,6 +47,8 @@ def test_unknown_scene():
     (lambda s: s["studies"]["base"]["sweeps"][0].update(theta_deg=[25.0, 25.0]), "duplicate"),
     (lambda s: s["studies"].clear(), "runs no study"),
     (lambda s: s["protocol"].update(msd_max_lag=100.0), "msd_max_lag"),
+    (lambda s: s.setdefault("analysis", {}).update(msd_strain_window=[1.5, 0.5]),
+     "analysis.msd_strain_window: [1.5, 0.5] must be [min, max] with min < max"),
     (lambda s: s["studies"]["base"]["sweeps"][0].update(theta_deg=[24.0]), "needs the base case theta25_mu0.5"),
 ])
 def test_semantic_problems_are_reported(mutate, message):

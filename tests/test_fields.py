@@ -141,3 +141,33 @@ def test_stored_blocks_rebuild_the_same_fields_and_prefixes():
     np.testing.assert_allclose(again["viscosity_stderr"], ds["viscosity_stderr"])
     first_two = rebuild_fields(ds, slice(0, 2))
     np.testing.assert_allclose(first_two["velocity_x"], blocks["velocity_x"][:2].mean(axis=0))
+
+
+def test_a_strain_window_refits_only_the_diffusivities_and_travels_with_the_blocks():
+    from analysis.fields import DIFFUSIVITY_VARIABLES, rebuild_fields, with_msd_strain_window
+    from analysis.finished_cases import AnalysisSettings
+
+    blocks, volume, _ = synthetic_blocks(n_blocks=4)
+    velocity = 0.02 * Y[None, :] ** 2 + np.zeros((4, 1))  # γ̇ = 0.04 y: 0.02 ... 0.38
+    for key in ("velocity_x", "velocity_x_heavy", "velocity_x_light"):
+        blocks[key] = velocity
+    lag = np.arange(81) * 0.05
+    rate = 0.04 * Y
+    caged = 0.05 + 2 * 0.04 * rate * np.maximum(lag[:, None] - 0.3 / rate, 0.0)  # (lag, y), D = 0.04 γ̇
+    blocks["msd"] = np.broadcast_to(caged, (4, 2) + caged.shape).copy()
+    ds = build_fields(EDGES, volume, 3.0, blocks, lag_times=lag, msd_fit_start=0.25, store_blocks=True)
+    out = with_msd_strain_window(ds, (0.5, 1.5))
+    d = out["diffusivity_light"].values
+    fitted = np.isfinite(d)
+    assert fitted.sum() >= 5 and not fitted[0]  # the slowest bins have no strain 0.5 by lag 4
+    np.testing.assert_allclose(d[fitted] / rate[fitted], 0.04, rtol=1e-9)  # D = b γ̇ exactly
+    assert np.nanmax(np.abs(ds["diffusivity_light"].values[fitted] / rate[fitted] - 0.04)) > 0.004  # time window
+    for name in ds.data_vars:
+        if name not in DIFFUSIVITY_VARIABLES:
+            assert out[name].equals(ds[name]), name
+    assert list(out.attrs["msd_strain_window"]) == [0.5, 1.5] and "msd_strain_window" not in ds.attrs
+    replicate = rebuild_fields(out, [0, 1, 2])  # a jackknife replicate keeps the window
+    np.testing.assert_allclose(replicate["diffusivity_light"].values, d, equal_nan=True)
+    assert with_msd_strain_window(ds, None) is ds
+    with pytest.raises(ValueError, match="min < max"):
+        AnalysisSettings(msd_strain_window=(1.0, 1.0))

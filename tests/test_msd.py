@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from analysis.msd import MSDByStartingBin, diffusivity_from_msd
+from analysis.msd import (MIN_STRAIN_WINDOW_LAGS, MSDByStartingBin, diffusivity_from_msd,
+                          diffusivity_in_strain_window)
 
 
 def naive_msd(traj, edges, max_lag, origin_every, groups, n_groups):
@@ -59,3 +60,41 @@ def test_ballistic_offset_does_not_bias_slope():
     assert diffusivity_from_msd(lag, msd[:, None], fit_start=0.5)[0] == pytest.approx(0.04)
     with pytest.raises(ValueError):
         diffusivity_from_msd(lag, msd[:, None], fit_start=5.0)
+
+
+# ----------------------------------------------------------------------------- strain window
+def caged_msd(lag, shear_rate, b=0.04, escape_strain=0.3, plateau=0.05):
+    """Analytic MSD of a sheared dense flow: a cage plateau until the strain γ̇τ reaches
+    ``escape_strain``, then diffusive with D = b γ̇ (slope 2D)."""
+    return plateau + 2 * b * shear_rate * np.maximum(lag - escape_strain / shear_rate, 0.0)
+
+
+def test_strain_window_matches_a_naive_per_bin_fit():
+    rng = np.random.default_rng(3)
+    lag = np.arange(41) * 0.1
+    rates = np.array([0.0, 0.08, 0.2, 0.5, 1.1, np.nan])
+    msd = rng.random((3, 2, lag.size, rates.size)).cumsum(axis=2)
+    fast = diffusivity_in_strain_window(lag, msd, rates, 0.5, 1.5)
+    for j, rate in enumerate(rates):
+        use = (lag >= 0.5 / rate) & (lag <= 1.5 / rate + 1e-9) if np.isfinite(rate) and rate > 0 else lag < 0
+        for block in range(3):
+            for species in range(2):
+                if use.sum() < MIN_STRAIN_WINDOW_LAGS:
+                    assert np.isnan(fast[block, species, j])
+                else:
+                    slope = np.polyfit(lag[use], msd[block, species, use, j], 1)[0]
+                    assert fast[block, species, j] == pytest.approx(0.5 * slope, rel=1e-10)
+    assert np.isnan(fast[..., 0]).all() and np.isnan(fast[..., -1]).all()  # γ̇ = 0, NaN
+    with pytest.raises(ValueError, match="min_strain < max_strain"):
+        diffusivity_in_strain_window(lag, msd, rates, 1.5, 0.5)
+
+
+def test_a_strain_window_recovers_b_where_a_time_window_is_still_caged():
+    lag = np.arange(81) * 0.05  # lags to 4, as the reference scene
+    rates = np.array([0.15, 0.2, 0.4, 0.8])
+    msd = np.stack([caged_msd(lag, r) for r in rates], axis=-1)
+    by_strain = diffusivity_in_strain_window(lag, msd, rates, 0.5, 1.5)
+    np.testing.assert_allclose(by_strain / rates, 0.04, rtol=1e-9)  # D = b γ̇ in every bin
+    by_time = diffusivity_from_msd(lag, msd, fit_start=0.25)  # a window of τ ≥ 0.25 for all bins
+    assert by_time[0] / rates[0] < 0.75 * 0.04  # the slow bin's cage biases D low
+    assert by_time[-1] / rates[-1] == pytest.approx(0.04, rel=0.2)

@@ -292,6 +292,11 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 if not 0 <= f <= 1:
                     problems.append(f"{where}.studies.{study}.sweeps[{i}].heavy_fraction: {f} "
                                     f"must lie in [0, 1] (number fraction of heavy particles)")
+    window = (scene.get("analysis") or {}).get("msd_strain_window")
+    if isinstance(window, list) and len(window) == 2 and all(isinstance(v, (int, float)) for v in window):
+        if not window[0] < window[1]:
+            problems.append(f"{where}.analysis.msd_strain_window: {window} must be [min, max] with "
+                            f"min < max (strains of the MSD fit)")
     protocol = scene.get("protocol", {})
     if protocol:
         if protocol.get("min_equilibration_time", 0) > protocol.get("max_equilibration_time", math.inf):

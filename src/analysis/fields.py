@@ -35,7 +35,7 @@ import xarray as xr
 
 from .block_average import block_mean_and_stderr, jackknife
 from .contact import PARTICLE_VOLUME
-from .msd import diffusivity_from_msd
+from .msd import diffusivity_from_msd, diffusivity_in_strain_window
 from .netcdf import netcdf_safe
 from .variables import describe
 
@@ -148,7 +148,8 @@ def _variable(ds, name, values, stderr, dims=("y",)):
 
 def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
                  lag_times=None, msd_fit_start: float = 0.5, attrs: dict | None = None,
-                 block_duration: float | None = None, store_blocks: bool = False) -> xr.Dataset:
+                 block_duration: float | None = None, store_blocks: bool = False,
+                 msd_strain_window=None) -> xr.Dataset:
     """Assemble the fields Dataset from per-block, per-bin block means.
 
     ``blocks`` holds arrays with the block index first:
@@ -159,6 +160,10 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
     ``contact_force_y_normal`` / ``_tangential`` (B, n).  With ``store_blocks`` these block
     means are kept in the Dataset as ``block_<key>`` so that :func:`rebuild_fields` can
     re-average any subset of blocks (error against run time).
+
+    D is fitted over the lags τ ≥ ``msd_fit_start`` or, with ``msd_strain_window`` = (min,
+    max), per bin over the lags of strain min ≤ γ̇τ ≤ max, γ̇ the bin's mean shear rate over
+    the blocks given (:func:`analysis.msd.diffusivity_in_strain_window`).
     """
     edges = np.asarray(bin_edges, dtype=float)
     y = 0.5 * (edges[1:] + edges[:-1])
@@ -222,7 +227,11 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
         msd = np.asarray(blocks["msd"], dtype=float)  # (B, 2, L, n)
         lag_times = np.asarray(lag_times, dtype=float)
         ds = ds.assign_coords(lag_time=("lag_time", lag_times))
-        diff = diffusivity_from_msd(lag_times, msd, msd_fit_start)  # (B, 2, n)
+        if msd_strain_window is None:
+            diff = diffusivity_from_msd(lag_times, msd, msd_fit_start)  # (B, 2, n)
+        else:
+            diff = diffusivity_in_strain_window(lag_times, msd, ds["shear_rate"].values,
+                                                *(float(v) for v in msd_strain_window))
         for species, name in ((HEAVY, "heavy"), (LIGHT, "light")):
             mean, err = block_mean_and_stderr(diff[:, species])
             _variable(ds, f"diffusivity_{name}", mean * nan_empty, err * nan_empty)
@@ -250,6 +259,10 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
         ds.attrs["block_duration"] = float(block_duration)
     if attrs:
         ds.attrs.update(netcdf_safe(attrs))
+    if msd_strain_window is None:  # the window D was fitted over (not one inherited in attrs)
+        ds.attrs.pop("msd_strain_window", None)
+    elif "msd" in blocks and lag_times is not None:
+        ds.attrs["msd_strain_window"] = np.array([float(v) for v in msd_strain_window])
     return describe(ds)
 
 
@@ -291,7 +304,29 @@ def rebuild_fields(ds: xr.Dataset, blocks=None) -> xr.Dataset:
     lag_times = ds["lag_time"].values if "lag_time" in ds.coords else None
     return build_fields(edges, ds.attrs["bin_volume"], ds.attrs["mass_ratio"], data,
                         lag_times=lag_times, msd_fit_start=ds.attrs.get("msd_fit_start", 0.5),
-                        attrs=dict(ds.attrs), block_duration=ds.attrs.get("block_duration"))
+                        attrs=dict(ds.attrs), block_duration=ds.attrs.get("block_duration"),
+                        msd_strain_window=ds.attrs.get("msd_strain_window"))
+
+
+#: the variables a strain window of the MSD fit changes
+DIFFUSIVITY_VARIABLES = ("diffusivity_heavy", "diffusivity_heavy_stderr", "diffusivity_light",
+                         "diffusivity_light_stderr")
+
+
+def with_msd_strain_window(ds: xr.Dataset, window) -> xr.Dataset:
+    """``ds`` with D_H, D_L refitted from its stored block MSD over a strain window
+    (min, max) of γ̇τ per bin (``window`` None: ``ds`` unchanged).  Every other variable and
+    attribute stays; ``msd_strain_window`` records the window, so block subsets rebuilt
+    from ``ds`` (jackknife replicates, run-time prefixes) use it too.  Files without block
+    MSD (tracer runs, other studies' outputs) are returned unchanged."""
+    if window is None or "block_msd" not in ds or "lag_time" not in ds.coords:
+        return ds
+    refitted = rebuild_fields(ds.assign_attrs(msd_strain_window=np.array([float(v) for v in window])))
+    out = ds.copy()
+    for name in DIFFUSIVITY_VARIABLES:
+        out[name] = refitted[name]
+    out.attrs["msd_strain_window"] = refitted.attrs["msd_strain_window"]
+    return out
 
 
 def trim_empty_bins(ds: xr.Dataset) -> xr.Dataset:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from .fields import with_msd_strain_window
 from .steady_state import STEADY
 
 
@@ -33,6 +34,9 @@ class AnalysisSettings:
     target_relative_error : relative standard error of b (and c) whose wall time is reported.
     drag_coefficient : c used when the scene has no tracer study (paper ≈ 3).
     diffusivity_slope : b used when the scene has no mixture study (paper 0.041).
+    msd_strain_window : (min, max) strain γ̇τ of the MSD fit per bin, D refitted from the
+        stored block MSD (:func:`analysis.fields.with_msd_strain_window`); None keeps the D
+        the DEM job fitted over its time window [msd_fit_start, msd_max_lag].
     """
 
     bulk_exclusion: float = 3.0
@@ -42,6 +46,7 @@ class AnalysisSettings:
     target_relative_error: float = 0.02
     drag_coefficient: float = 3.0
     diffusivity_slope: float = 0.041
+    msd_strain_window: tuple[float, float] | None = None
 
     @classmethod
     def from_scene(cls, scene: dict) -> "AnalysisSettings":
@@ -52,7 +57,17 @@ class AnalysisSettings:
         if "b" in continuum:
             analysis.setdefault("diffusivity_slope", continuum["b"])
         known = set(cls.__dataclass_fields__)
-        return cls(**{k: float(v) for k, v in analysis.items() if k in known})
+        window = analysis.pop("msd_strain_window", None)
+        return cls(**{k: float(v) for k, v in analysis.items() if k in known},
+                   msd_strain_window=None if window is None else tuple(float(v) for v in window))
+
+    def __post_init__(self):
+        if self.msd_strain_window is not None:
+            window = tuple(float(v) for v in self.msd_strain_window)
+            if len(window) != 2 or not 0 <= window[0] < window[1]:
+                raise ValueError(f"msd_strain_window must be [min, max] with 0 <= min < max, got "
+                                 f"{list(self.msd_strain_window)}")
+            object.__setattr__(self, "msd_strain_window", window)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -64,6 +79,12 @@ def steady_state_status(ds: xr.Dataset) -> str:
 
 def is_steady(ds: xr.Dataset) -> bool:
     return steady_state_status(ds) == STEADY
+
+
+def open_fields(paths, settings: "AnalysisSettings") -> list[xr.Dataset]:
+    """:func:`open_cases` of fields files, D refitted over the settings' strain window
+    (``msd_strain_window``; unchanged without one)."""
+    return [with_msd_strain_window(ds, settings.msd_strain_window) for ds in open_cases(paths)]
 
 
 def open_cases(paths) -> list[xr.Dataset]:

@@ -9,6 +9,10 @@ passed in a fixed particle order (e.g. sorted by atom ID) at equally spaced samp
 
 :class:`MSDByStartingBin` accumulates, per block of the production window, the sums needed
 for MSD_k(τ) so that the diffusivity gets a block-average error like every other field.
+
+The fit window is one time window [fit_start, max_lag] (:func:`diffusivity_from_msd`, what
+the DEM job writes) or, in the analysis, a window of strain γ̇(y)τ per bin
+(:func:`diffusivity_in_strain_window`, ``analysis.msd_strain_window`` of a scene).
 """
 
 from __future__ import annotations
@@ -87,3 +91,47 @@ def diffusivity_from_msd(lag_times: np.ndarray, msd: np.ndarray, fit_start: floa
     t_centred = t - t.mean()
     slope = np.sum(values * t_centred, axis=-1) / np.sum(t_centred**2)
     return 0.5 * slope
+
+
+#: fewest lags a bin's strain window must hold for its D to be fitted
+MIN_STRAIN_WINDOW_LAGS = 5
+
+
+def strain_window_starts_ends(shear_rate: np.ndarray, min_strain: float, max_strain: float):
+    """(start, end) lag of every bin's strain window: min_strain/γ̇ and max_strain/γ̇ (NaN
+    where γ̇ ≤ 0 or is not finite)."""
+    rate = np.asarray(shear_rate, dtype=float)
+    positive = np.isfinite(rate) & (rate > 0)
+    safe = np.where(positive, rate, 1.0)
+    return (np.where(positive, min_strain / safe, np.nan), np.where(positive, max_strain / safe, np.nan))
+
+
+def diffusivity_in_strain_window(lag_times: np.ndarray, msd: np.ndarray, shear_rate: np.ndarray,
+                                 min_strain: float, max_strain: float,
+                                 min_lags: int = MIN_STRAIN_WINDOW_LAGS) -> np.ndarray:
+    """D = ½ × slope of MSD(τ) per bin over the lags whose strain γ̇(y)τ lies in
+    [min_strain, max_strain] (capped by the longest lag): a window set by the bin's own
+    shear rate instead of one time window for the whole layer.
+
+    In a slowly sheared bin a fixed time window can end before the particles have left
+    their cages (strain ≪ 1, MSD still sub-diffusive, D too low), and in a fast one it
+    reaches strains where D has settled lower: a window of fixed strain compares bins (and
+    inclinations) at the same stage of their rearrangement.  ``msd`` is (..., n_lags, n)
+    (lag axis −2, bins last), ``shear_rate`` (n,).  NaN in bins whose window holds fewer
+    than ``min_lags`` lags (or γ̇ ≤ 0).
+    """
+    lag_times = np.asarray(lag_times, dtype=float)
+    msd = np.asarray(msd, dtype=float)
+    if not 0 <= min_strain < max_strain:
+        raise ValueError(f"the strain window needs 0 <= min_strain < max_strain, got [{min_strain}, {max_strain}]")
+    starts, ends = strain_window_starts_ends(shear_rate, min_strain, max_strain)
+    out = np.full(msd.shape[:-2] + msd.shape[-1:], np.nan)
+    for j in np.flatnonzero(np.isfinite(starts)):
+        use = (lag_times >= starts[j]) & (lag_times <= ends[j] + 1e-9)
+        if np.count_nonzero(use) < min_lags:
+            continue
+        t = lag_times[use]
+        values = msd[..., j][..., use]
+        t_centred = t - t.mean()
+        out[..., j] = 0.5 * np.sum(values * t_centred, axis=-1) / np.sum(t_centred**2)
+    return out

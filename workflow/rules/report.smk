@@ -142,6 +142,7 @@ rule plot_mixtures:
     params:
         sweeps=MIXTURE_SWEEPS,
         surface_ratio=ANALYSIS["surface_ratio"],
+        msd_strain_window=ANALYSIS["msd_strain_window"],
     threads: 1
     conda:
         "../envs/campaign.yaml"

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_fields
 from analysis.coefficients import read_coefficients
 from analysis.drag import DragCoefficientModel
 from analysis.effective_temperature import temperature_dataset
@@ -12,8 +12,8 @@ sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 inp = snakemake.input  # noqa: F821
 model = DragCoefficientModel(read_coefficients(inp.coefficients))
-out = temperature_dataset(open_cases(inp.fields), model,
-                          AnalysisSettings(**snakemake.params.analysis))  # noqa: F821
+settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
+out = temperature_dataset(open_fields(inp.fields, settings), model, settings)
 logging.info("c: %s; bulk T_E/T_K median %.3g (%.3g - %.3g)", model.description,
              out.attrs["bulk_temperature_ratio_median"], out.attrs["bulk_temperature_ratio_min"],
              out.attrs["bulk_temperature_ratio_max"])

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, open_cases
+from analysis.finished_cases import AnalysisSettings, open_cases, open_fields
 from analysis.convergence import convergence_dataset
 from analysis.netcdf import write_netcdf_atomic
 
@@ -11,8 +11,9 @@ logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 inp, p = snakemake.input, snakemake.params  # noqa: F821
 tracer_cases = list(zip(open_cases(inp.tracers), open_cases(inp.tracer_fields),
                         open_cases(inp.tracer_base_fields)))
-out = convergence_dataset(open_cases(inp.fields), tracer_cases, open_cases(inp.comparisons),
-                          AnalysisSettings(**p.analysis), p.scene)
+settings = AnalysisSettings(**p.analysis)
+out = convergence_dataset(open_fields(inp.fields, settings), tracer_cases, open_cases(inp.comparisons),
+                          settings, p.scene)
 for name in ("b", "c"):
     logging.info("%s: final relative error %s; wall seconds to %.0f %%: %s", name,
                  out.attrs[f"{name}_relative_error_final"], 100 * out.attrs["target_relative_error"],

@@ -2,7 +2,7 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, is_steady, open_cases
+from analysis.finished_cases import AnalysisSettings, is_steady, open_fields
 from analysis.diffusivity_fit import diffusivity_fit_dataset
 from analysis.netcdf import write_netcdf_atomic
 from analysis.resampling import leave_one_block_out
@@ -10,7 +10,7 @@ from analysis.resampling import leave_one_block_out
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
-cases = open_cases(snakemake.input.fields)  # noqa: F821
+cases = open_fields(snakemake.input.fields, settings)  # noqa: F821
 replicates = leave_one_block_out([ds for ds in cases if is_steady(ds)])
 fit = diffusivity_fit_dataset(cases, settings, replicates)
 logging.info("b = %s +- %s (%s) from %d points (chi2_red %s); D_H/D_L = %s +- %s",

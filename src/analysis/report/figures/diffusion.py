@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
+from ...msd import strain_window_starts_ends
 from .. import paper
 from ..formatting import plus_minus
 from .common import LABEL, case_colours, case_label, no_data, plot_profile, save_figure
@@ -25,20 +26,26 @@ def plot_mean_square_displacement(ds: xr.Dataset | None, path, species="heavy") 
     good = [j for j in range(msd.shape[1]) if np.isfinite(msd[1:, j]).all()]
     colours = case_colours(len(good))
     fit_start = float(ds.attrs.get("msd_fit_start", 0.0))
+    window = ds.attrs.get("msd_strain_window")
+    if window is not None:  # each bin's own lags: strain window[0] <= shear rate * lag <= window[1]
+        starts, ends = strain_window_starts_ends(ds["shear_rate"].values, *np.asarray(window, dtype=float))
     for j, colour in zip(good, colours):
         y = float(ds["y"].values[j])
         ax.plot(lag, msd[:, j], "o-", ms=2.5, lw=0.8, color=colour, label=f"y = {y:g}")
         d = ds[f"diffusivity_{species}"].values[j]
         if np.isfinite(d):
-            sel = lag >= fit_start
+            sel = lag >= fit_start if window is None else (lag >= starts[j]) & (lag <= ends[j] + 1e-9)
             intercept = np.mean(msd[sel, j] - 2 * d * lag[sel])
             ax.plot(lag[sel], intercept + 2 * d * lag[sel], color=colour, lw=0.6, ls=":")
-    ax.axvline(fit_start, color="0.5", lw=0.6, ls="--")
+    if window is None:
+        ax.axvline(fit_start, color="0.5", lw=0.6, ls="--")
+    fitted = (f"t ≥ {fit_start:g}" if window is None
+              else f"each bin's strain {window[0]:g} ≤ γ̇t ≤ {window[1]:g}")
     ax.set_xlabel(r"$t$ [$(d/g)^{1/2}$]")
     ax.set_ylabel(r"$\langle (y - y_0)^2 \rangle$ [$d^2$]")
     ax.legend(ncol=2, fontsize=6)
     ax.set_title(f"MSD of {species} particles by starting bin, {case_label(ds)}\n"
-                 f"(analogue of fig 7; dotted: D = ½ slope fitted for t ≥ {fit_start:g})")
+                 f"(analogue of fig 7; dotted: D = ½ slope fitted for {fitted})")
     return save_figure(fig, path)
 
 
