@@ -229,7 +229,7 @@ def test_c_coverage():
     few runs, is too small."""
     rng = np.random.default_rng(9)
     settings = AnalysisSettings(bulk_exclusion=3.0)
-    covered = covered_fit = 0
+    covered = 0
     n = 150
     for _ in range(n):
         drag = drag_fit_dataset(_drag_cases(rng, [(25.0, 0.56)], runs=8), settings)
