@@ -127,7 +127,7 @@ scenes:
       segment_time: 25.0
       steady_window: 8
       min_equilibration_time: 200.0
-      max_equilibration_time: 1000.0
+      max_equilibration_time: 2500.0
       production_time: 200.0
       n_blocks: 8
       sample_interval: 0.1
@@ -150,9 +150,11 @@ scenes:
         height: 25.0
         # heavy-on-top (the paper's start) needs ~3000 (d/g)^0.5 to segregate at H = 25:
         # certified instead by a bracket of two flowing warm starts, heavy particles drawn
-        # from the continuum f(y) shifted 1 d down and up (2 cores per mixture)
+        # from the continuum f(y) shifted 1 d down and 0.5 d up (2 cores per mixture); the
+        # model needs ~2400 (d/g)^0.5 for the slower, under-segregated start to come within
+        # 0.05 d of steady (3160 from 1 d), hence up to 2500 of equilibration
         certification: bracket
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0}
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
