@@ -185,3 +185,18 @@ def test_other_scenes_results_join_the_scene_comparison(test_scene_workdir, tmp_
     shutil.copy(work / "results/test/fits/convergence.nc", other / "convergence.nc")
     out = run_snakemake(work, "--config", "scene=test", "-n", "--rerun-triggers", "mtime").stdout
     assert "results/other/fits/convergence.nc" in out
+
+
+def test_headline_shows_the_committed_reference_scene_beside_its_own(report, test_scene_workdir):
+    _, results = report
+    headline = _decode(results["headline.html"]).decode()
+    reference = json.loads((PROJECT / "reference" / "headline.json").read_text())
+    doc = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())
+    assert doc["reference_scene"] == reference["scene"] == "reference"
+    assert f"reference scene ({reference['scene']})" in headline.split("id='headline-table'")[1].split("</table>")[0]
+    by_key = {r["key"]: r for r in reference["rows"]}
+    matched = [r for r in doc["rows"] if r["reference"] is not None]
+    assert matched, "no row of the test scene found in the reference (keys changed?)"
+    for row in matched:
+        assert row["reference"]["measured"] == by_key[row["key"]]["measured"]
+    assert "id='reference-only'" in headline  # the reference measures more than the test scene
