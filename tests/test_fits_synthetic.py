@@ -422,3 +422,52 @@ def test_a_c_without_an_error_says_which_replicates_gave_none():
     _, left_out = split_measured(drag_rows(coefficients_document("s", AnalysisSettings(), drag=drag), drag))
     reason = next(r["reason"] for r in left_out if r["quantity"].startswith("c at θ = 25°"))
     assert "no error estimate: 1 of 2" in reason and reason.endswith("not compared")
+
+
+# ----------------------------------------------------------------------------- one-sided mixtures
+def test_a_one_sided_mixture_gives_a_separate_not_certified_b_never_pooled():
+    """A fig-12 mixture that ended steady_one_sided (b = 0.06) stays out of the certified
+    fits (subset and pooled, from a b = 0.041 base flow); its own subset b is reported apart,
+    with the verdict 'not certified' and, in the note, the one it would have."""
+    from analysis.report.headline import NOT_CERTIFIED  # noqa: PLC0415
+
+    rng = np.random.default_rng(5)
+    settings = AnalysisSettings(bulk_exclusion=3.0)
+    one_sided = synthetic_fields(0.06, "theta25_mH3_fT0.5", rng, status="steady_one_sided", noise=1e-4)
+    base = _case_at(0.041, "theta25_mu0.5", rng, study="base")
+    a = diffusivity_fit_dataset([one_sided, base], settings).attrs
+    assert a["b"] == pytest.approx(0.041, rel=0.02)  # pooled: the base flow only
+    assert not np.isfinite(a["b_paper_subset"])
+    assert a["b_paper_subset_one_sided"] == pytest.approx(0.06, rel=0.02)
+    assert a["b_paper_subset_one_sided_cases"] == "theta25_mH3_fT0.5"
+    rows = diffusivity_rows(diffusivity_fit_dataset([one_sided, base], settings))
+    assert rows[0]["key"] == "b/paper_subset" and rows[0]["verdict"] == NOT_CERTIFIED
+    assert "would be 'disagree'" in rows[0]["note"] and "steady_one_sided" in rows[0]["note"]
+    shown, _ = split_measured(rows)
+    assert rows[0] in shown  # shown in the table, not left out
+    # a certified subset case takes the row back
+    certified = synthetic_fields(0.041, "theta25_mH3_fT0.5", rng, noise=1e-4)
+    assert diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]["verdict"] == "agree"
+
+
+def test_predictor_and_segregation_rows_of_a_one_sided_mixture_are_not_certified():
+    from analysis.report.headline import NOT_CERTIFIED, comparison_rows, segregation_rows  # noqa: PLC0415
+
+    def comparison(status, norm):
+        return xr.Dataset({"rms_difference": ("variable", [0.05]), "rms_normalised_difference": ("variable", [norm]),
+                           "max_abs_difference": ("variable", [0.1])},
+                          coords={"variable": ["heavy_fraction"]},
+                          attrs={"case": "theta25_mH3_fT0.5", "steady_state_status": status})
+
+    assert [r["verdict"] for r in comparison_rows([comparison("steady", 1.5), comparison("steady", 3.0)])] == [
+        "agree", "disagree"]
+    row, = comparison_rows([comparison("steady_one_sided", 3.0)])
+    assert row["verdict"] == NOT_CERTIFIED and "would be 'disagree'" in row["note"]
+    assert comparison_rows([comparison("not_converged", 1.0)])[0]["verdict"] == INSUFFICIENT
+    check = xr.Dataset({"slope_ratio": ("case", [1.1, 0.5]), "slope_ratio_stderr": ("case", [0.1, 0.05]),
+                        "n_points": ("case", [8, 8]),
+                        "steady_state_status": ("case", ["steady_one_sided", "accelerating"])},
+                       coords={"case": ["a", "b"]})
+    first, second = segregation_rows(check)
+    assert first["verdict"] == NOT_CERTIFIED and "would be 'agree'" in first["note"]
+    assert second["verdict"] == INSUFFICIENT and "case accelerating" in second["note"]

@@ -110,12 +110,14 @@ def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scen
         assert quantity in headline, quantity
     doc = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())
     verdicts = {row["verdict"] for row in doc["rows"]}
-    assert verdicts <= {"agree", "disagree", "inconclusive", "information"}
+    assert verdicts <= {"agree", "disagree", "inconclusive", "information", "not certified"}
     # the tiny scene cannot measure most of the paper's numbers: it must say so
     assert doc["left_out"]
-    # the test scene's mixture starts heavy-on-top and has no time to segregate
-    f_rows = [row for row in doc["rows"] + doc["left_out"] if row["quantity"].startswith("predictor vs DEM f(y)")]
-    assert f_rows and all(row.get("verdict", "disagree") == "disagree" for row in f_rows)
+    # the test scene's bracketed mixture has no time to segregate: its starts do not agree
+    # (steady_one_sided), so its comparison is shown as not certified, and would disagree
+    f_rows = [row for row in doc["rows"] if row["quantity"].startswith("predictor vs DEM f(y)")]
+    assert f_rows and all(row["verdict"] == "not certified" and "would be 'disagree'" in row["note"]
+                          for row in f_rows)
 
 
 def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):

@@ -34,14 +34,17 @@ differ in nature, which is why those bins are excluded.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import xarray as xr
 
 from .bulk_region import bulk_limits
-from .finished_cases import AnalysisSettings, is_steady
+from .finished_cases import AnalysisSettings, is_steady, steady_state_status
 from .regression import fit_proportional
 from .report import paper
-from .resampling import jackknife_stderr
+from .resampling import jackknife_stderr, leave_one_block_out
+from .steady_state import ONE_SIDED
 from .variables import describe
 
 #: per-point columns of the pooled (shear rate, D) points (metadata: analysis.variables)
@@ -223,6 +226,7 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
     out["pair_diffusivity_heavy"] = ("pair", dh)
     out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err)
     flagged = diffusivity_points([ds for ds in datasets if not is_steady(ds)], settings, steady_only=False)
+    one_sided = one_sided_subset_fit(datasets, settings)
     for name in ("shear_rate", "diffusivity", "species", "case"):
         out[f"flagged_{name}"] = ("flagged_point", flagged[name].values)
     out.attrs.update({
@@ -246,5 +250,33 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",
         "error_floor": settings.error_floor,
+        **one_sided,
     })
     return describe(out)
+
+
+def one_sided_subset_fit(datasets, settings: AnalysisSettings) -> dict:
+    """b on the paper's subset from the mixtures that ended ``steady_one_sided`` (their
+    bracket starts did not agree by the longest equilibration: each start steady on its own,
+    the two not shown to be the same state), never pooled with the certified fits: the
+    ``b_paper_subset_one_sided*`` attributes (NaN without such a case), its error the
+    delete-one-block jackknife over those cases."""
+    cases = [ds for ds in datasets if steady_state_status(ds) == ONE_SIDED
+             and in_paper_subset(str(ds.attrs.get("study")), float(ds.attrs.get("theta_deg", np.nan)),
+                                 float(ds.attrs.get("mass_ratio", np.nan)),
+                                 float(ds.attrs.get("heavy_fraction_total", np.nan)))]
+    names = "; ".join(sorted(str(ds.attrs.get("case")) for ds in cases))
+    empty = {"b_paper_subset_one_sided": math.nan, "b_paper_subset_one_sided_stderr": math.nan,
+             "b_paper_subset_one_sided_n_points": 0, "b_paper_subset_one_sided_cases": names}
+    if not cases:
+        return empty
+    points = diffusivity_points(cases, settings, steady_only=False)
+    if points.sizes["point"] < 2:
+        return empty
+    fit = fit_diffusivity_slope(points, settings)
+    replicates = leave_one_block_out(cases)
+    err = fit.slope_stderr if replicates is None else jackknife_stderr(
+        [fit_diffusivity_slope(diffusivity_points(r, settings, steady_only=False), settings).slope
+         for r in replicates])
+    return {"b_paper_subset_one_sided": fit.slope, "b_paper_subset_one_sided_stderr": err,
+            "b_paper_subset_one_sided_n_points": fit.n_points, "b_paper_subset_one_sided_cases": names}

@@ -16,7 +16,9 @@ The paper's numbers and their places are in :mod:`analysis.report.paper`; the ro
 Verdicts.  "agree" when |measured − paper| ≤ 2 sqrt(σ_measured² + σ_paper²), "disagree"
 otherwise, "insufficient data" when the scene cannot measure the number (not simulated, no
 error estimate, too few points), "inconclusive" for a sign test whose 2σ interval contains
-zero.  σ_paper is the printed ± where the paper gives one, else half a unit of the last
+zero, "not certified" for a number measured on a mixture that ended ``steady_one_sided``
+(its bracket's two starts did not agree by the longest equilibration: shown, with the verdict
+it would have in the note, never counted as agreement).  σ_paper is the printed ± where the paper gives one, else half a unit of the last
 printed digit (0.041 → 0.0005; :attr:`PaperValue.uncertainty`).  For φ at inclinations other
 than 22° and 29° the reference is the paper's own rheology (table 2, eq. 3.34), with
 σ_paper its disagreement with the paper's 0.50 at 29°.  Max Re is compared as a number only
@@ -59,12 +61,17 @@ import xarray as xr
 
 from ..bulk_region import bulk_mean_packing_fraction
 from ..finished_cases import AnalysisSettings, is_steady
+from ..steady_state import ONE_SIDED
 from ..continuum import TABLE2, predict
 from ..regression import weighted_mean
 from . import paper
 from .formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
 
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
+#: verdict of a number measured on a mixture that ended ``steady_one_sided`` (its bracket's two
+#: starts did not agree by the longest equilibration): shown, with the verdict it would have
+#: against the paper in its note, but not counted as agreement or disagreement
+NOT_CERTIFIED = "not certified"
 NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
 #: T_K as computed (eq. 4.1; see the module docstring), for the notes
 GRANULAR_TEMPERATURE_DEFINITION = ("T_K = ½[f m_H u_H² + (1 − f) u_L²] (eq. 4.1) with u² the mean square of "
@@ -98,6 +105,13 @@ def sign_verdict(value, err, expected_sign: int, k: float = 2.0) -> str:
     if expected_sign * value + k * err < 0:
         return DISAGREE
     return INCONCLUSIVE
+
+
+def one_sided_note(would_be: str, case: str = "") -> str:
+    """Note of a NOT_CERTIFIED row: why, and the verdict the value would have."""
+    return (f"{case + ': ' if case else ''}{ONE_SIDED} (the bracket's two starts did not agree by the "
+            f"longest equilibration; each start steady on its own): not certified; against the paper "
+            f"the value would be '{would_be}'")
 
 
 def _row(quantity, paper_text, measured, verdict_text, note="", section="", key=""):
@@ -267,6 +281,13 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                       f"headline b: the paper's 0.041 comes from these cases; {a.get('b_paper_subset_n_points', 0)} "
                       f"bulk bins of {a.get('b_paper_subset_cases', '')}; error: {a.get('b_error_method', '')}"
                       + chi2(a.get("b_paper_subset_chi2_reduced")), section, "b/paper_subset")
+    elif is_finite_number(a.get("b_paper_subset_one_sided", math.nan)):
+        value, err = a["b_paper_subset_one_sided"], a.get("b_paper_subset_one_sided_stderr", math.nan)
+        subset = _row(subset_name, f"{b_ref.value:g}", plus_minus(value, err, 4), NOT_CERTIFIED,
+                      f"{a.get('b_paper_subset_one_sided_n_points', 0)} bulk bins of "
+                      f"{a.get('b_paper_subset_one_sided_cases', '')}; "
+                      + one_sided_note(verdict(value, err, b_ref.value, b_ref.uncertainty)), section,
+                      "b/paper_subset")
     else:
         subset = _row(subset_name, f"{b_ref.value:g}", "no such case", INSUFFICIENT,
                       "the scene has no steady case of the paper's fig-12 kind"
@@ -276,7 +297,7 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                   verdict(a["b"], a["b_stderr"], b_ref.value, b_ref.uncertainty),
                   f"the paper's value is from its fig-12 subset; {a['b_n_points']} bulk bins; error: {a.get('b_error_method', '')}" + chi2(a["b_chi2_reduced"])
                   + (f"; left out: {excluded}" if excluded else ""), section, "b/pooled")
-    rows = [subset, pooled] if is_finite_number(subset_b) else [pooled, subset]
+    rows = [subset, pooled] if subset["verdict"] != INSUFFICIENT else [pooled, subset]
     rows.append(_row("D_H / D_L (slope of D_H against D_L)",
                      f"{ratio_ref.value:g} (equal, except at the steepest θ)",
                      plus_minus(a["species_ratio"], a["species_ratio_stderr"]),
@@ -326,6 +347,18 @@ def packing_rows(fields, settings: AnalysisSettings) -> list[dict]:
     return rows
 
 
+def one_sided_temperature_ratio(temperatures: xr.Dataset):
+    """(median, min, max, bins) of T_E/T_K over the bulk bins of the ``steady_one_sided``
+    mixtures, or None without such a bin."""
+    one_sided = temperatures["steady_state_status"] == ONE_SIDED
+    in_bulk = temperatures["in_bulk"].fillna(0) == 1
+    ratio = temperatures["temperature_ratio"].where(in_bulk & one_sided & (temperatures["temperature_ratio"] > 0))
+    values = ratio.values[np.isfinite(ratio.values)]
+    if not values.size:
+        return None
+    return float(np.median(values)), float(values.min()), float(values.max()), int(values.size)
+
+
 def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     section = "section 4.2, figs 9, 11"
     lo, hi = paper.TEMPERATURE_RATIO_RANGE.value
@@ -335,6 +368,14 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     a = temperatures.attrs
     n = a["bulk_temperature_ratio_n_bins"]
     if not n:
+        one_sided = one_sided_temperature_ratio(temperatures)
+        if one_sided is not None:
+            med, low, high, bins = one_sided
+            would_be = AGREE if lo <= med <= hi else DISAGREE
+            return [_row("T_E / T_K (median over bulk bins)", f"{lo:g}-{hi:g} (one to two orders of magnitude)",
+                         f"{med:.3g} (range {low:.3g}-{high:.3g}, {bins} bins)", NOT_CERTIFIED,
+                         f"{one_sided_note(would_be)}; c: {a.get('drag_coefficient_model', '')}; "
+                         f"{GRANULAR_TEMPERATURE_DEFINITION}", section, "temperature_ratio")]
         flagged = [f"{c} ({st})" for c, st in zip(temperatures["case"].values,
                                                   temperatures["steady_state_status"].values)
                    if st != "steady"]
@@ -360,11 +401,15 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
         status = str(r["steady_state_status"].values)
         ratio, err = float(r["slope_ratio"]), float(r["slope_ratio_stderr"])
         text = plus_minus(ratio, err)
-        v = verdict(ratio, err, ref.value, ref.uncertainty) if status == "steady" else INSUFFICIENT
+        v = verdict(ratio, err, ref.value, ref.uncertainty)
+        note = f"{int(r['n_points'])} bins"
+        if status == ONE_SIDED and v != INSUFFICIENT:
+            v, note = NOT_CERTIFIED, f"{note}; {one_sided_note(v)}"
+        elif status != "steady":
+            v, note = INSUFFICIENT, f"{note}; case {status}"
         rows.append(_row(f"slope of [f(1-f)]⁻¹df/dy vs 1/T_E over -(m_H-1)cosθ, {case}",
                          f"{ref.value:g} (no fitted parameter)",
-                         text, v, f"{int(r['n_points'])} bins" + ("" if status == "steady" else f"; case {status}"),
-                         section, f"segregation_slope/{case}"))
+                         text, v, note, section, f"segregation_slope/{case}"))
     return rows
 
 
@@ -378,10 +423,13 @@ def comparison_rows(comparisons) -> list[dict]:
         others = ", ".join(f"{v}: {comp['rms_difference'].values[j]:.3g}" for j, v in enumerate(variables)
                            if v != "heavy_fraction")
         status = comp.attrs.get("steady_state_status", "steady")
-        if not is_finite_number(norm) or status != "steady":
+        if not is_finite_number(norm) or status not in ("steady", ONE_SIDED):
             v = INSUFFICIENT
         else:
             v = AGREE if norm <= 2.0 else DISAGREE
+        certified = "" if status == "steady" else f"case {status}; "
+        if status == ONE_SIDED and v != INSUFFICIENT:
+            v, certified = NOT_CERTIFIED, one_sided_note(v) + "; "
         offset = ""
         if "velocity_offset" in comp:
             offset = (f"; no-slip plane of the model at δ = "
@@ -389,7 +437,7 @@ def comparison_rows(comparisons) -> list[dict]:
                       "above the DEM's y = 0 (best v_x(y − δ) over the bulk)")
         rows.append(_row(f"predictor vs DEM f(y), {comp.attrs['case']}", "matches well (no number given)",
                          f"RMS {rms:.3g}, max {comp['max_abs_difference'].values[i]:.3g}, RMS/σ = {norm:.3g}",
-                         v, ("" if status == "steady" else f"case {status}; ")
+                         v, certified
                          + "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
                          + comp.attrs.get("band_note", "no model band") + "; "
                          + comp.attrs.get("drag_coefficient_packing_note", "") + offset

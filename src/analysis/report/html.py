@@ -22,6 +22,7 @@ from .headline import (
     DISAGREE,
     INCONCLUSIVE,
     INSUFFICIENT,
+    NOT_CERTIFIED,
     not_measured_line,
     reference_only,
     split_measured,
@@ -31,10 +32,10 @@ STYLE = ("body{font-family:sans-serif;font-size:13px;margin:1em}"
          "table{border-collapse:collapse;margin:0.5em 0}"
          "td,th{border:1px solid #bbb;padding:3px 7px;text-align:left;vertical-align:top}"
          "th{background:#eee}.agree{background:#d9f2d9}.disagree{background:#f8d0d0}"
-         ".insufficient{background:#f3f3c8}.inconclusive{background:#f3e3c8}")
+         ".insufficient{background:#f3f3c8}.inconclusive{background:#f3e3c8}.uncertified{background:#e3e3f3}")
 #: CSS class of a headline row by its verdict
 VERDICT_CLASS = {AGREE: "agree", DISAGREE: "disagree", INSUFFICIENT: "insufficient",
-                 INCONCLUSIVE: "inconclusive"}
+                 INCONCLUSIVE: "inconclusive", NOT_CERTIFIED: "uncertified"}
 
 
 def html_page(title: str, body: str) -> str:
@@ -137,7 +138,9 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
                       css_class=VERDICT_CLASS.get(r["verdict"], ""))
             for r in shown]
     legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
-              "paper's ± or half its last digit); inconclusive: sign test within 2σ of zero.</p>")
+              "paper's ± or half its last digit); inconclusive: sign test within 2σ of zero; not "
+              "certified: measured on a mixture whose bracket starts did not agree by its longest "
+              "equilibration (steady_one_sided), the verdict it would have is in the note.</p>")
     header = (["quantity", "paper", "measured", "verdict"]
               + ([f"reference scene ({html.escape(reference['scene'])})"] if with_reference else [])
               + ["where", "note"])
