@@ -4,7 +4,8 @@ A run's ``results/<scene>/`` holds restarts, checkpoints and LAMMPS logs (hundre
 other scenes, readers and tools need is a few MB: the headline document (``headline.json``,
 with the run's provenance added), ``coefficients.json``, the fit and comparison summaries
 (NetCDF, CF attributes), the figures and HTML tables, the stability table, each job's
-benchmark (wall time) and, optionally, the per-case fields files.  :func:`publish` copies
+benchmark (wall time) and, optionally, the base flows' and mixtures' fields files and the
+tracer cases' tracers files.  :func:`publish` copies
 them and writes a ``README.md`` whose table is the headline's: quantity, paper, this
 measurement ± error, verdict.
 
@@ -28,7 +29,8 @@ from pathlib import Path
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
 SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison.nc", "figures/*.png",
                  "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv")
-FIELDS = ("base/*/fields.nc", "mixture/*/fields.nc", "tracer/*/fields.nc", "tracer/*/tracers.nc")
+#: (a tracer case's own fields.nc, ~1 MB of flow between its runs, stays behind)
+FIELDS = ("base/*/fields.nc", "mixture/*/fields.nc", "tracer/*/tracers.nc")
 #: a timestamp line of a Snakemake log: [Tue Dec 15 09:58:55 2026]
 _STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
 
@@ -116,7 +118,8 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
                "`fits/` (coefficients and fit summaries), `continuum/*/comparison.nc` (predictor "
                "against DEM), `figures/` (the report's figures and tables), `stability/`, "
                "`benchmarks/` (wall time of every job)"
-               + (", and the per-case `fields.nc` / `tracers.nc`" if with_fields else "") + ".", ""]
+               + (", and the base flows' and mixtures' `fields.nc`, the tracer cases' `tracers.nc`"
+                  if with_fields else "") + ".", ""]
     (staging / "README.md").write_text("\n".join(readme))
     if destination.exists():
         old = destination.with_name(f".{destination.name}.old")
