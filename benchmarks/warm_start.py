@@ -42,7 +42,7 @@ import numpy as np
 import xarray as xr
 
 from analysis import steady_state
-from analysis.dem.base import generate_base
+from analysis.dem.base import generate_base, load_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import simulate
 from analysis.netcdf import write_netcdf_atomic
@@ -215,16 +215,20 @@ def main() -> None:
                         "the other (default: two processes at once)")
     parser.add_argument("--output", type=Path, default=OUTPUT,
                         help="folder of the tables, plot and fields files")
-    parser.add_argument("--arrangements", nargs="+", choices=ARRANGEMENTS, default=ARRANGEMENTS,
+    parser.add_argument("--arrangements", nargs="+", choices=ARRANGEMENTS + ("heavy_on_bottom",),
+                        default=ARRANGEMENTS,
                         help="run only these starts (e.g. heavy_on_top for the bracket "
                         "benchmark); the analysis needs both files")
     parser.add_argument("--analyse-only", action="store_true",
                         help="re-analyse the fields files of the last runs")
+    parser.add_argument("--base", type=Path, help="a scene's rough base (.npz, e.g. "
+                        "resources/base/base_Lx6_Lz6_t1.2_seed2013.npz) instead of a new one")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     args.output.mkdir(parents=True, exist_ok=True)
     if not args.analyse_only:
-        base = generate_base(args.length, args.length, seed=args.seed, settle_time=30.0)
+        base = (load_base(args.base) if args.base
+                else generate_base(args.length, args.length, seed=args.seed, settle_time=30.0))
         if args.serial:
             for name in args.arrangements:
                 run(name, args, base["positions"])
