@@ -275,3 +275,24 @@ def test_velocity_offset_fit_recovers_a_known_shift():
     delta, _, _ = fit_velocity_offset(y_bins[3:16], exact["velocity_x"].values[3:16], np.full(13, 0.01),
                                       prediction["y"].values, prediction["velocity_x"].values)
     assert delta == pytest.approx(0.7, abs=1e-4)
+
+
+def test_a_layer_ordered_into_planes_is_flagged_in_the_case_table_and_the_headline():
+    """φ oscillating from bin to bin in the bulk (an ordered, layered flow) is flagged;
+    a smooth disordered profile with the same mean is not."""
+    from analysis.finished_cases import case_table  # noqa: PLC0415
+
+    y = np.arange(0.5, 26.0, 1.0)
+    smooth = np.where(y < 25, 0.58, 0.1) + np.where(y < 25, 0.004 * np.sin(y), 0)
+    layered = np.where(y < 25, 0.58 + 0.07 * np.cos(np.pi * y * 1.17), 0.1)
+
+    def case(name, phi):
+        return xr.Dataset({"packing_fraction": ("y", phi)}, coords={"y": y},
+                          attrs={"study": "mixture", "case": name, "steady_state_status": "steady"})
+
+    rows = case_table([case("smooth", smooth), case("layered", layered)])
+    assert rows[0]["bulk_packing_variation"] < 0.01 and not rows[0]["layered"]
+    assert rows[1]["bulk_packing_variation"] > 0.05 and rows[1]["layered"]
+    page = headline_html("s", [], {"b_used": 0.041, "b_source": "x", "c_model": "y"},
+                         [case("smooth", smooth), case("layered", layered)])
+    assert "Layered (ordered) flow suspected:</b> mixture/layered" in page and "mixture/smooth" not in page

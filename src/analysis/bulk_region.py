@@ -92,3 +92,26 @@ def bulk_mean_packing_fraction(ds: xr.Dataset, exclusion: float, surface_ratio: 
     if not ok.any():
         return math.nan, math.nan
     return float(np.mean(phi[ok])), float(np.sqrt(np.nansum(err[ok] ** 2)) / ok.sum())
+
+
+#: bulk exclusion (d) of the layering diagnostic: the paper's ~3 d, where the base's own
+#: layering has died out
+LAYERING_EXCLUSION = 3.0
+#: relative bin-to-bin spread of the bulk φ above which a flow is flagged as layered
+#: (ordered into sliding planes).  Measured: disordered H = 20 base flows in a 6 d × 6 d box
+#: 0.9–1.5 % (θ 28°–22°); the reference scene's H = 25 mixture in the same box, which ordered
+#: (D/γ̇ 0.007 against 0.036–0.045 in the base flows), 9.8 %.
+LAYERING_LIMIT = 0.05
+
+
+def packing_fraction_variation(ds: xr.Dataset, exclusion: float = LAYERING_EXCLUSION,
+                               surface_ratio: float = 0.5) -> float:
+    """Standard deviation over mean of φ over the bulk bins (NaN with fewer than 3 bulk
+    bins): about 1 % in a disordered dense flow; a flow ordered into planes that slide over
+    each other shows φ oscillating from bin to bin (the layer spacing against the bin width),
+    several times more."""
+    phi = ds["packing_fraction"].values[bulk_mask(ds, exclusion, surface_ratio)]
+    phi = phi[np.isfinite(phi)]
+    if phi.size < 3 or np.mean(phi) <= 0:
+        return math.nan
+    return float(np.std(phi) / np.mean(phi))

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from .bulk_region import LAYERING_LIMIT, packing_fraction_variation
 from .fields import with_msd_strain_window
 from .steady_state import STEADY
 
@@ -99,7 +100,9 @@ def open_cases(paths) -> list[xr.Dataset]:
 
 
 def case_table(datasets) -> list[dict]:
-    """One row per case: study, case, parameters, steady-state status and run cost."""
+    """One row per case: study, case, parameters, steady-state status, run cost and the
+    layering diagnostic (``bulk_packing_variation``, ``layered``:
+    :func:`analysis.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)."""
     rows = []
     for ds in datasets:
         a = ds.attrs
@@ -114,5 +117,9 @@ def case_table(datasets) -> list[dict]:
             "simulated_time": float(a.get("simulated_time", float("nan"))),
             "production_time": float(a.get("production_time", float("nan"))),
             "wall_seconds": float(a.get("wall_seconds", float("nan"))),
+            "bulk_packing_variation": (packing_fraction_variation(ds) if "packing_fraction" in ds
+                                       else float("nan")),
         })
+        variation = rows[-1]["bulk_packing_variation"]
+        rows[-1]["layered"] = bool(variation == variation and variation > LAYERING_LIMIT)
     return rows

@@ -13,6 +13,7 @@ import html
 import numpy as np
 import xarray as xr
 
+from ..bulk_region import LAYERING_LIMIT
 from ..buoyancy import PARTS, reference_friction, reference_inclination
 from ..finished_cases import case_table
 from . import paper
@@ -119,6 +120,15 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
     if "configured" in coefficients.get("c_model_kind", ""):
         intro.append(f"<p class='insufficient'><b>This scene has no usable tracer fit: c is the configured "
                      f"value {coefficients['c_configured']:g}</b> ({html.escape(coefficients['c_source'])}).</p>")
+    layered = [c for c in case_table(fields) if c["layered"]]
+    if layered:
+        intro.append("<p class='disagree'><b>Layered (ordered) flow suspected:</b> " + ", ".join(
+            f"{html.escape(c['study'])}/{html.escape(c['case'])} (bulk φ varies by "
+            f"{100 * c['bulk_packing_variation']:.1f} % from bin to bin)" for c in layered)
+            + f". A disordered dense flow varies by about 1 % (limit {100 * LAYERING_LIMIT:g} %); a layer "
+            "ordered into sliding planes diffuses far less and segregates differently, so its D, T_E, "
+            "segregation check and profiles are not those of the flow the paper models (a small "
+            "periodic box favours it: compare a larger box).</p>")
     if flagged:
         intro.append("<p class='disagree'><b>Cases without a steady state (shown in the figures, "
                      "left out of the fits):</b> " + ", ".join(
@@ -174,12 +184,13 @@ def reference_html(rows, reference: dict) -> str:
 def case_status_html(fields) -> str:
     """Every DEM case with its parameters, steady-state status and run times, as an HTML page."""
     header = ["study", "case", "θ", "μp", "m_H", "f_T", "steady-state status", "in fits",
-              "simulated time", "production time", "wall s"]
+              "simulated time", "production time", "wall s", "bulk φ variation"]
     body = [table_row([r["study"], r["case"], f"{r['theta_deg']:g}", f"{r['friction']:g}",
                        f"{r['mass_ratio']:g}", f"{r['heavy_fraction_total']:g}",
                        r["steady_state_status"], "yes" if r["used_in_fits"] else "no (flagged)",
                        f"{r['simulated_time']:.4g}", f"{r['production_time']:.4g}",
-                       f"{r['wall_seconds']:.4g}"],
+                       f"{r['wall_seconds']:.4g}",
+                       f"{100 * r['bulk_packing_variation']:.1f} %" + (" (layered?)" if r["layered"] else "")],
                       css_class=None if r["used_in_fits"] else "disagree")
             for r in case_table(fields)]
     return html_page("DEM cases and their steady-state status",
