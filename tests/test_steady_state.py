@@ -165,3 +165,17 @@ def test_two_starts_from_the_same_side_are_not_a_bracket():
     verdict = ss.certify_bracket(*first, *second, window=8)
     assert verdict.agree and verdict.precise
     assert not verdict.bracketed and verdict.status == ss.EVOLVING
+
+
+def test_bins_of_one_species_only_do_not_blind_the_profile_test():
+    """A bulk bin with f = 1 in every segment of both sides has zero error: it must count as
+    agreeing (z = 0), not make the profile test NaN (which never agrees)."""
+    below = _approach(+1.0, 80, seed=1)
+    above = _approach(-0.6, 80, seed=2)
+    for f in (below[0], above[0]):
+        f[:, 0] = 1.0
+    verdict = ss.certify_bracket(*below, *above, window=8)
+    assert np.isfinite(verdict.profile_z) and verdict.status == ss.STEADY
+    above[0][:, 0] = 0.9  # the same noiseless bin, different on the two sides: disagreement
+    different = ss.certify_bracket(*below, *above, window=8)
+    assert different.profile_z > 100 and not different.agree

@@ -244,8 +244,12 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
     combined = np.hypot(errors[0], errors[1])
     separation_z = abs(means[0] - means[1]) / combined if combined > 0 else float("inf")
     sigma = np.hypot(f_errors[0][keep], f_errors[1][keep])
+    difference = f_means[0][keep] - f_means[1][keep]
+    # a bin holding one species only in every segment of both sides (f = 0 or 1 exactly) has
+    # no noise: it agrees when both sides hold the same, and disagrees infinitely otherwise
     with np.errstate(divide="ignore", invalid="ignore"):
-        z = (f_means[0][keep] - f_means[1][keep]) / sigma
+        z = np.where(sigma > 0, difference / np.where(sigma > 0, sigma, 1.0),
+                     np.where(difference == 0, 0.0, np.inf))
     profile_z = float(np.sqrt(np.mean(z**2))) if keep.any() else float("inf")
     if heights_a is not None and heights_b is not None:
         scaled = [s / np.asarray(h, dtype=float)
