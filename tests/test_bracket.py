@@ -122,7 +122,7 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
 
     sent, _ = signal_when(  # a few segments into equilibration
         process, lambda: all(segments(s) is not None for s in ("predicted_below", "predicted_above")),
-        lambda: job_processes(tmp_path), signal.SIGTERM, delay=1.0)
+        lambda: job_processes(tmp_path), signal.SIGTERM, delay=3.0)  # segments of ~1 s of wall: a few of them
     assert sent is not None, "the case finished before it could be signalled"
     status = process.wait(timeout=120)
     stopped_after = time.perf_counter() - sent

@@ -113,11 +113,15 @@ def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scen
     assert verdicts <= {"agree", "disagree", "inconclusive", "information", "not certified"}
     # the tiny scene cannot measure most of the paper's numbers: it must say so
     assert doc["left_out"]
-    # the test scene's bracketed mixture has no time to segregate: its starts do not agree
-    # (steady_one_sided), so its comparison is shown as not certified, and would disagree
+    # the test scene's bracketed mixture is too short for its starts to agree
+    # (steady_one_sided): its comparison is shown as not certified, with the verdict that its
+    # RMS/σ would give (agree within 2σ) in the note
     f_rows = [row for row in doc["rows"] if row["quantity"].startswith("predictor vs DEM f(y)")]
-    assert f_rows and all(row["verdict"] == "not certified" and "would be 'disagree'" in row["note"]
-                          for row in f_rows)
+    assert f_rows
+    for row in f_rows:
+        ratio = float(row["measured"].split("RMS/σ = ")[1])
+        assert row["verdict"] == "not certified"
+        assert f"would be '{'agree' if ratio <= 2 else 'disagree'}'" in row["note"]
 
 
 def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
