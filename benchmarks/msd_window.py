@@ -17,7 +17,7 @@ range γ̇τ of each window at the bulk's median shear rate.
 With ``--fields`` no DEM is run: the given (finished) fields files are analysed, each with its
 own lags (the long window must fit in them).  ``--min-strain`` adds a window set by strain
 rather than time: per bin the lags with γ̇τ ≥ min_strain up to the longest lag (bins whose
-window holds fewer than ``MIN_STRAIN_WINDOW_LAGS`` lags are left out).
+window holds fewer than ``analysis.msd.MIN_STRAIN_WINDOW_LAGS`` lags are left out).
 
 Writes ``<output>/msd_window.json``; prints a table and, as its last line, the JSON object.
 """
@@ -38,12 +38,11 @@ from analysis.bulk_region import bulk_limits
 from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import simulate
-from analysis.msd import diffusivity_from_msd
+from analysis.msd import diffusivity_from_msd, diffusivity_in_strain_window, strain_window_starts_ends
 from analysis.regression import fit_proportional
 
 OUTPUT = Path(__file__).resolve().parent / "output" / "msd_window"
 LIGHT = 0  # species index of block_msd (fields.py: light, heavy)
-MIN_STRAIN_WINDOW_LAGS = 5  # fewest lags of a bin's strain window
 
 
 def run(theta: float, args) -> str:
@@ -84,19 +83,15 @@ def b_for_strain_window(ds: xr.Dataset, min_strain: float, exclusion: float,
     """b with each bin's MSD fitted over the lags min_strain ≤ γ̇(y) τ ≤ max_strain (up to
     the longest lag)."""
     lags = ds["lag_time"].values
-    msd = ds["block_msd"].values[:, LIGHT]  # (block, lag, y)
     rate_profile = ds["shear_rate"].values
     lower, upper = bulk_limits(ds, exclusion)
     y = ds["y"].values
-    per_block = np.full((msd.shape[0], y.size), np.nan)
-    starts = np.full(y.size, np.nan)
-    for j in np.flatnonzero((y >= lower) & (y <= upper) & (rate_profile > 0)):
-        start, end = min_strain / rate_profile[j], max_strain / rate_profile[j]
-        keep = lags <= end
-        if np.count_nonzero(lags[keep] >= start) < MIN_STRAIN_WINDOW_LAGS:
-            continue
-        starts[j] = start
-        per_block[:, j] = diffusivity_from_msd(lags[keep], msd[:, keep, j:j + 1], start)[:, 0]
+    in_bulk = (y >= lower) & (y <= upper)
+    per_block = diffusivity_in_strain_window(lags, ds["block_msd"].values[:, LIGHT],
+                                             np.where(in_bulk, rate_profile, np.nan),
+                                             min_strain, max_strain)  # (block, y)
+    starts, _ = strain_window_starts_ends(rate_profile, min_strain, max_strain)
+    starts = np.where(np.isfinite(per_block).any(axis=0), starts, np.nan)
     d, d_err = block_mean_and_stderr(per_block)
     bulk = np.isfinite(d)
     result = {"min_strain": min_strain, "max_strain": None if np.isinf(max_strain) else max_strain,

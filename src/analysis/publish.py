@@ -26,6 +26,8 @@ import subprocess
 from datetime import datetime
 from pathlib import Path
 
+from .report.headline import not_measured_line
+
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
 SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison.nc", "figures/*.png",
                  "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv")
@@ -42,11 +44,12 @@ class PublishError(ValueError):
 def snakemake_wall_time(log: Path) -> dict:
     """First and last job timestamp of a Snakemake log and the seconds between them (the
     campaign's wall time as Snakemake saw it)."""
+    text = Path(log).read_text()
     stamps = [datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
-              for line in Path(log).read_text().splitlines() if (m := _STAMP.match(line.strip()))]
+              for line in text.splitlines() if (m := _STAMP.match(line.strip()))]
     if len(stamps) < 2:
         raise PublishError(f"{log}: fewer than two job timestamps; not a Snakemake log of a run")
-    if "steps (100%) done" not in Path(log).read_text():
+    if "steps (100%) done" not in text:
         raise PublishError(f"{log}: the run did not finish (no '100%) done' line)")
     return {"snakemake_started": stamps[0].isoformat(), "snakemake_finished": stamps[-1].isoformat(),
             "snakemake_wall_seconds": (stamps[-1] - stamps[0]).total_seconds()}
@@ -72,8 +75,7 @@ def readme_table(doc: dict) -> str:
     lines += [f"| {cell(r['quantity'])} | {cell(r['paper'])} | {cell(r['measured'])} | {cell(r['verdict'])} |"
               for r in doc["rows"]]
     if doc.get("left_out"):
-        lines += ["", "Not measured by this scene: " + "; ".join(
-            f"{r['quantity']} ({r['reason']})" for r in doc["left_out"]) + "."]
+        lines += ["", not_measured_line(doc["left_out"]) + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -95,13 +97,11 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
     staging = destination.with_name(f".{destination.name}.partial")
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
-    copied = []
     for pattern in SMALL_OUTPUTS + (FIELDS if with_fields else ()):
         for path in sorted(results.glob(pattern)):
             target = staging / path.relative_to(results)
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, target)
-            copied.append(str(path.relative_to(results)))
     # the headline document the other scenes read sits at the top of the folder
     (staging / "fits" / "headline.json").unlink()
     doc["provenance"] = provenance

@@ -111,7 +111,8 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
     counts = {}
     for r in shown:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-    flagged = [c for c in case_table(fields) if not c["used_in_fits"]]
+    cases = case_table(fields)
+    flagged = [c for c in cases if not c["used_in_fits"]]
     intro = [f"<p><b>Scene:</b> {html.escape(scene_name)}. "
              f"<b>Verdicts:</b> " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) + ".</p>",
              (f"<p><b>b used by the predictor:</b> {coefficients['b_used']:.4g} "
@@ -120,7 +121,7 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
     if "configured" in coefficients.get("c_model_kind", ""):
         intro.append(f"<p class='insufficient'><b>This scene has no usable tracer fit: c is the configured "
                      f"value {coefficients['c_configured']:g}</b> ({html.escape(coefficients['c_source'])}).</p>")
-    layered = [c for c in case_table(fields) if c["layered"]]
+    layered = [c for c in cases if c["layered"]]
     if layered:
         intro.append("<p class='disagree'><b>Layered (ordered) flow suspected:</b> " + ", ".join(
             f"{html.escape(c['study'])}/{html.escape(c['case'])} (bulk φ varies by "
