@@ -5,6 +5,11 @@
 #   snakemake --cores 2 --config scene=medium    # another scene of config.yaml
 #   snakemake --config scene=medium --report results/medium/report.html   # figure report
 
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
 configfile: "config.yaml"
 
 

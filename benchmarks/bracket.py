@@ -15,7 +15,7 @@ every segment until they agree within their errors.  Reported:
 * whether the two reach the same f(y): every bulk bin of the production profiles within 3
   combined standard errors plus 0.02, and their Δy;
 * the relaxation time of Δy of every start (and of the heavy-on-top run) against the
-  time-dependent model from the same first segment (:mod:`analysis.transient`);
+  time-dependent model from the same first segment (:mod:`analysis.comparison.transient`);
 * how the ratio scales with H in the continuum model (:func:`analysis.continuum.evolve`):
   the time for Δy to come within ``--separation-precision`` of its steady value from the
   sharp heavy-on-top start and (the later of) the two shifted predicted starts, at H = 10
@@ -37,11 +37,12 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from warm_start import add_case_arguments, common_bulk
+
+from analysis.comparison.transient import initial_cells, model_separation, transient_table
 from analysis.continuum import evolve, predict
 from analysis.dem.base import generate_base, save_base
 from analysis.dem.run import run_bracketed_case
-from analysis.transient import initial_cells, model_separation, transient_table
-from warm_start import add_case_arguments, common_bulk
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 
@@ -55,7 +56,7 @@ def numbers(value) -> list[float]:
 
 
 def case_configuration(args) -> dict:
-    """The case configuration (analysis.campaign.case_config format) of the bracket."""
+    """The case configuration (analysis.campaign.config.case_config format) of the bracket."""
     return {
         "name": f"bracket_H{args.height:g}_seed{args.seed}",
         "case": {"study": "mixture", "theta_deg": args.theta, "friction": 0.5,

@@ -33,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from analysis.continuum import evolve, predict  # noqa: E402
+from analysis.continuum._predict import PAPER_B, PAPER_C  # noqa: E402
 from analysis.continuum._rheology import TABLE2, flow_constants  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "output"
@@ -67,7 +68,7 @@ def _table5_profile(y, f, m, fc, th, b, c):
     return K
 
 
-def naive_table5(theta_deg, m, fT, H, n, b=0.041, c=3.0, tol=1e-12):
+def naive_table5(theta_deg, m, fT, H, n, b=PAPER_B, c=PAPER_C, tol=1e-12):
     """Fixed point on f (steps 4-7 of table 5), α by bisection (not Δα steps)."""
     fc, th = _flow(theta_deg)
     y = np.linspace(0, H, n)
@@ -89,7 +90,7 @@ def naive_table5(theta_deg, m, fT, H, n, b=0.041, c=3.0, tol=1e-12):
     return y, f
 
 
-def paper_table5(theta_deg, m, fT, H, n=501, b=0.041, c=3.0, d_alpha=0.1, eps1=1e-3, eps2=1e-2):
+def paper_table5(theta_deg, m, fT, H, n=501, b=PAPER_B, c=PAPER_C, d_alpha=0.1, eps1=1e-3, eps2=1e-2):
     """The algorithm of table 5 as published: α = 1, α += Δα until |∫f/H − f_T| < ε2, with
     the inner fixed point on f iterated until max|f_new − f| < ε1."""
     fc, th = _flow(theta_deg)

@@ -2,12 +2,12 @@
 the scene's window of lags and with a window four times longer.
 
 D is ½ the slope of the y mean square displacement against the lag (a line with free
-intercept, :func:`analysis.msd.diffusivity_from_msd`) over [fit_start, max_lag]; at a low
+intercept, :func:`analysis.fields.msd.diffusivity_from_msd`) over [fit_start, max_lag]; at a low
 shear rate a short window spans a strain γ̇τ well below one and may still hold the
 sub-diffusive crossover, biasing D and b.  One base flow per inclination is run once with
 lags up to ``factor × max_lag`` (the same trajectory serves both windows), then for each
 window D per bin and block, its block mean and error, and b through the origin over the
-bulk bins (:mod:`analysis.diffusivity_fit`'s fit) are computed.  Reported per inclination:
+bulk bins (:mod:`analysis.fits.diffusivity_fit`'s fit) are computed.  Reported per inclination:
 b and its error for both windows, their difference in combined errors, and the strain
 range γ̇τ of each window at the bulk's median shear rate.
 
@@ -17,7 +17,7 @@ range γ̇τ of each window at the bulk's median shear rate.
 With ``--fields`` no DEM is run: the given (finished) fields files are analysed, each with its
 own lags (the long window must fit in them).  ``--min-strain`` adds a window set by strain
 rather than time: per bin the lags with γ̇τ ≥ min_strain up to the longest lag (bins whose
-window holds fewer than ``analysis.msd.MIN_STRAIN_WINDOW_LAGS`` lags are left out).
+window holds fewer than ``analysis.fields.msd.MIN_STRAIN_WINDOW_LAGS`` lags are left out).
 
 Writes ``<output>/msd_window.json``; prints a table and, as its last line, the JSON object.
 """
@@ -33,13 +33,17 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.block_average import block_mean_and_stderr
-from analysis.bulk_region import bulk_limits
 from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import simulate
-from analysis.msd import diffusivity_from_msd, diffusivity_in_strain_window, strain_window_starts_ends
-from analysis.regression import fit_proportional
+from analysis.fields.block_average import block_mean_and_stderr
+from analysis.fields.bulk_region import bulk_limits
+from analysis.fields.msd import (
+    diffusivity_from_msd,
+    diffusivity_in_strain_window,
+    strain_window_starts_ends,
+)
+from analysis.fits.regression import fit_proportional
 
 OUTPUT = Path(__file__).resolve().parent / "output" / "msd_window"
 LIGHT = 0  # species index of block_msd (fields.py: light, heavy)

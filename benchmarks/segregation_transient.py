@@ -4,7 +4,7 @@ The paper states only that segregation from heavy-on-top takes ~3000 (d/g)^½ at
 model's transport equation (3.21) predicts the whole transient.  For mixture fields files
 with an equilibration history (the heavy-on-top runs of ``benchmarks/warm_start.py``, a
 bracket of ``benchmarks/bracket.py``, any campaign mixture) this runs
-:func:`analysis.transient.transient_table`: Δy(t) of the DEM and of ``evolve`` from the
+:func:`analysis.comparison.transient.transient_table`: Δy(t) of the DEM and of ``evolve`` from the
 DEM's first segment, and the relaxation times τ of both (exponential fits), with b and c as
 given (the paper's 0.041 and 3 by default, or a campaign's ``fits/coefficients.json``).
 
@@ -22,10 +22,10 @@ from pathlib import Path
 
 import xarray as xr
 
-from analysis.netcdf import write_netcdf_atomic
-from analysis.report import paper
+from analysis.comparison.transient import transient_table
+from analysis.core import paper
+from analysis.core.netcdf import write_netcdf_atomic
 from analysis.report.figures.prediction import plot_transient
-from analysis.transient import transient_table
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 
@@ -43,8 +43,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     b, c, source = args.b, args.c, "given (the paper's values by default)"
     if args.coefficients:
-        from analysis.coefficients import read_coefficients  # noqa: PLC0415
-        from analysis.drag import DragCoefficientModel  # noqa: PLC0415
+        from analysis.fits.coefficients import read_coefficients
+        from analysis.fits.drag import DragCoefficientModel
 
         doc = read_coefficients(args.coefficients)
         b, c, source = doc["b_used"], DragCoefficientModel(doc), str(args.coefficients)

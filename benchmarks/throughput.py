@@ -57,7 +57,7 @@ AVERAGING_FIXES = ("avg_all", "avg_heavy", "avg_light", "avg_stress")
 
 # ----------------------------------------------------------------------------- the case
 def benchmark_case(args):
-    from analysis.dem.case import ChuteCase, Protocol  # noqa: PLC0415
+    from analysis.dem.case import ChuteCase, Protocol
 
     protocol = Protocol(spinup_time=args.spinup, production_time=args.rule_time, n_blocks=3,
                         sample_interval=0.1, msd_max_lag=0.5, msd_fit_start=0.2,
@@ -95,9 +95,9 @@ def legacy_pair_commands(contact) -> str:
 # ----------------------------------------------------------------------------- workers
 def worker_prepare(args):
     """Base, layer, spin-up and settling at theta; write the restart file and the case facts."""
-    from analysis.dem.base import generate_base  # noqa: PLC0415
-    from analysis.dem import extract  # noqa: PLC0415
-    from analysis.dem.chute import ChuteSimulation  # noqa: PLC0415
+    from analysis.dem import extract
+    from analysis.dem.base import generate_base
+    from analysis.dem.chute import ChuteSimulation
 
     case = benchmark_case(args)
     base = generate_base(args.length, args.length, seed=11, settle_time=args.base_settle)
@@ -116,7 +116,7 @@ def worker_prepare(args):
 
 def worker_chute(args):
     """raw, rule, raw from the restart file on however many ranks this process runs."""
-    from analysis.dem.chute import ChuteSimulation  # noqa: PLC0415
+    from analysis.dem.chute import ChuteSimulation
 
     case = benchmark_case(args)
     sim = ChuteSimulation(case, restart_file=args.restart)
@@ -152,9 +152,9 @@ def worker_chute(args):
 
 def worker_pair(args):
     """Raw LAMMPS from the restart file with pair granular or gran/hooke/history (1 rank)."""
-    from analysis.contact import ContactModel  # noqa: PLC0415
-    from analysis.dem.lammps_loader import new_lammps  # noqa: PLC0415
-    from analysis.dem.fragments import render  # noqa: PLC0415
+    from analysis.core.contact import ContactModel
+    from analysis.dem.fragments import render
+    from analysis.dem.lammps_loader import new_lammps
 
     case = benchmark_case(args)
     contact = ContactModel()
@@ -317,7 +317,7 @@ def main() -> None:
     def pair_rate(style):
         return atoms * sum(r["steps"] for r in pair[style]) / sum(r["seconds"] for r in pair[style])
 
-    from analysis.contact import ContactModel  # noqa: PLC0415
+    from analysis.core.contact import ContactModel
 
     contact = ContactModel()
     gamma_n = legacy_damping(contact)
@@ -377,10 +377,10 @@ def main() -> None:
 
 
 def plot(rows, result, path):
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(13, 4.6), width_ratios=[3, 1.5])
     short = {"raw_before": "raw", "raw_after": "raw", "rule": "rule",

@@ -3,7 +3,7 @@
 Runs one mixture case twice from the same base and seed, once with the heavy particles on
 top (§2) and once with heavy sites drawn from the continuum prediction f(y)
 (``initial_arrangement: predicted``), each until the steady-state test of
-:mod:`analysis.steady_state` passes (or ``--max-time``), then a production window.  The two
+:mod:`analysis.fields.steady_state` passes (or ``--max-time``), then a production window.  The two
 runs go to two processes (one core each) unless ``--serial``.  Reports
 
 * the simulated time to steady state of both as the campaign's detector records it
@@ -41,11 +41,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis import steady_state
+from analysis.continuum._predict import PAPER_B, PAPER_C
+from analysis.core.netcdf import write_netcdf_atomic
 from analysis.dem.base import generate_base, load_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import simulate
-from analysis.netcdf import write_netcdf_atomic
+from analysis.fields import steady_state
 
 OUTPUT = Path(__file__).resolve().parent / "output"
 ARRANGEMENTS = ("heavy_on_top", "predicted")
@@ -155,10 +156,10 @@ def write_outputs(cold, warm, result, extra, output: Path = OUTPUT) -> None:
                np.column_stack([extra["y"], extra["f_cold"], extra["f_warm"], extra["err"]]),
                delimiter=",", comments="",
                header="y,heavy_fraction_heavy_on_top,heavy_fraction_warm,combined_stderr")
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, (ax1, ax4, ax2, ax3) = plt.subplots(1, 4, figsize=(18, 4))
     for ds, label, key in ((cold, "heavy on top", "heavy_on_top"), (warm, "warm start", "warm")):
@@ -201,9 +202,9 @@ def add_case_arguments(parser, height, spinup, segment, window, min_time, max_ti
     parser.add_argument("--max-time", type=float, default=max_time)
     parser.add_argument("--production", type=float, default=production)
     parser.add_argument("--seed", type=int, default=2013)
-    parser.add_argument("--b", type=float, default=0.041,
+    parser.add_argument("--b", type=float, default=PAPER_B,
                         help="continuum b of the warm start's prediction (paper 0.041)")
-    parser.add_argument("--c", type=float, default=3.0,
+    parser.add_argument("--c", type=float, default=PAPER_C,
                         help="continuum c of the warm start's prediction (paper ~3)")
 
 

@@ -6,12 +6,45 @@ from pathlib import Path
 
 import pytest
 
+from analysis.dem.lammps_loader import FORBID_VARIABLE
+
 PROJECT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
 
 def pytest_configure(config):
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if config.option.markexpr == "not slow":  # the fast subset: no LAMMPS anywhere, fixtures
+        os.environ[FORBID_VARIABLE] = "1"     # and Snakemake runs included
+
+
+_DURATIONS = {"fast": [0, 0.0], "slow": [0, 0.0]}
+
+
+def pytest_runtest_logreport(report):
+    kind = "slow" if "slow" in report.keywords else "fast"
+    _DURATIONS[kind][1] += report.duration
+    if report.when == "call":
+        _DURATIONS[kind][0] += 1
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The time of the fast subset (tests not marked slow: no LAMMPS) and of the slow tests,
+    setup and teardown included, so that the CI log shows what ``-m "not slow"`` costs."""
+    for kind, (count, seconds) in _DURATIONS.items():
+        if count:
+            terminalreporter.write_line(f"{kind} tests ({'not ' if kind == 'fast' else ''}"
+                                        f"marked slow): {count} in {seconds:.1f} s")
+
+
+@pytest.fixture(autouse=True)
+def forbid_lammps_unless_slow(request, monkeypatch):
+    """A test not marked ``slow`` cannot start LAMMPS, in its own process or in a Snakemake
+    run it starts (the variable is inherited): ``pytest -m "not slow"`` never runs LAMMPS."""
+    if "slow" not in request.keywords:
+        monkeypatch.setenv(FORBID_VARIABLE, "1")
+    else:
+        monkeypatch.delenv(FORBID_VARIABLE, raising=False)
 
 
 @pytest.fixture(scope="session")
@@ -41,8 +74,8 @@ def signal_when(process, ready, targets, signum, timeout=300.0, delay=0.0):
     """Send ``signum`` to the PIDs ``targets()`` returns as soon as ``ready()`` holds (polled
     while ``process`` runs, for at most ``timeout`` s, then after ``delay`` s).  Returns the
     ``time.perf_counter()`` of the signal and the PIDs, or (None, []) if it never held."""
-    import os  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import os
+    import time
 
     deadline = time.time() + timeout
     while time.time() < deadline and process.poll() is None:

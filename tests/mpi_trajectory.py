@@ -8,8 +8,8 @@ import sys
 
 import numpy as np
 
-from analysis.dem.base import load_base
 from analysis.dem import extract
+from analysis.dem.base import load_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import ChuteSimulation
 

@@ -7,14 +7,21 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.buoyancy import case_buoyancy
-from analysis.bulk_region import bulk_limits, free_surface_height
-from analysis.finished_cases import AnalysisSettings
-from analysis.coefficients import coefficients_document
-from analysis.comparison import compare, fit_velocity_offset, predict_for_case, predict_with_band
+from analysis.comparison.steady import (
+    compare,
+    fit_velocity_offset,
+    predict_for_case,
+    predict_with_band,
+)
 from analysis.continuum import predict
-from analysis.convergence import target_time
-from analysis.drag import DragCoefficientModel
+from analysis.core.paper import digit_uncertainty
+from analysis.fields.bulk_region import bulk_limits, free_surface_height
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.buoyancy import case_buoyancy
+from analysis.fits.coefficients import coefficients_document
+from analysis.fits.drag import DragCoefficientModel
+from analysis.fits.error_against_run_time import target_time
+from analysis.fits.segregation_check import case_check, segregation_gradient
 from analysis.report.headline import (
     AGREE,
     DISAGREE,
@@ -28,8 +35,6 @@ from analysis.report.headline import (
     verdict,
 )
 from analysis.report.html import headline_html
-from analysis.report.paper import digit_uncertainty
-from analysis.segregation_check import case_check, segregation_gradient
 
 
 def test_free_surface_is_where_phi_falls_below_half_its_bulk_value():
@@ -280,7 +285,7 @@ def test_velocity_offset_fit_recovers_a_known_shift():
 def test_a_layer_ordered_into_planes_is_flagged_in_the_case_table_and_the_headline():
     """φ oscillating from bin to bin in the bulk (an ordered, layered flow) is flagged;
     a smooth disordered profile with the same mean is not."""
-    from analysis.finished_cases import case_table  # noqa: PLC0415
+    from analysis.fields.finished_cases import case_table
 
     y = np.arange(0.5, 26.0, 1.0)
     smooth = np.where(y < 25, 0.58, 0.1) + np.where(y < 25, 0.004 * np.sin(y), 0)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis import steady_state as ss
 from analysis.dem.bracket import decide, noise_window
+from analysis.fields import steady_state as ss
 
 PROTOCOL = {"min_equilibration_time": 4.0, "segment_time": 1.0, "steady_window": 4}
 BRACKET = {"precision": 0.02, "separation_precision": 0.05}
@@ -65,6 +65,7 @@ def bracketed(test_scene_workdir):
         return ds.load()
 
 
+@pytest.mark.slow
 def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir):
     ds = bracketed
     assert ds.attrs["certification"] == "bracket"
@@ -82,21 +83,21 @@ def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir)
 
 
 # ----------------------------------------------------------------------------- stopped and resumed
+@pytest.mark.slow
 def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_scene_workdir):
     """SIGTERM to the DEM job of a bracketed mixture (the coordinator only: it forwards the
     signal to its two starts) stops both with a checkpoint within a minute; the same command
     then completes the case with every segment of both starts counted once and the step
     count of an uninterrupted run (equilibration to its fixed maximum)."""
-    import json  # noqa: PLC0415
-    import shutil  # noqa: PLC0415
-    import signal  # noqa: PLC0415
-    import subprocess  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import json
+    import shutil
+    import signal
+    import subprocess
+    import time
 
-    import yaml  # noqa: PLC0415
-
-    from conftest import PROJECT, SNAKEMAKE, signal_when  # noqa: PLC0415
-    from test_resume import job_processes  # noqa: PLC0415
+    import yaml
+    from conftest import PROJECT, SNAKEMAKE, signal_when
+    from test_resume import job_processes
 
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
     scene = config["scenes"]["test"]
@@ -120,15 +121,31 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
         except (OSError, ValueError, KeyError):
             return None
 
-    sent, _ = signal_when(  # a few segments into equilibration
-        process, lambda: all(segments(s) is not None for s in ("predicted_below", "predicted_above")),
-        lambda: job_processes(tmp_path), signal.SIGTERM, delay=3.0)  # segments of ~1 s of wall: a few of them
+    starts = ("predicted_below", "predicted_above")
+    versions = {start: set() for start in starts}
+
+    def staged(start):
+        """Versions of the checkpoint files seen so far: the spin-up's, then one staged at
+        the start of every equilibration segment (rewritten each time)."""
+        for path in (checkpoints / start).glob("state-*.npz"):
+            try:
+                info = path.stat()
+            except OSError:
+                continue
+            versions[start].add((path.name, info.st_ino, info.st_mtime_ns))
+        return len(versions[start])
+
+    # signalled once both starts have finished two segments (a condition, not a delay: a
+    # loaded machine runs the segments slower); spin-up + three staged starts = 4 versions
+    sent, _ = signal_when(
+        process, lambda: all(segments(s) is not None and staged(s) >= 4 for s in starts),
+        lambda: job_processes(tmp_path), signal.SIGTERM, timeout=600.0)
     assert sent is not None, "the case finished before it could be signalled"
     status = process.wait(timeout=120)
     stopped_after = time.perf_counter() - sent
     assert status != 0 and stopped_after < 60
     assert not (tmp_path / target).exists()
-    assert all(segments(s) for s in ("predicted_below", "predicted_above"))  # both saved
+    assert all(segments(s) >= 2 for s in starts)  # both saved, after their second segment
     log = (tmp_path / f"results/test/logs/mixture/{case}.log").read_text()
     assert "stopped by SIGTERM" in log and "run the same command again" in log
     resumed = subprocess.run(command, capture_output=True, text=True)
@@ -139,10 +156,9 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
     assert ds.sizes["bracket_segment"] == n_segments
     assert np.isfinite(ds["bracket_separation"].values).all()
     # the steps of an uninterrupted run with the same equilibration (every phase counted once)
-    from analysis.campaign import case_configs, checked_config  # noqa: PLC0415
-    from analysis.cost_estimate import job_budget  # noqa: PLC0415
-
-    import analysis.campaign as campaign  # noqa: PLC0415
+    import analysis.campaign.config as campaign
+    from analysis.campaign.config import case_configs, checked_config
+    from analysis.campaign.cost_estimate import job_budget
     with open(campaign.SCHEMA) as handle:
         checked = checked_config(config, yaml.safe_load(handle), campaign.SCHEMA)
     case_config = case_configs(checked["scenes"]["test"])["mixture"][case]

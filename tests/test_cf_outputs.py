@@ -15,8 +15,8 @@ import xarray as xr
 cf_units = pytest.importorskip("cf_xarray.units", reason="cf-xarray is a test extra")
 pytest.importorskip("pint_xarray", reason="pint-xarray is a test extra")
 
-from analysis.netcdf import CONVENTIONS, TITLES, write_netcdf_atomic  # noqa: E402
-from analysis.variables import CATALOGUE, REDUCED_UNITS_ATTRIBUTE, describe, metadata  # noqa: E402
+from analysis.core.netcdf import CONVENTIONS, TITLES, write_netcdf_atomic  # noqa: E402
+from analysis.core.variables import CATALOGUE, REDUCED_UNITS_ATTRIBUTE, describe, metadata  # noqa: E402
 
 UREG = cf_units.units
 #: one file of each kind the test scene writes
@@ -35,10 +35,10 @@ MAIN_FIELDS = {
     "drag.nc": {"sinking_velocity": "(g d)^0.5", "c": None},
     "diffusivity.nc": {"diffusivity": "d (g d)^0.5", "shear_rate": "(g/d)^0.5"},
     "stability.nc": {"normal_stiffness": "m_L g / d", "max_overlap": "d"},
-    "convergence.nc": {"simulated_time": "(d/g)^0.5"},
+    "error_against_run_time.nc": {"simulated_time": "(d/g)^0.5"},
 }
 #: wall-clock seconds: a real time dimension
-WALL_SECONDS = {"fields.nc": ["block_wall_seconds"], "convergence.nc": ["wall_seconds",
+WALL_SECONDS = {"fields.nc": ["block_wall_seconds"], "error_against_run_time.nc": ["wall_seconds",
                                                                         "overhead_wall_seconds"]}
 CF_METHODS = {"point", "sum", "maximum", "median", "mid_range", "minimum", "mean", "mode",
               "range", "standard_deviation", "variance"}
@@ -190,13 +190,13 @@ def _install_udunits() -> str:
 def _cf_checker():
     try:
         from cfchecker.cfchecks import CFChecker
-    except Exception as first:  # cfunits loads libudunits2 when imported  # noqa: BLE001
+    except Exception as first:  # cfunits loads libudunits2 when imported
         outcome = _install_udunits()
         for name in [m for m in sys.modules if m.startswith(("cfchecker", "cfunits"))]:
             del sys.modules[name]  # a failed import leaves half-imported modules behind
         try:
             from cfchecker.cfchecks import CFChecker
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             pytest.skip(f"CF checker not usable here (cfchecker needs the udunits2 system "
                         f"library, Debian package libudunits2-0; {outcome}): {first}; {exc}")
     return CFChecker

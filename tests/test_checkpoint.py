@@ -21,8 +21,8 @@ import pytest
 
 from analysis.dem import signals
 from analysis.dem.base import BaseCacheError, generate_base, load_base, save_base
-from analysis.dem.checkpoint import Checkpointer, case_fingerprint
 from analysis.dem.case import ChuteCase, Protocol
+from analysis.dem.checkpoint import Checkpointer, case_fingerprint
 from analysis.dem.chute import ChuteSimulation
 
 #: production block during which the test's signal arrives (its start is the rollback point)
@@ -119,6 +119,7 @@ def stopped(base, tmp_path_factory):
             "steps_at_stop": sim.steps_done}
 
 
+@pytest.mark.slow
 def test_signal_commits_the_checkpoint_of_the_block_start(stopped):
     stop = stopped["stop"]
     assert stop.exit_status == 128 + signal.SIGTERM
@@ -134,6 +135,7 @@ def test_signal_commits_the_checkpoint_of_the_block_start(stopped):
     assert names == [f"state-{g}.npz", f"state-{g}.restart", "state.json"]
 
 
+@pytest.mark.slow
 def test_saved_state_round_trips_exactly(stopped):
     saved = Checkpointer(stopped["directory"], case_fingerprint(tiny_case())).load()
     saved.pop("generation")
@@ -143,6 +145,7 @@ def test_saved_state_round_trips_exactly(stopped):
     assert isinstance(origins, deque) and len(origins) > 0  # pending MSD origins kept
 
 
+@pytest.mark.slow
 def test_resumes_from_the_same_checkpoint_agree_bit_for_bit(stopped, straight, base, tmp_path):
     copies = [tmp_path / name for name in ("a", "b")]
     results = []
@@ -166,6 +169,7 @@ def damage(path, how):
 
 @pytest.mark.parametrize("how", ["truncated", "overwritten"])
 @pytest.mark.parametrize("which", ["state.json", "npz", "restart"])
+@pytest.mark.slow
 def test_damaged_checkpoint_is_discarded_and_the_case_starts_over(
         stopped, straight, base, tmp_path, caplog, which, how):
     directory = tmp_path / "checkpoints"
@@ -182,6 +186,7 @@ def test_damaged_checkpoint_is_discarded_and_the_case_starts_over(
 
 
 @pytest.mark.parametrize("how", ["truncated", "overwritten"])
+@pytest.mark.slow
 def test_damaged_base_packing_names_the_file_and_the_fix(tmp_path, how):
     path = tmp_path / "base_Lx6_Lz6_t1.2_seed1.npz"
     save_base(generate_base(4.0, 4.0, seed=1, settle_time=2.0), path)
@@ -198,6 +203,7 @@ EARLIER_STOPS = {"spinup": ("during the spin-up", 3), "equilibration": ("during 
 
 
 @pytest.mark.parametrize("phase", sorted(EARLIER_STOPS))
+@pytest.mark.slow
 def test_signal_in_spinup_or_equilibration_resumes_to_the_same_steps(
         phase, base, straight, tmp_path):
     """The spin-up is saved at the chunk where the signal was seen; an equilibration

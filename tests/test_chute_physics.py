@@ -6,10 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.dem.base import generate_base
 from analysis.dem import extract
+from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import simulate
+
+#: every test here starts LAMMPS (directly or through a Snakemake run)
+pytestmark = pytest.mark.slow
 
 THETA, MASS_RATIO, HEIGHT = 25.0, 3.0, 8.0
 
@@ -98,7 +101,7 @@ def test_normal_and_tangential_parts_add_up_to_the_contact_force_on_each_atom():
     normal/tangential split (pair/local) equals LAMMPS' total force on the atom minus its
     weight m g_y = -m cos(theta), for every flowing atom; the tangential part is not
     negligible (friction is mobilised in the flow)."""
-    from analysis.dem.chute import ChuteSimulation  # noqa: PLC0415
+    from analysis.dem.chute import ChuteSimulation
 
     base = generate_base(6.0, 6.0, seed=5, settle_time=15.0)
     case = ChuteCase(name="split", study="mixture", theta_deg=THETA, height=6.0, length_x=6.0,

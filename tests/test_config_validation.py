@@ -8,7 +8,13 @@ from pathlib import Path
 import pytest
 import yaml
 
-from analysis.campaign import SceneError, config_problems, get_scene, scene_cases, validate_scene
+from analysis.campaign.config import (
+    SceneError,
+    config_problems,
+    get_scene,
+    scene_cases,
+    validate_scene,
+)
 
 PROJECT = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((PROJECT / "config.yaml").read_text())

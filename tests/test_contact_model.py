@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.contact import ContactModel, collision_time, maximum_overlap, reduced_mass
+from analysis.core.contact import ContactModel, collision_time, maximum_overlap, reduced_mass
 from analysis.dem.collisions import head_on_collision, sliding_contact
 
 MODEL = ContactModel()
@@ -23,6 +23,7 @@ def test_collision_time_and_timestep_of_the_paper():
 
 
 @pytest.mark.parametrize("mass_1, mass_2", [(1, 1), (1, 3), (3, 3), (1, 20), (20, 20), (1, math.inf)])
+@pytest.mark.slow
 def test_restitution_is_the_same_for_every_pair(mass_1, mass_2):
     dt = MODEL.timestep((1.0,))  # the simulation's time step (lightest pair / 50)
     result = head_on_collision(MODEL, mass_1, mass_2, impact_speed=1.0, timestep=dt)
@@ -33,6 +34,7 @@ def test_restitution_is_the_same_for_every_pair(mass_1, mass_2):
     assert result["max_overlap"] == pytest.approx(peak, rel=0.03)
 
 
+@pytest.mark.slow
 def test_restitution_converges_with_timestep():
     coarse = head_on_collision(MODEL, 1, 1, timestep=MODEL.collision_time() / 25)
     fine = head_on_collision(MODEL, 1, 1, timestep=MODEL.collision_time() / 200)
@@ -40,6 +42,7 @@ def test_restitution_converges_with_timestep():
     assert fine["restitution"] == pytest.approx(0.88, abs=0.002)
 
 
+@pytest.mark.slow
 def test_sliding_contact_obeys_coulomb_friction():
     result = sliding_contact(MODEL, normal_load=20.0, tangential_speed=1.0)
     ratio = result["friction_ratio"]
@@ -49,6 +52,7 @@ def test_sliding_contact_obeys_coulomb_friction():
     assert np.all(ratio <= 0.5 + 1e-9)
 
 
+@pytest.mark.slow
 def test_friction_coefficient_is_taken_from_the_model():
     result = sliding_contact(ContactModel(friction=1.0), normal_load=20.0)
     np.testing.assert_allclose(result["friction_ratio"][5:], 1.0, atol=4e-3)

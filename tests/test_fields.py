@@ -3,11 +3,15 @@
 import numpy as np
 import pytest
 
-from analysis.block_average import block_mean_and_stderr, jackknife
-from analysis.contact import PARTICLE_VOLUME
-from analysis.fields import (ContactForceAccumulator, FluctuationAccumulator, build_fields,
-                             trim_empty_bins)
-from analysis.netcdf import write_netcdf_atomic
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.block_average import block_mean_and_stderr, jackknife
+from analysis.fields.profiles import (
+    ContactForceAccumulator,
+    FluctuationAccumulator,
+    build_fields,
+    trim_empty_bins,
+)
 
 EDGES = np.arange(11, dtype=float)
 Y = 0.5 * (EDGES[1:] + EDGES[:-1])
@@ -134,7 +138,7 @@ def test_empty_bins_are_trimmed_and_writes_are_atomic(tmp_path):
 
 def test_stored_blocks_rebuild_the_same_fields_and_prefixes():
     blocks, volume, _ = synthetic_blocks(n_blocks=4, noise=0.05, seed=7)
-    from analysis.fields import rebuild_fields
+    from analysis.fields.profiles import rebuild_fields
     ds = build_fields(EDGES, volume, 3.0, blocks, store_blocks=True)
     again = rebuild_fields(ds)
     np.testing.assert_allclose(again["velocity_x"], ds["velocity_x"])
@@ -144,8 +148,12 @@ def test_stored_blocks_rebuild_the_same_fields_and_prefixes():
 
 
 def test_a_strain_window_refits_only_the_diffusivities_and_travels_with_the_blocks():
-    from analysis.fields import DIFFUSIVITY_VARIABLES, rebuild_fields, with_msd_strain_window
-    from analysis.finished_cases import AnalysisSettings
+    from analysis.fields.finished_cases import AnalysisSettings
+    from analysis.fields.profiles import (
+        DIFFUSIVITY_VARIABLES,
+        rebuild_fields,
+        with_msd_strain_window,
+    )
 
     blocks, volume, _ = synthetic_blocks(n_blocks=4)
     velocity = 0.02 * Y[None, :] ** 2 + np.zeros((4, 1))  # γ̇ = 0.04 y: 0.02 ... 0.38

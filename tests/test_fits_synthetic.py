@@ -2,7 +2,7 @@
 
 Each fit must recover the coefficient within its stated error, and the stated error must be
 right: over repeated synthetic draws the 1σ interval covers the true value in ~68 % of the
-draws (a little more with the Birge inflation, see analysis.regression).
+draws (a little more with the Birge inflation, see analysis.fits.regression).
 """
 
 import math
@@ -11,13 +11,19 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.coefficients import coefficients_document
-from analysis.finished_cases import AnalysisSettings
-from analysis.diffusivity_fit import diffusivity_fit_dataset
-from analysis.drag import DragCoefficientModel, drag_fit_dataset, drag_model_replicates
-from analysis.regression import fit_line, fit_proportional
-from analysis.report.headline import INSUFFICIENT, diffusivity_rows, drag_rows, not_measured_line, split_measured
-from analysis.resampling import jackknife_stderr
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.coefficients import coefficients_document
+from analysis.fits.diffusivity_fit import diffusivity_fit_dataset
+from analysis.fits.drag import DragCoefficientModel, drag_fit_dataset, drag_model_replicates
+from analysis.fits.regression import fit_line, fit_proportional
+from analysis.fits.resampling import jackknife_stderr
+from analysis.report.headline import (
+    INSUFFICIENT,
+    diffusivity_rows,
+    drag_rows,
+    not_measured_line,
+    split_measured,
+)
 
 N_DRAWS = 500
 # binomial 1σ of a fraction over 500 draws is 0.021: the windows below are ~3σ wide
@@ -255,8 +261,8 @@ def test_tracers_near_the_surface_are_left_out():
 # ----------------------------------------------------------------------------- b jackknife
 def block_case(b, case, rng, n_blocks=8, height=16.0):
     """Per-block D and γ̇ of a mixture layer, and a function building its fields from any
-    subset of blocks (mean and block standard error, as analysis.fields does)."""
-    from analysis.block_average import block_mean_and_stderr
+    subset of blocks (mean and block standard error, as analysis.fields.profiles does)."""
+    from analysis.fields.block_average import block_mean_and_stderr
 
     y = np.arange(0.5, height + 2.5, 1.0)
     inside = y < height
@@ -429,7 +435,7 @@ def test_a_one_sided_mixture_gives_a_separate_not_certified_b_never_pooled():
     """A fig-12 mixture that ended steady_one_sided (b = 0.06) stays out of the certified
     fits (subset and pooled, from a b = 0.041 base flow); its own subset b is reported apart,
     with the verdict 'not certified' and, in the note, the one it would have."""
-    from analysis.report.headline import NOT_CERTIFIED  # noqa: PLC0415
+    from analysis.report.headline import NOT_CERTIFIED
 
     rng = np.random.default_rng(5)
     settings = AnalysisSettings(bulk_exclusion=3.0)
@@ -451,7 +457,7 @@ def test_a_one_sided_mixture_gives_a_separate_not_certified_b_never_pooled():
 
 
 def test_predictor_and_segregation_rows_of_a_one_sided_mixture_are_not_certified():
-    from analysis.report.headline import NOT_CERTIFIED, comparison_rows, segregation_rows  # noqa: PLC0415
+    from analysis.report.headline import NOT_CERTIFIED, comparison_rows, segregation_rows
 
     def comparison(status, norm):
         return xr.Dataset({"rms_difference": ("variable", [0.05]), "rms_normalised_difference": ("variable", [norm]),

@@ -5,16 +5,19 @@ import math
 
 import numpy as np
 import pytest
+from conftest import PROJECT
 
-from analysis.campaign import CaseSpec, case_config, load_config
-from analysis.contact import ContactModel
-from analysis.dem.base import generate_base
+from analysis.campaign.config import CaseSpec, case_config, load_config
+from analysis.core.contact import ContactModel
 from analysis.dem import extract
+from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import ChuteSimulation
 from analysis.dem.guards import SimulationError
 from analysis.dem.run import run_case
-from conftest import PROJECT
+
+#: every test here starts LAMMPS (directly or through a Snakemake run)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
-from analysis.campaign import RUN_ONLY_KEYS, CaseSpec, case_config, case_configs, load_config
 from conftest import PROJECT
+
+from analysis.campaign.config import RUN_ONLY_KEYS, CaseSpec, case_config, case_configs, load_config
 
 DEM_RULES = ("simulate_base", "simulate_mixture", "simulate_tracer")
 SCENE = load_config(PROJECT / "config.yaml")["scenes"]["test"]
@@ -59,43 +59,85 @@ def dem_jobs(jobs: dict[str, int]) -> dict[str, int]:
 NO_DEM = {rule: 0 for rule in DEM_RULES}
 
 
+@pytest.mark.slow
 def test_unchanged_config_runs_nothing(finished):
     assert scheduled(finished) == {}
 
 
+@pytest.mark.slow
 def test_analysis_only_edit_reruns_no_case(finished):
     jobs = scheduled(finished, lambda s: s["analysis"].update(bulk_exclusion=1.5))
     assert dem_jobs(jobs) == NO_DEM
     assert jobs.get("fit_diffusivity") == 1  # the rules that read it do rerun
 
 
+def rules_with_changed_params(workdir: Path, edit) -> set[str]:
+    """The rules that a dry run after ``edit`` schedules because their params changed (the
+    others run only because an input of theirs will be rewritten)."""
+    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
+    edit(config["scenes"]["test"])
+    (workdir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
+                             "--directory", str(workdir), "--cores", "2", "-n",
+                             "--config", "scene=test"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    changed, rule = set(), None
+    for line in (result.stdout + result.stderr).splitlines():
+        match = re.match(r"^(?:local)?rule (\w+):", line)
+        if match:
+            rule = match.group(1)
+        elif "reason:" in line and "Params have changed" in line:
+            changed.add(rule)
+    return changed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key, value, readers", [
+    # each analysis rule's params are the settings it reads: an edit reruns only those
+    ("target_relative_error", 0.05, {"error_against_run_time"}),
+    ("heavy_fraction_limit", 0.1, {"fit_diffusivity", "segregation_check",
+                                   "error_against_run_time"}),
+    ("error_floor", 0.3, {"fit_drag", "fit_diffusivity", "segregation_check",
+                          "error_against_run_time"}),
+])
+def test_an_analysis_key_reruns_only_the_rules_that_read_it(finished, key, value, readers):
+    assert rules_with_changed_params(finished, lambda s: s["analysis"].update({key: value})) \
+        == readers
+
+
+@pytest.mark.slow
 def test_description_edit_reruns_no_case(finished):
     jobs = scheduled(finished, lambda s: s.update(description="another description"))
     assert dem_jobs(jobs) == NO_DEM
 
 
+@pytest.mark.slow
 def test_stability_edit_reruns_only_the_stability_study(finished):
     jobs = scheduled(finished, lambda s: s["stability"].update(mass_ratios=[3.0, 20.0]))
     assert dem_jobs(jobs) == NO_DEM
     assert jobs.get("stability_study") == 1
 
 
+@pytest.mark.slow
 def test_added_inclination_runs_exactly_one_case(finished):
     jobs = scheduled(finished, lambda s: s["studies"]["base"]["sweeps"][0]["theta_deg"].append(26.0))
     assert dem_jobs(jobs) == {"simulate_base": 1, "simulate_mixture": 0, "simulate_tracer": 0}
     assert jobs.get("fit_diffusivity") == 1
 
 
+@pytest.mark.slow
 def test_removed_sweep_runs_no_case(finished):
     jobs = scheduled(finished, lambda s: s["studies"].pop("tracer"))
     assert dem_jobs(jobs) == NO_DEM
 
 
+@pytest.mark.slow
 def test_changed_friction_reruns_every_case(finished):
     jobs = scheduled(finished, lambda s: s["contact"].update(friction=0.6))
     assert dem_jobs(jobs) == {rule: 1 for rule in DEM_RULES}
 
 
+@pytest.mark.slow
 def test_changed_continuum_b_reruns_exactly_the_warm_started_mixtures(finished):
     mixture = SCENE["studies"]["mixture"]
     assert mixture["certification"] == "bracket"
@@ -106,11 +148,13 @@ def test_changed_continuum_b_reruns_exactly_the_warm_started_mixtures(finished):
 
 @pytest.mark.parametrize("key, value", [("checkpoint_seconds", 17.0), ("progress_seconds", 5.0),
                                         ("mpi_ranks", 2)])
+@pytest.mark.slow
 def test_how_a_case_runs_reruns_nothing(finished, key, value):
     assert key in RUN_ONLY_KEYS
     assert dem_jobs(scheduled(finished, lambda s: s.update({key: value}))) == NO_DEM
 
 
+@pytest.mark.slow
 def test_interpreter_path_reruns_nothing(finished):
     """The same environment's Python under another name is another interpreter path in the
     command line; the finished cases stay finished."""
@@ -122,6 +166,7 @@ def test_interpreter_path_reruns_nothing(finished):
     assert scheduled(finished, python=str(other)) == {}
 
 
+@pytest.mark.slow
 def test_recorded_parameters_are_the_case_configuration(finished):
     """Snakemake's record of a finished DEM job holds its case configuration and neither the
     interpreter nor the launcher nor the checkpoint interval."""
@@ -170,8 +215,8 @@ def test_the_warm_start_uses_the_configured_coefficients():
     """A predicted start draws its heavy sites from the prediction with the scene's b and c:
     a much smaller b (weaker diffusion against the same segregation flux) puts the heavy
     particles lower.  Runs the driver's own site drawing (no LAMMPS needed)."""
-    from analysis.dem.layer import lattice_sites, predicted_order  # noqa: PLC0415
-    from analysis.dem.run import chute_case  # noqa: PLC0415
+    from analysis.dem.case import chute_case
+    from analysis.dem.layer import lattice_sites, predicted_order
 
     def heavy_height(b):
         scene = copy.deepcopy(SCENE)
@@ -188,7 +233,7 @@ def test_the_warm_start_uses_the_configured_coefficients():
 
 # --------------------------------------------------------------------- figures and estimate
 def _mixture(theta, m, f):
-    import xarray as xr  # noqa: PLC0415
+    import xarray as xr
 
     return xr.Dataset(attrs={"theta_deg": theta, "mass_ratio": m, "heavy_fraction_total": f,
                              "case": f"theta{theta:g}_mH{m:g}_fT{f:g}"})
@@ -197,7 +242,7 @@ def _mixture(theta, m, f):
 def test_figures_group_the_configured_sweeps():
     """The medium scene's three one-parameter sweeps, around a reference point other than
     the paper's (θ = 27°, m_H = 2), with an unrelated two-parameter block."""
-    from analysis.report.sweeps import reference_case, sweep_groups  # noqa: PLC0415
+    from analysis.report.sweeps import reference_case, sweep_groups
 
     sweeps = [{"theta_deg": [23.0, 25.0, 27.0], "mass_ratio": [2.0], "heavy_fraction": [0.5]},
               {"theta_deg": [27.0], "mass_ratio": [1.5, 2.0, 3.0], "heavy_fraction": [0.5]},
@@ -222,13 +267,14 @@ CALIBRATION = {"host": "test", "measured": "now", "seconds_per_step": 1e-5,
                         {"atoms": 1000, "steps": 1000, "seconds": 0.11}]}
 
 
+@pytest.mark.slow
 def test_estimate_counts_the_steps_the_driver_ran(test_scene_workdir, monkeypatch):
     """With the finished test run as 'earlier runs', the expected step budget of every case
     is exactly the number of steps its run took (spin-up + equilibration + production + MSD
     tail), and the upper bound is not below it."""
-    import xarray as xr  # noqa: PLC0415
+    import xarray as xr
 
-    from analysis.cost_estimate import estimate  # noqa: PLC0415
+    from analysis.campaign.cost_estimate import estimate
 
     monkeypatch.chdir(test_scene_workdir)
     config = load_config(test_scene_workdir / "config.yaml")
@@ -244,7 +290,7 @@ def test_estimate_counts_the_steps_the_driver_ran(test_scene_workdir, monkeypatc
 
 
 def test_campaign_schedule_respects_prerequisites():
-    from analysis.cost_estimate import schedule  # noqa: PLC0415
+    from analysis.campaign.cost_estimate import schedule
 
     durations = {"base/a": 10.0, "mixture/b": 6.0, "tracer/c": 4.0}
     after = {"tracer/c": "base/a"}
@@ -253,6 +299,7 @@ def test_campaign_schedule_respects_prerequisites():
     assert schedule({"tracer/c": 4.0}, after, cores=2, start=3.0) == 7.0  # base already done
 
 
+@pytest.mark.slow
 def test_a_real_run_logs_the_estimate_and_a_dry_run_does_not(test_scene_workdir, finished):
     logs = "".join(p.read_text() for p in (test_scene_workdir / ".snakemake" / "log").glob("*.log"))
     assert "Cost estimate of scene 'test'" in logs
@@ -282,7 +329,7 @@ def test_case_command_prints_what_the_job_receives(tmp_path):
 
 
 def test_a_bracket_takes_two_cores_in_the_schedule():
-    from analysis.cost_estimate import schedule  # noqa: PLC0415
+    from analysis.campaign.cost_estimate import schedule
 
     durations = {"mixture/m": 10.0, "base/a": 4.0, "base/b": 4.0}
     # the bracket holds both cores; the base flows run after it, side by side

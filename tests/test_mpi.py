@@ -25,11 +25,19 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import PROJECT, SNAKEMAKE
-from test_resume import (CASE, NO_PERIODIC_CHECKPOINTS, SIGTERM_DEADLINE, SIGTERM_DELAY,
-                         SIGTERM_IN_BLOCK, case_pythons, checkpointed_block, job_processes,
-                         scene_config, staged_versions)
+from test_resume import (
+    CASE,
+    NO_PERIODIC_CHECKPOINTS,
+    SIGTERM_DEADLINE,
+    SIGTERM_DELAY,
+    SIGTERM_IN_BLOCK,
+    case_pythons,
+    checkpointed_block,
+    job_processes,
+    scene_config,
+    staged_versions,
+)
 
 pytestmark = pytest.mark.slow
 FIELDS = f"results/test/base/{CASE}/fields.nc"

@@ -3,8 +3,12 @@
 import numpy as np
 import pytest
 
-from analysis.msd import (MIN_STRAIN_WINDOW_LAGS, MSDByStartingBin, diffusivity_from_msd,
-                          diffusivity_in_strain_window)
+from analysis.fields.msd import (
+    MIN_STRAIN_WINDOW_LAGS,
+    MSDByStartingBin,
+    diffusivity_from_msd,
+    diffusivity_in_strain_window,
+)
 
 
 def naive_msd(traj, edges, max_lag, origin_every, groups, n_groups):

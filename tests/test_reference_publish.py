@@ -8,9 +8,16 @@ from pathlib import Path
 
 import pytest
 
-from analysis.publish import PublishError, publish, readme_table, snakemake_wall_time
-from analysis.report.headline import (AGREE, DISAGREE, INSUFFICIENT, beside_reference, diffusivity_rows,
-                                      read_reference, reference_only)
+from analysis.campaign.publish import PublishError, publish, readme_table, snakemake_wall_time
+from analysis.report.headline import (
+    AGREE,
+    DISAGREE,
+    INSUFFICIENT,
+    beside_reference,
+    diffusivity_rows,
+    read_reference,
+    reference_only,
+)
 from analysis.report.html import headline_html
 
 PROJECT = Path(__file__).resolve().parents[1]
@@ -40,7 +47,7 @@ def test_rows_are_matched_to_the_reference_by_key_not_by_wording():
 
 
 def test_every_headline_row_carries_a_key_independent_of_its_label():
-    import xarray as xr  # noqa: PLC0415
+    import xarray as xr
 
     ds = xr.Dataset(attrs={"b": 0.04, "b_stderr": 0.002, "b_n_points": 9, "b_chi2_reduced": 1.0,
                            "species_ratio": 1.0, "species_ratio_stderr": 0.1, "species_ratio_n_points": 3,

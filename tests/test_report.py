@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import PROJECT, run_snakemake
 
 FIGURES = [
@@ -49,6 +48,7 @@ def _decode(entry) -> bytes:
     return base64.b64decode(entry["data_uri"].split("base64,", 1)[1])
 
 
+@pytest.mark.slow
 def test_report_holds_every_figure_with_a_caption(report):
     _, results = report
     missing = [name for name in FIGURES if name not in results]
@@ -72,6 +72,7 @@ def _png_dpi(data: bytes) -> float:
     return per_metre * 0.0254
 
 
+@pytest.mark.slow
 def test_report_figures_are_sharp_labelled_and_tables_are_html(report):
     _, results = report
     for name, entry in results.items():
@@ -88,6 +89,7 @@ def test_report_figures_are_sharp_labelled_and_tables_are_html(report):
     assert "<table" in stability and "restitution_error" in stability
 
 
+@pytest.mark.slow
 def test_headline_shows_only_measured_rows_and_lists_the_rest_on_one_line(report, test_scene_workdir):
     _, results = report
     headline = _decode(results["headline.html"]).decode()
@@ -102,6 +104,7 @@ def test_headline_shows_only_measured_rows_and_lists_the_rest_on_one_line(report
         assert html.escape(row["quantity"]) in headline and html.escape(row["reason"]) in headline
 
 
+@pytest.mark.slow
 def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scene_workdir):
     _, results = report
     headline = _decode(results["headline.html"]).decode()
@@ -124,6 +127,7 @@ def test_headline_table_lists_the_papers_numbers_with_verdicts(report, test_scen
         assert f"would be '{'agree' if ratio <= 2 else 'disagree'}'" in row["note"]
 
 
+@pytest.mark.slow
 def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
     scene = test_scene_workdir / "results" / "test"
     doc = json.loads((scene / "fits" / "coefficients.json").read_text())
@@ -134,7 +138,7 @@ def test_fit_outputs_have_units_and_the_documented_keys(test_scene_workdir):
     assert doc["b_n_points"] == len(doc["diffusivity_points"]) > 0
     assert doc["b_used_fit"] in ("paper_subset", "pooled") and "b_paper_subset" in doc
     for name in ("diffusivity", "drag", "buoyancy", "effective_temperature", "segregation_check",
-                 "convergence"):
+                 "error_against_run_time"):
         with xr.open_dataset(scene / "fits" / f"{name}.nc") as ds:
             for var in ds.data_vars:
                 assert ds[var].attrs.get("long_name"), (name, var)
@@ -181,18 +185,20 @@ def test_scene_without_tracers_has_no_drag_jobs(tmp_path):
         assert f"rule {rule}:" not in out, rule
 
 
+@pytest.mark.slow
 def test_other_scenes_results_join_the_scene_comparison(test_scene_workdir, tmp_path):
-    """A second scene's convergence file in the same directory becomes an input of the
+    """A second scene's error_against_run_time file in the same directory becomes an input of the
     scene comparison plot (checked with a dry run on a copy)."""
     work = tmp_path / "copy"
     shutil.copytree(test_scene_workdir, work, ignore=shutil.ignore_patterns(".snakemake"))
     other = work / "results" / "other" / "fits"
     other.mkdir(parents=True)
-    shutil.copy(work / "results/test/fits/convergence.nc", other / "convergence.nc")
+    shutil.copy(work / "results/test/fits/error_against_run_time.nc", other / "error_against_run_time.nc")
     out = run_snakemake(work, "--config", "scene=test", "-n", "--rerun-triggers", "mtime").stdout
-    assert "results/other/fits/convergence.nc" in out
+    assert "results/other/fits/error_against_run_time.nc" in out
 
 
+@pytest.mark.slow
 def test_headline_shows_the_committed_reference_scene_beside_its_own(report, test_scene_workdir):
     _, results = report
     headline = _decode(results["headline.html"]).decode()

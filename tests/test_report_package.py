@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.report import paper
-from analysis.report.formatting import is_finite_number, plus_minus
+from analysis.core import paper
+from analysis.core.formatting import is_finite_number, plus_minus
+from analysis.report import headline
 
 
 def _imports_in_fresh_interpreter(statement: str) -> set[str]:
@@ -51,19 +52,20 @@ def test_paper_values_as_printed():
 
 def test_paper_module_is_plain_data():
     """Low-level modules import it: it must not pull in plotting, xarray or the report."""
-    loaded = _imports_in_fresh_interpreter("import analysis.report.paper")
+    loaded = _imports_in_fresh_interpreter("import analysis.core.paper")
     assert not loaded & {"matplotlib", "xarray", "numpy"}, loaded
-    assert not {m for m in loaded if m.startswith("analysis.report.") and m != "analysis.report.paper"}
+    assert not {m for m in loaded if m.startswith("analysis.") and m not in
+                ("analysis.core", "analysis.core.paper")}
 
 
 def test_headline_imports_no_plotting():
     loaded = _imports_in_fresh_interpreter("import analysis.report.headline, analysis.report.html")
     assert "matplotlib" not in loaded
-    assert "_rheology" not in (Path(paper.__file__).parent / "headline.py").read_text()
+    assert "_rheology" not in Path(headline.__file__).read_text()
 
 
 def test_headline_rows_take_the_papers_numbers_from_the_paper_module(monkeypatch):
-    from analysis.report import headline  # noqa: PLC0415
+    from analysis.report import headline
 
     diffusivity = xr.Dataset(attrs={"b": 0.05, "b_stderr": 0.001, "b_n_points": 10, "b_chi2_reduced": 1.0,
                                     "species_ratio": 1.0, "species_ratio_stderr": 0.1,
@@ -92,7 +94,7 @@ def test_plus_minus_is_the_one_formatter():
 
 
 def test_html_tables_print_with_the_one_formatter():
-    from analysis.report.html import buoyancy_tables_html  # noqa: PLC0415
+    from analysis.report.html import buoyancy_tables_html
 
     parts = ("total", "normal", "tangential")
     buoyancy = xr.Dataset({"theta_deg": ("base_case", [25.0]), "friction": ("base_case", [0.5]),
@@ -118,8 +120,8 @@ def _base_flow(y, phi):
 def test_profile_figures_use_the_configured_surface_ratio(monkeypatch, tmp_path):
     """Bins above the free surface of the configured ratio are not drawn; with the default ½
     more bins would be."""
-    from analysis.bulk_region import free_surface_height  # noqa: PLC0415
-    from analysis.report.figures import base_flow, common  # noqa: PLC0415
+    from analysis.fields.bulk_region import free_surface_height
+    from analysis.report.figures import base_flow, common
 
     y = np.arange(0.5, 14.0, 1.0)
     phi = np.clip(0.6 - 0.1 * np.maximum(y - 8.0, 0.0), 0.0, None)  # 0.6 up to y = 8, then falls

@@ -18,8 +18,10 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import PROJECT, SNAKEMAKE, signal_when
+
+#: every test here starts LAMMPS (directly or through a Snakemake run)
+pytestmark = pytest.mark.slow
 
 CASE = "theta25_mu0.5"
 

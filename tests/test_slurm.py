@@ -33,7 +33,6 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import PROJECT, SNAKEMAKE
 
 pytestmark = pytest.mark.slow
@@ -220,7 +219,7 @@ def slurm_cluster(tmp_path_factory):
 
 
 def dem_targets(config: dict) -> list[str]:
-    from analysis.campaign import get_scene, scene_cases  # noqa: PLC0415
+    from analysis.campaign.config import get_scene, scene_cases
 
     _, scene = get_scene({**config, "scene": "test"})
     cases = scene_cases(scene)

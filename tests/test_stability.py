@@ -6,6 +6,9 @@ import pytest
 from analysis.dem.base import generate_base
 from analysis.dem.stability import CRITERIA, elastic_gas_drift, stability_study
 
+#: every test here starts LAMMPS (directly or through a Snakemake run)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def study():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from analysis import steady_state as ss
+from analysis.fields import steady_state as ss
 
 RNG = np.random.default_rng(0)
 

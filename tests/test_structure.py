@@ -49,10 +49,12 @@ def test_floats_reach_lammps_exactly():
 
 def test_a_wheel_holds_the_fragments_and_a_non_editable_install_finds_them(tmp_path):
     """Built as a wheel (not editable) and imported from there, the package still finds
-    every fragment: they are package data, not files beside the source tree."""
+    every fragment: the repository's top-level lammps_inputs/ is installed as the package
+    data analysis.lammps_inputs, not read from beside the source tree."""
     source = tmp_path / "source"  # a copy: a build leaves build/ and *.egg-info behind
-    shutil.copytree(PROJECT / "src", source / "src",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for folder in ("src", "lammps_inputs"):  # the fragments live at the top of the repo
+        shutil.copytree(PROJECT / folder, source / folder,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(PROJECT / name, source / name)
     wheels = tmp_path / "wheels"
@@ -64,7 +66,7 @@ def test_a_wheel_holds_the_fragments_and_a_non_editable_install_finds_them(tmp_p
     with zipfile.ZipFile(wheel) as archive:
         shipped = {n for n in archive.namelist() if n.endswith(".lmp")}
         archive.extractall(tmp_path / "site")
-    assert shipped == {f"analysis/dem/lammps_inputs/{name}.lmp" for name in fragment_names()}
+    assert shipped == {f"analysis/lammps_inputs/{name}.lmp" for name in fragment_names()}
     probe = ("import analysis, analysis.dem.fragments as f; print(analysis.__file__); "
              "print(len([f.render(n, **{k: 1 for k in __import__('re').findall("
              "r'\\$\\{(\\w+)\\}', f.fragment_text(n))}) for n in f.fragment_names()]))")
@@ -128,7 +130,7 @@ def test_an_output_is_written_complete_or_not_at_all(tmp_path):
     """A writer that fails leaves neither the output nor its temporary file; one that
     succeeds replaces the old output in one step; a non-committing rank leaves the file to
     the writing one."""
-    from analysis.files import atomic_path, write_text_atomic  # noqa: PLC0415
+    from analysis.core.files import atomic_path, write_text_atomic
 
     target = tmp_path / "sub" / "fields.nc"
     write_text_atomic(target, "old")
@@ -152,7 +154,7 @@ def test_the_cost_line_never_prices_a_step_below_a_dense_flow():
     """A calibration whose thin layer came out cheaper per atom than the thick one (a
     negative fixed cost) prices every size at the thick run's cost per atom-step; a line
     with a positive fixed cost is used as measured."""
-    from analysis.cost_estimate import cost_line, seconds_for  # noqa: PLC0415
+    from analysis.campaign.cost_estimate import cost_line, seconds_for
 
     runs = [{"atoms": 432, "steps": 16000, "seconds": 0.44},
             {"atoms": 1208, "steps": 16000, "seconds": 3.17}]
@@ -171,10 +173,10 @@ def test_the_cost_line_never_prices_a_step_below_a_dense_flow():
 def test_a_bracket_may_start_its_under_segregated_side_nearer():
     """``bracket.shift_above`` moves only the predicted_above start; unset, it stays out of
     the case configuration (a finished case is not rerun) and both starts use ``shift``."""
-    import copy  # noqa: PLC0415
+    import copy
 
-    from analysis.campaign import CaseSpec, case_config, load_config  # noqa: PLC0415
-    from analysis.dem.bracket import side_cases  # noqa: PLC0415
+    from analysis.campaign.config import CaseSpec, case_config, load_config
+    from analysis.dem.bracket import side_cases
 
     scene = load_config(PROJECT / "config.yaml")["scenes"]["test"]
     spec = CaseSpec("mixture", 25.0, 0.5, 3.0, 0.5)

@@ -4,10 +4,13 @@ import numpy as np
 import pytest
 
 from analysis.continuum import predict
-from analysis.dem.base import generate_base
 from analysis.dem import extract
+from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.chute import ChuteSimulation, simulate
+
+#: every test here starts LAMMPS (directly or through a Snakemake run)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

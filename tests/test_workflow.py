@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import PROJECT, SNAKEMAKE, run_snakemake
 
 FIELD_VARIABLES = [
@@ -29,6 +28,7 @@ def test_scene(test_scene_workdir):
     return test_scene_workdir / "results" / "test"
 
 
+@pytest.mark.slow
 def test_every_field_variable_and_attribute(test_scene):
     for study, case in (("base", "theta25_mu0.5"), ("mixture", "theta25_mH3_fT0.5"),
                         ("tracer", "theta25_mH5_y3")):
@@ -50,6 +50,7 @@ def test_every_field_variable_and_attribute(test_scene):
             assert np.all(ds["packing_fraction"].sel(y=slice(1, 4)) > 0.4)
 
 
+@pytest.mark.slow
 def test_tracer_outputs(test_scene):
     with xr.open_dataset(test_scene / "tracer" / "theta25_mH5_y3" / "tracers.nc") as ds:
         assert ds.sizes["tracer"] == 2  # 1 per run x 2 runs
@@ -63,12 +64,14 @@ def test_tracer_outputs(test_scene):
         assert np.all((total > 1.0) & (total < 9.0))
 
 
+@pytest.mark.slow
 def test_continuum_prediction_for_every_mixture(test_scene):
     with xr.open_dataset(test_scene / "continuum" / "theta25_mH3_fT0.5" / "prediction.nc") as ds:
         assert float(ds["heavy_fraction"].integrate("y") / ds["y"].max()) == pytest.approx(0.5, abs=1e-6)
         assert ds.attrs["dem_case"] == "theta25_mH3_fT0.5"
 
 
+@pytest.mark.slow
 def test_rerun_is_a_no_op(test_scene):
     workdir = test_scene.parents[1]
     result = run_snakemake(workdir, "--config", "scene=test", "-n")
@@ -101,6 +104,7 @@ def test_scene_runs_only_the_rules_it_needs(tmp_path):
     assert "predict_continuum" not in result.stdout
 
 
+@pytest.mark.slow
 def test_stability_study_outputs(test_scene):
     with xr.open_dataset(test_scene / "stability" / "stability.nc") as ds:
         assert set(ds["normal_stiffness"].values) == {2.0e5, 2.0e6}

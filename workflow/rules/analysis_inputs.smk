@@ -4,10 +4,35 @@
 import glob as _glob
 import os as _os
 
-from analysis.finished_cases import AnalysisSettings
+from analysis.comparison import steady as _comparison
+from analysis.fields.finished_cases import OPEN_FIELDS_SETTINGS, AnalysisSettings
+from analysis.fits import buoyancy as _buoyancy
+from analysis.fits import coefficients as _coefficients
+from analysis.fits import diffusivity_fit as _diffusivity_fit
+from analysis.fits import drag as _drag
+from analysis.fits import effective_temperature as _effective_temperature
+from analysis.fits import error_against_run_time as _error_against_run_time
+from analysis.fits import segregation_check as _segregation_check
+from analysis.report import headline as _headline
 from analysis.report.headline import REFERENCE_HEADLINE, read_reference
 
-ANALYSIS = AnalysisSettings.from_scene(SCENE).as_dict()
+_ANALYSIS = AnalysisSettings.from_scene(SCENE)
+#: each analysis rule's params: only the analysis settings it reads (its module's
+#: ANALYSIS_SETTINGS, plus those of open_fields where its script opens fields with them), so
+#: that editing one key reruns only the rules that read it (tests/test_incremental.py)
+ANALYSIS = {
+    "fit_drag": _ANALYSIS.keys_for(_drag.ANALYSIS_SETTINGS),
+    "fit_diffusivity": _ANALYSIS.keys_for(_diffusivity_fit.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
+    "coefficients": _ANALYSIS.keys_for(_coefficients.ANALYSIS_SETTINGS),
+    "buoyancy": _ANALYSIS.keys_for(_buoyancy.ANALYSIS_SETTINGS),
+    "effective_temperature": _ANALYSIS.keys_for(
+        _effective_temperature.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
+    "segregation_check": _ANALYSIS.keys_for(_segregation_check.ANALYSIS_SETTINGS),
+    "error_against_run_time": _ANALYSIS.keys_for(
+        _error_against_run_time.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
+    "predict_continuum": _ANALYSIS.keys_for(_comparison.ANALYSIS_SETTINGS),
+    "headline": _ANALYSIS.keys_for(_headline.ANALYSIS_SETTINGS),
+}
 FITS = f"{RESULTS}/fits"
 FIGURES = f"{RESULTS}/figures"
 HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
@@ -52,7 +77,7 @@ def prediction_files():
 
 
 def headline_inputs(wildcards=None):
-    files = {"coefficients": f"{FITS}/coefficients.json", "convergence": f"{FITS}/convergence.nc",
+    files = {"coefficients": f"{FITS}/coefficients.json", "error_against_run_time": f"{FITS}/error_against_run_time.nc",
              "fields": fields_files("base", "mixture", "tracer")}
     if HAS["base"]:
         files["buoyancy"] = f"{FITS}/buoyancy.nc"
@@ -68,10 +93,10 @@ def headline_inputs(wildcards=None):
     return files
 
 
-def other_scene_convergence(wildcards=None):
+def other_scene_error_against_run_time(wildcards=None):
     """Error-against-run-time files of the other scenes that have been run in this directory."""
-    own = f"{FITS}/convergence.nc"
-    return sorted(p for p in _glob.glob("results/*/fits/convergence.nc") if p != own)
+    own = f"{FITS}/error_against_run_time.nc"
+    return sorted(p for p in _glob.glob("results/*/fits/error_against_run_time.nc") if p != own)
 
 
 def figure_files():
@@ -101,7 +126,7 @@ PREDICTION_FIGURES = ("fig15_prediction_inclination", "fig16_prediction_mass_rat
 
 
 def analysis_targets():
-    targets = [f"{FITS}/coefficients.json", f"{FITS}/convergence.nc"]
+    targets = [f"{FITS}/coefficients.json", f"{FITS}/error_against_run_time.nc"]
     if HAS["base"]:
         targets.append(f"{FITS}/buoyancy.nc")
     if HAS["mixture"]:

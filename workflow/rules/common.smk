@@ -5,8 +5,8 @@ import sys
 import yaml
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
-from analysis.campaign import case_configs, checked_config, fmt, get_scene, scene_cases
-from analysis.dem.cli import mpi_launcher, mpiexec_beside
+from analysis.campaign.config import case_configs, checked_config, fmt, get_scene, scene_cases
+from analysis.dem.launch import mpi_launcher, mpiexec_beside
 
 # every problem at once (schema and semantics) before any job is scheduled; then the
 # schema's defaults are filled in (the schema is their only home)
@@ -118,7 +118,7 @@ def print_estimate(workflow):
     """Print the cost estimate of the DEM jobs this run will execute (the onstart hook)."""
     from snakemake.logging import logger
 
-    from analysis.cost_estimate import calibration, estimate, format_estimate
+    from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
 
     dem_rules = {"simulate_base", "simulate_mixture", "simulate_tracer"}
     try:  # an estimate must never stop a run

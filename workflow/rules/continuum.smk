@@ -15,7 +15,7 @@ rule predict_continuum:
     benchmark:
         f"{RESULTS}/benchmarks/continuum/{{case}}.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["predict_continuum"],
     threads: 1
     conda:
         "../envs/campaign.yaml"

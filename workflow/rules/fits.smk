@@ -13,7 +13,7 @@ rule fit_diffusivity:
     benchmark:
         f"{RESULTS}/benchmarks/fits/diffusivity.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["fit_diffusivity"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -36,7 +36,7 @@ rule fit_drag:
     benchmark:
         f"{RESULTS}/benchmarks/fits/drag.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["fit_drag"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -59,7 +59,7 @@ rule coefficients:
         f"{RESULTS}/benchmarks/fits/coefficients.tsv"
     params:
         scene=SCENE_NAME,
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["coefficients"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -81,7 +81,7 @@ rule buoyancy:
     benchmark:
         f"{RESULTS}/benchmarks/fits/buoyancy.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["buoyancy"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -104,7 +104,7 @@ rule effective_temperature:
     benchmark:
         f"{RESULTS}/benchmarks/fits/effective_temperature.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["effective_temperature"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -126,7 +126,7 @@ rule segregation_check:
     benchmark:
         f"{RESULTS}/benchmarks/fits/segregation_check.tsv"
     params:
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["segregation_check"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -146,14 +146,14 @@ rule error_against_run_time:
         tracer_base_fields=tracer_files("base"),
         comparisons=comparison_files(),
     output:
-        convergence=f"{FITS}/convergence.nc",
+        error_against_run_time=f"{FITS}/error_against_run_time.nc",
     log:
-        f"{RESULTS}/logs/fits/convergence.log",
+        f"{RESULTS}/logs/fits/error_against_run_time.log",
     benchmark:
-        f"{RESULTS}/benchmarks/fits/convergence.tsv"
+        f"{RESULTS}/benchmarks/fits/error_against_run_time.tsv"
     params:
         scene=SCENE_NAME,
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["error_against_run_time"],
     threads: 1
     conda:
         "../envs/campaign.yaml"

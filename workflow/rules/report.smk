@@ -10,7 +10,7 @@ CATEGORY = {
     "drag": "3. Tracer drag (section 4.1)",
     "mixture": "4. Mixtures and segregation (section 4.2)",
     "prediction": "5. Predictor against DEM (section 4.3)",
-    "convergence": "6. Error against run time",
+    "error_against_run_time": "6. Error against run time",
 }
 
 # Labels of every report item (the report's result tables can be filtered by them): the
@@ -58,7 +58,7 @@ rule headline_table:
         f"{RESULTS}/benchmarks/report/headline.tsv"
     params:
         scene=SCENE_NAME,
-        analysis=ANALYSIS,
+        analysis=ANALYSIS["headline"],
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -86,7 +86,7 @@ rule plot_base_flow:
     benchmark:
         f"{RESULTS}/benchmarks/report/base_flow.tsv"
     params:
-        surface_ratio=ANALYSIS["surface_ratio"],
+        surface_ratio=_ANALYSIS.surface_ratio,
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -141,8 +141,8 @@ rule plot_mixtures:
         f"{RESULTS}/benchmarks/report/mixtures.tsv"
     params:
         sweeps=MIXTURE_SWEEPS,
-        surface_ratio=ANALYSIS["surface_ratio"],
-        msd_strain_window=ANALYSIS["msd_strain_window"],
+        surface_ratio=_ANALYSIS.surface_ratio,
+        msd_strain_window=_ANALYSIS.msd_strain_window,
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -171,7 +171,7 @@ rule plot_prediction:
         f"{RESULTS}/benchmarks/report/prediction.tsv"
     params:
         sweeps=MIXTURE_SWEEPS,
-        surface_ratio=ANALYSIS["surface_ratio"],
+        surface_ratio=_ANALYSIS.surface_ratio,
     threads: 1
     conda:
         "../envs/campaign.yaml"
@@ -209,18 +209,18 @@ rule plot_transient:
 rule plot_error_against_run_time:
     """Errors of the fields, b, c and f against run time; scenes compared."""
     input:
-        convergence=f"{FITS}/convergence.nc",
-        other_scenes=other_scene_convergence,
+        error_against_run_time=f"{FITS}/error_against_run_time.nc",
+        other_scenes=other_scene_error_against_run_time,
     output:
         fields=report(f"{FIGURES}/error_against_simulated_time.png",
                       caption="../report/error_against_simulated_time.rst",
-                      category=CATEGORY["convergence"], labels=LABELS["error_against_simulated_time"]),
+                      category=CATEGORY["error_against_run_time"], labels=LABELS["error_against_simulated_time"]),
         fits=report(f"{FIGURES}/error_against_wall_time.png",
-                    caption="../report/error_against_wall_time.rst", category=CATEGORY["convergence"],
+                    caption="../report/error_against_wall_time.rst", category=CATEGORY["error_against_run_time"],
                     labels=LABELS["error_against_wall_time"]),
         scenes=report(f"{FIGURES}/error_against_wall_time_scenes.png",
                       caption="../report/error_against_wall_time_scenes.rst",
-                      category=CATEGORY["convergence"], labels=LABELS["error_against_wall_time_scenes"]),
+                      category=CATEGORY["error_against_run_time"], labels=LABELS["error_against_wall_time_scenes"]),
     log:
         f"{RESULTS}/logs/report/error_against_run_time.log",
     benchmark:

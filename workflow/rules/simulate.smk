@@ -1,7 +1,7 @@
 # DEM cases (§2) through LAMMPS' Python module: one rule per study, each running
 # `python -m analysis.dem.cli` (src/analysis/dem/cli.py).
 #
-# A job's only physics parameter is its case configuration (analysis.campaign.case_config):
+# A job's only physics parameter is its case configuration (analysis.campaign.config.case_config):
 # exactly what its trajectory depends on, so that editing another case, the analysis, the
 # description or the stability study reruns no finished case.  The interpreter, the MPI
 # launcher and the checkpoint and progress intervals are RunOnly parameters (not recorded

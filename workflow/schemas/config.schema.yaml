@@ -93,6 +93,7 @@ $defs:
           max_equilibration_time: {type: number, exclusiveMinimum: 0, description: "longest equilibration; then the case is flagged"}
           energy_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "relative kinetic-energy drift accepted as steady"}
           profile_tolerance: {type: number, exclusiveMinimum: 0, default: 0.03, description: "RMS change of f(y) accepted as steady"}
+          jam_energy: {type: number, exclusiveMinimum: 0, description: "kinetic energy per particle below which a layer is jammed; unset: 0.001 (no schema default, so that finished cases keep their recorded parameters)"}
           separation_tolerance: {type: number, exclusiveMinimum: 0, default: 0.02, description: "change of the light-minus-heavy centre-of-mass height (d) between the window halves accepted as steady"}
           production_time: {type: number, exclusiveMinimum: 0, description: "length of the averaging window (base, mixture)"}
           n_blocks: {type: integer, minimum: 2, description: "blocks of the production window (block-average errors)"}
@@ -170,6 +171,7 @@ $defs:
               record_time: {type: number, exclusiveMinimum: 0, default: 2.0, description: "recording time per run (paper 2)"}
               separation_time: {type: number, minimum: 0, default: 2.0, description: "plain flow between runs"}
               min_separation: {type: number, minimum: 0, default: 3.0, description: "smallest in-plane distance between tracers, d"}
+              sample_steps: {type: integer, minimum: 1, description: "steps between the samples of a recorded tracer's contact force; unset: 20 (no schema default, so that finished cases keep their recorded parameters)"}
               sweeps:
                 type: array
                 minItems: 1
@@ -190,8 +192,8 @@ $defs:
           c(phi) replace them, except b in a scene without mixtures and c in a scene without
           tracers
         properties:
-          b: {type: number, exclusiveMinimum: 0, default: 0.041, description: "diffusivity slope D = b gamma_dot (paper 0.041)"}
-          c: {type: number, exclusiveMinimum: 0, default: 3.0, description: "Stokes drag coefficient (paper ~3)"}
+          b: {type: number, exclusiveMinimum: 0, description: "diffusivity slope D = b gamma_dot; unset: the paper's b (analysis.core.paper.DIFFUSIVITY_SLOPE, filled by analysis.campaign.config.checked_config)"}
+          c: {type: number, exclusiveMinimum: 0, description: "Stokes drag coefficient; unset: the paper's c (analysis.core.paper.DRAG_COEFFICIENT, filled by analysis.campaign.config.checked_config)"}
       analysis:
         type: object
         default: {}

@@ -4,16 +4,16 @@ import sys
 
 import xarray as xr
 
-from analysis.finished_cases import AnalysisSettings
-from analysis.netcdf import write_netcdf_atomic
-from analysis.segregation_check import segregation_check_dataset
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.segregation_check import segregation_check_dataset
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-temperatures = xr.load_dataset(snakemake.input.temperature)  # noqa: F821
-out = segregation_check_dataset(temperatures, AnalysisSettings(**snakemake.params.analysis))  # noqa: F821
+temperatures = xr.load_dataset(snakemake.input.temperature)
+out = segregation_check_dataset(temperatures, AnalysisSettings.restricted(snakemake.params.analysis))
 for case in out["case"].values:
     row = out.sel(case=case)
     logging.info("%s: slope %.4g +- %.2g, theory %.4g (%d bins)", case, row["fitted_slope"],
                  row["fitted_slope_stderr"], row["theory_slope"], row["n_points"])
-write_netcdf_atomic(out, snakemake.output.check)  # noqa: F821
+write_netcdf_atomic(out, snakemake.output.check)

@@ -2,19 +2,19 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, open_fields
-from analysis.coefficients import read_coefficients
-from analysis.drag import DragCoefficientModel
-from analysis.effective_temperature import temperature_dataset
-from analysis.netcdf import write_netcdf_atomic
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings, open_fields
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel
+from analysis.fits.effective_temperature import temperature_dataset
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp = snakemake.input  # noqa: F821
+inp = snakemake.input
 model = DragCoefficientModel(read_coefficients(inp.coefficients))
-settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
+settings = AnalysisSettings.restricted(snakemake.params.analysis)
 out = temperature_dataset(open_fields(inp.fields, settings), model, settings)
 logging.info("c: %s; bulk T_E/T_K median %.3g (%.3g - %.3g)", model.description,
              out.attrs["bulk_temperature_ratio_median"], out.attrs["bulk_temperature_ratio_min"],
              out.attrs["bulk_temperature_ratio_max"])
-write_netcdf_atomic(out, snakemake.output.temperature)  # noqa: F821
+write_netcdf_atomic(out, snakemake.output.temperature)

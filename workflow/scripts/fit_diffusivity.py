@@ -2,15 +2,15 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, is_steady, open_fields
-from analysis.diffusivity_fit import diffusivity_fit_dataset
-from analysis.netcdf import write_netcdf_atomic
-from analysis.resampling import leave_one_block_out
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings, is_steady, open_fields
+from analysis.fits.diffusivity_fit import diffusivity_fit_dataset
+from analysis.fits.resampling import leave_one_block_out
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
-cases = open_fields(snakemake.input.fields, settings)  # noqa: F821
+settings = AnalysisSettings.restricted(snakemake.params.analysis)
+cases = open_fields(snakemake.input.fields, settings)
 replicates = leave_one_block_out([ds for ds in cases if is_steady(ds)])
 fit = diffusivity_fit_dataset(cases, settings, replicates)
 logging.info("b = %s +- %s (%s) from %d points (chi2_red %s); D_H/D_L = %s +- %s",
@@ -22,4 +22,4 @@ logging.info("b on the paper's subset (%s) = %s +- %s from %d points of %s",
              fit.attrs["b_paper_subset_cases"] or "no case")
 if fit.attrs["excluded_cases"]:
     logging.warning("left out of the b fits: %s", fit.attrs["excluded_cases"])
-write_netcdf_atomic(fit, snakemake.output.fit)  # noqa: F821
+write_netcdf_atomic(fit, snakemake.output.fit)

@@ -2,14 +2,14 @@
 import logging
 import sys
 
-from analysis.finished_cases import AnalysisSettings, open_cases
-from analysis.drag import drag_fit_dataset
-from analysis.netcdf import write_netcdf_atomic
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings, open_cases
+from analysis.fits.drag import drag_fit_dataset
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp = snakemake.input  # noqa: F821
-settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
+inp = snakemake.input
+settings = AnalysisSettings.restricted(snakemake.params.analysis)
 pairs = list(zip(open_cases(inp.tracers), open_cases(inp.base_fields)))
 fit = drag_fit_dataset(pairs, settings)
 for theta, c, err in zip(fit["inclination"].values, fit["c"].values, fit["c_stderr"].values):
@@ -19,4 +19,4 @@ for case, reason in zip(fit["tracer_case"].values, fit["reason"].values):
 for theta, note in zip(fit["inclination"].values, fit["note"].values):
     if str(note):
         logging.warning("theta %g: %s", theta, note)
-write_netcdf_atomic(fit, snakemake.output.fit)  # noqa: F821
+write_netcdf_atomic(fit, snakemake.output.fit)

@@ -4,26 +4,31 @@ import sys
 
 import xarray as xr
 
-from analysis.finished_cases import AnalysisSettings, open_cases
-from analysis.coefficients import read_coefficients
-from analysis.files import write_json_atomic, write_text_atomic
-from analysis.report.headline import (beside_reference, headline_rows, not_measured_line, read_reference,
-                                      split_measured)
+from analysis.core.files import write_json_atomic, write_text_atomic
+from analysis.fields.finished_cases import AnalysisSettings, open_cases
+from analysis.fits.coefficients import read_coefficients
+from analysis.report.headline import (
+    beside_reference,
+    headline_rows,
+    not_measured_line,
+    read_reference,
+    split_measured,
+)
 from analysis.report.html import case_status_html, headline_html
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+inp, out, p = snakemake.input, snakemake.output, snakemake.params
 optional = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None for name in (
-    "buoyancy", "drag", "diffusivity", "temperature", "segregation", "convergence")}
+    "buoyancy", "drag", "diffusivity", "temperature", "segregation", "error_against_run_time")}
 coefficients = read_coefficients(inp.coefficients)
 fields = open_cases(inp.fields)
-rows = headline_rows(coefficients, AnalysisSettings(**p.analysis), fields,
+rows = headline_rows(coefficients, AnalysisSettings.restricted(p.analysis), fields,
                      buoyancy=optional["buoyancy"], drag=optional["drag"],
                      diffusivity=optional["diffusivity"], temperatures=optional["temperature"],
                      segregation=optional["segregation"],
                      comparisons=open_cases(inp.get("comparisons") or []),
-                     convergence=optional["convergence"])
+                     error_against_run_time=optional["error_against_run_time"])
 reference = read_reference(inp.get("reference"))
 rows = beside_reference(rows, reference)
 shown, left_out = split_measured(rows)

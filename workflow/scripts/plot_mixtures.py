@@ -3,12 +3,12 @@ import sys
 
 import xarray as xr
 
-from analysis.finished_cases import AnalysisSettings, open_fields
+from analysis.fields.finished_cases import AnalysisSettings, open_fields
 from analysis.report.figures import diffusion, mixtures
 from analysis.report.sweeps import reference_case, sweep_groups
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
+inp, out, p = snakemake.input, snakemake.output, snakemake.params
 surface = {"surface_ratio": p.surface_ratio}
 cases = open_fields(inp.fields, AnalysisSettings(msd_strain_window=p.msd_strain_window))
 groups = sweep_groups(cases, p.sweeps)

@@ -1,12 +1,12 @@
 """Snakemake adapter: figs 15-17 (predictor lines against DEM symbols)."""
 import sys
 
-from analysis.finished_cases import open_cases
+from analysis.fields.finished_cases import open_cases
 from analysis.report.figures.prediction import plot_prediction
 from analysis.report.sweeps import sweep_groups
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
-inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
+inp, out, p = snakemake.input, snakemake.output, snakemake.params
 cases = open_cases(inp.fields)
 predictions = {ds.attrs["dem_case"]: ds for ds in open_cases(inp.predictions)}
 comparisons = {ds.attrs["case"]: ds for ds in open_cases(inp.comparisons)}

@@ -2,16 +2,16 @@
 import logging
 import sys
 
-from analysis.finished_cases import open_cases
-from analysis.coefficients import read_coefficients
-from analysis.drag import DragCoefficientModel
-from analysis.netcdf import write_netcdf_atomic
+from analysis.comparison.transient import transient_table
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import open_cases
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel
 from analysis.report.figures.prediction import plot_transient
-from analysis.transient import transient_table
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp, out = snakemake.input, snakemake.output  # noqa: F821
+inp, out = snakemake.input, snakemake.output
 coefficients = read_coefficients(inp.coefficients)
 table, rows = transient_table(open_cases(inp.fields), coefficients["b_used"],
                               DragCoefficientModel(coefficients))

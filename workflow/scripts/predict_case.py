@@ -6,19 +6,19 @@ import sys
 
 import xarray as xr
 
-from analysis.finished_cases import AnalysisSettings
-from analysis.coefficients import read_coefficients
-from analysis.comparison import compare, predict_with_band
-from analysis.drag import DragCoefficientModel, drag_model_replicates
-from analysis.netcdf import write_netcdf_atomic
+from analysis.comparison.steady import compare, predict_with_band
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel, drag_model_replicates
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp, out, p = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
+inp, out, p = snakemake.input, snakemake.output, snakemake.params
 coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 dem = xr.load_dataset(inp.fields)
-settings = AnalysisSettings(**p.analysis)
+settings = AnalysisSettings.restricted(p.analysis)
 prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings,
                                b_replicates=coefficients.get("b_used_replicates") or [],
                                drag_replicates=drag_model_replicates(coefficients))

@@ -2,13 +2,13 @@
 import logging
 import sys
 
-from analysis.buoyancy import buoyancy_dataset
-from analysis.finished_cases import AnalysisSettings, open_cases
-from analysis.netcdf import write_netcdf_atomic
+from analysis.core.netcdf import write_netcdf_atomic
+from analysis.fields.finished_cases import AnalysisSettings, open_cases
+from analysis.fits.buoyancy import buoyancy_dataset
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-settings = AnalysisSettings(**snakemake.params.analysis)  # noqa: F821
-table = buoyancy_dataset(open_cases(snakemake.input.fields), settings)  # noqa: F821
+settings = AnalysisSettings.restricted(snakemake.params.analysis)
+table = buoyancy_dataset(open_cases(snakemake.input.fields), settings)
 logging.info("%s", table[["theta_deg", "friction", "buoyancy_total_over_cos_theta"]].to_dataframe())
-write_netcdf_atomic(table, snakemake.output.buoyancy)  # noqa: F821
+write_netcdf_atomic(table, snakemake.output.buoyancy)

@@ -4,15 +4,15 @@ import sys
 
 import xarray as xr
 
-from analysis.finished_cases import AnalysisSettings
-from analysis.coefficients import coefficients_document
-from analysis.files import write_json_atomic
+from analysis.core.files import write_json_atomic
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.coefficients import coefficients_document
 
-sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 - injected by Snakemake
+sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-inp, p = snakemake.input, snakemake.params  # noqa: F821
+inp, p = snakemake.input, snakemake.params
 fits = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None
         for name in ("diffusivity", "drag")}
-doc = coefficients_document(p.scene, AnalysisSettings(**p.analysis), **fits)
+doc = coefficients_document(p.scene, AnalysisSettings.restricted(p.analysis), **fits)
 logging.info("b = %s (%s); c: %s", doc["b_used"], doc["b_source"], doc["c_model"])
-write_json_atomic(doc, snakemake.output.coefficients)  # noqa: F821
+write_json_atomic(doc, snakemake.output.coefficients)

@@ -65,9 +65,9 @@ import math
 
 import numpy as np
 
-from ._evolve import evolve
-from ._predict import predict
-from ._rheology import PARTICLE_VOLUME, TABLE2, Rheology, flowing_range
+from analysis.continuum._evolve import PAPER_C, evolve
+from analysis.continuum._predict import predict
+from analysis.continuum._rheology import PARTICLE_VOLUME, TABLE2, Rheology, flowing_range
 
 __all__ = [
     "predict",
@@ -80,7 +80,8 @@ __all__ = [
 ]
 
 
-def segregation_flux(heavy_fraction, mass_ratio, theta_deg, viscosity, c=3.0, number_density=1.0):
+def segregation_flux(heavy_fraction, mass_ratio, theta_deg, viscosity, c=PAPER_C,
+                     number_density=1.0):
     """Segregation flux (3.15) in the y direction (positive upwards, dimensionless):
 
         j^H = n f (1 − f) (m_H − 1) g_y / (c π η),   g_y = −cosθ.

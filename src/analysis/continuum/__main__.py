@@ -9,8 +9,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..netcdf import write_netcdf_atomic
-from . import predict
+from analysis.continuum import predict
+from analysis.continuum._predict import PAPER_B, PAPER_C
+from analysis.core.netcdf import write_netcdf_atomic
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,8 +24,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mass-ratio", type=float, required=True, help="m_H/m_L")
     p.add_argument("--heavy-fraction", type=float, required=True, help="total heavy fraction f_T")
     p.add_argument("--height", type=float, required=True, help="layer thickness H in d")
-    p.add_argument("--b", type=float, default=0.041, help="D = b * shear_rate (default 0.041)")
-    p.add_argument("--c", type=float, default=3.0, help="Stokes-law coefficient (default 3)")
+    p.add_argument("--b", type=float, default=PAPER_B,
+                   help=f"D = b * shear_rate (default: the paper's {PAPER_B:g})")
+    p.add_argument("--c", type=float, default=PAPER_C,
+                   help=f"Stokes-law coefficient (default: the paper's {PAPER_C:g})")
     p.add_argument("--n-points", type=int, default=1001, help="output heights (default 1001)")
     p.add_argument("--out", required=True, help="output NetCDF path")
     args = p.parse_args(argv)

@@ -39,10 +39,14 @@ import numpy as np
 import xarray as xr
 from scipy.linalg import solve_banded
 
-from ..variables import describe
-from ._predict import case_attributes, predict, steady_parameters
-from ._rheology import PARTICLE_VOLUME, Rheology
-from ._validate import check_inputs, check_number
+from analysis.continuum._predict import case_attributes, predict, steady_parameters
+from analysis.continuum._rheology import PARTICLE_VOLUME, Rheology
+from analysis.continuum._validate import check_inputs, check_number
+from analysis.core.paper import DIFFUSIVITY_SLOPE, DRAG_COEFFICIENT
+from analysis.core.variables import describe
+
+#: the paper's b (fig 12) and c (fig 5): the defaults of the model's coefficients
+PAPER_B, PAPER_C = DIFFUSIVITY_SLOPE.value, DRAG_COEFFICIENT.value
 
 __all__ = ["evolve"]
 
@@ -196,8 +200,8 @@ def evolve(
     t_end: float,
     initial: str | np.ndarray = "heavy_on_top",
     *,
-    b: float = 0.041,
-    c: float | Callable[[float], float] = 3.0,
+    b: float = PAPER_B,
+    c: float | Callable[[float], float] = PAPER_C,
     rheology: Rheology | Mapping[str, float] | None = None,
     n_cells: int | str = "auto",
     dt: float | str = "auto",
@@ -239,6 +243,22 @@ def evolve(
     is the first time at which E(t) ≤ 0.05 E(0), linearly interpolated between the two time
     steps that bracket the crossing (NaN, with ``t95_reached = "no"``, if not reached by
     t_end; 0 if E(0) = 0).
+
+    Examples
+    --------
+    The paper's start, heavy on top, of its 50:50 m_H = 3 mixture at θ = 25°, H = 25: the
+    distance to the steady profile falls monotonically, the heavy inventory is conserved,
+    and 3000 (d/g)^½ are not enough to come within 5 % of steady (§2: "~3000"):
+
+    >>> import numpy as np
+    >>> from analysis.continuum import evolve
+    >>> ev = evolve(25.0, 3.0, 0.5, 25.0, t_end=3000.0, n_output=4)
+    >>> np.round(ev["distance_to_steady"].values, 2)
+    array([0.92, 0.63, 0.44, 0.28])
+    >>> bool(np.allclose(ev["heavy_inventory"].values, 0.5))
+    True
+    >>> ev.attrs["t95_reached"]
+    'no'
     """
     m, fT, H, b = check_inputs(mass_ratio, heavy_fraction, height, b)
     t_end = check_number("t_end", t_end)

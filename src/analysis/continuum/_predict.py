@@ -15,16 +15,26 @@ import xarray as xr
 from scipy.integrate import simpson
 from scipy.special import expit
 
-from ..variables import describe
-from ._rheology import PARTICLE_VOLUME, Rheology, flow_constants, flowing_range, resolve_rheology
-from ._steady import SteadyCore
-from ._validate import check_inputs, resolve_c
+from analysis.continuum._rheology import (
+    PARTICLE_VOLUME,
+    Rheology,
+    flow_constants,
+    flowing_range,
+    resolve_rheology,
+)
+from analysis.continuum._steady import SteadyCore
+from analysis.continuum._validate import check_inputs, resolve_c
+from analysis.core.paper import DIFFUSIVITY_SLOPE, DRAG_COEFFICIENT
+from analysis.core.variables import describe
+
+#: the paper's b (fig 12) and c (fig 5): the defaults of the model's coefficients
+PAPER_B, PAPER_C = DIFFUSIVITY_SLOPE.value, DRAG_COEFFICIENT.value
 
 __all__ = ["predict", "steady_parameters"]
 
 V = PARTICLE_VOLUME
 
-#: the model's equation for each output (units and long names: analysis.variables)
+#: the model's equation for each output (units and long names: analysis.core.variables)
 _EQUATION = {
     "heavy_fraction": "eqs 4.3-4.4",
     "packing_fraction": "constant phi (3.34)",
@@ -88,8 +98,8 @@ def predict(
     mass_ratio: float,
     heavy_fraction: float,
     height: float,
-    b: float = 0.041,
-    c: float | Callable[[float], float] = 3.0,
+    b: float = PAPER_B,
+    c: float | Callable[[float], float] = PAPER_C,
     rheology: Rheology | Mapping[str, float] | None = None,
     *,
     n_points: int = 1001,
@@ -124,6 +134,20 @@ def predict(
     diffusivity, effective_temperature, mass_above (each with ``units`` and
     ``long_name``); inputs and solver diagnostics in ``attrs``.  Values at the output
     points are exact to the quadrature accuracy (~1e-13), independently of the output grid.
+
+    Examples
+    --------
+    The paper's 50:50 mixture of m_H = 3 at θ = 25°, H = 25: the heavy particles gather at
+    the base, the surface is all light, and the heavy inventory is f_T (eq. 4.2):
+
+    >>> from analysis.continuum import predict
+    >>> ds = predict(25.0, 3.0, 0.5, 25.0, n_points=201)
+    >>> round(ds.attrs["heavy_fraction_base"], 3), ds.attrs["heavy_fraction_surface"]
+    (0.993, 0.0)
+    >>> round(float(ds.attrs["surface_velocity"]), 2)  # (g d)^½, from the table-2 rheology
+    8.23
+    >>> ds.attrs["inventory_error"] < 1e-10
+    True
     """
     m, fT, H, b = check_inputs(mass_ratio, heavy_fraction, height, b)
     rh, fc, c_val, c_desc, beta1 = steady_parameters(theta_deg, m, b, c, rheology)

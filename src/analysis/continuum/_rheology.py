@@ -30,7 +30,7 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Mapping
 
-from ..contact import PARTICLE_VOLUME  # the particles of table 1 (one definition)
+from analysis.core.contact import PARTICLE_VOLUME  # the particles of table 1 (one definition)
 
 __all__ = ["PARTICLE_VOLUME", "Rheology", "TABLE2", "FlowConstants", "flowing_range", "flow_constants", "resolve_rheology"]
 

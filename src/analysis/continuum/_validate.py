@@ -6,13 +6,14 @@ import math
 from numbers import Real
 from typing import Callable
 
+import numpy as np
+
 __all__ = ["check_number", "check_inputs", "resolve_c"]
 
 
 def check_number(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, Real):
         try:
-            import numpy as np
 
             if isinstance(value, np.ndarray) and value.ndim == 0:
                 value = value.item()
@@ -49,7 +50,7 @@ def resolve_c(c: float | Callable[[float], float], phi: float) -> tuple[float, s
     if callable(c):
         try:
             value = c(phi)
-        except Exception as exc:  # noqa: BLE001 - report any failure as bad input
+        except Exception as exc:
             raise ValueError(f"c(phi) failed at phi={phi!r}: {exc}") from exc
         v = check_number("c", value)
         name = getattr(c, "__name__", type(c).__name__)

@@ -3,7 +3,7 @@
 * :mod:`analysis.dem.lammps_loader` finds the MPI library of the pip ``mpich`` wheel and
   imports the ``lammps`` Python module, checking that the GRANULAR package is compiled in.
 * :mod:`analysis.dem.fragments` fills the commented LAMMPS fragments of
-  ``analysis/dem/lammps_inputs/`` (package data); :mod:`analysis.dem.extract` reads LAMMPS
+  ``lammps_inputs/`` (the package data analysis.lammps_inputs); :mod:`analysis.dem.extract` reads LAMMPS
   data into numpy.
 * :mod:`analysis.dem.base` generates the rough base (random close packing, §2).
 * One chute-flow case: :mod:`analysis.dem.case` defines it (geometry, species, protocol and
@@ -15,5 +15,6 @@
 * :mod:`analysis.dem.bracket` runs a mixture as a bracket of two starts;
   :mod:`analysis.dem.run` is what the workflow's simulate rules call (:mod:`analysis.dem.cli`).
 * :mod:`analysis.dem.collisions` and :mod:`analysis.dem.stability`: two-sphere tests of the
-  contact model and the numerical stability study.
+  contact model and the numerical stability study (its figure and page:
+  :mod:`analysis.report.stability`).
 """

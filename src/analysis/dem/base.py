@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..contact import PARTICLE_VOLUME
-from ..files import atomic_path
-from .fragments import render
-from .lammps_loader import new_lammps
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.core.files import atomic_path
+from analysis.dem.fragments import render
+from analysis.dem.lammps_loader import new_lammps
 
 RANDOM_CLOSE_PACKING = 0.64
 #: what a base file must hold for the cases that read it (see :func:`generate_base`)
@@ -106,7 +106,7 @@ def generate_base(length_x: float, length_z: float, seed: int, thickness: float 
 
 
 def save_base(base: dict, path: str | Path) -> None:
-    """Write the base to ``path`` (.npz), complete or not at all (:mod:`analysis.files`)."""
+    """Write the base to ``path`` (.npz), complete or not at all (:mod:`analysis.core.files`)."""
     with atomic_path(path) as tmp:
         np.savez(tmp, **{k: np.asarray(v) for k, v in base.items()})
 

@@ -6,14 +6,14 @@ on opposite sides of the steady profile (by default heavy particles below and ab
 continuum prediction, :class:`analysis.dem.chute.ChuteCase` arrangements
 ``predicted_below`` / ``predicted_above``), run at once, one process each, in lockstep: after
 every equilibration segment both report their history (kinetic energy, f(y), Δy) and
-:func:`analysis.steady_state.certify_bracket` decides, for both, whether to go on.
+:func:`analysis.fields.steady_state.certify_bracket` decides, for both, whether to go on.
 
 * ``steady``: the two agree within their errors on the bulk f(y) and on Δy, each precise to
   ``precision`` (RMS standard error of the bulk f) and ``separation_precision`` (d), and
   their starts lie on opposite sides.  The first start then continues into production (the
   certified state); the second stops.
 * at the end of the longest equilibration without agreement: ``steady_one_sided`` when
-  either start passed its own drift test (:func:`analysis.steady_state.assess`), never
+  either start passed its own drift test (:func:`analysis.fields.steady_state.assess`), never
   ``steady``; else the first start's own flag (``accelerating``, ``not_converged``).
 * ``jammed`` as soon as either start jams.
 
@@ -38,17 +38,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import steady_state
-from ..bulk_region import RUN_CONTROL_EXCLUSION
-from ..bulk_region import bulk_bins as bulk_region_bins
-from ..contact import PARTICLE_VOLUME
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.core.variables import describe
+from analysis.dem import signals
+from analysis.dem.base import load_base
+from analysis.dem.case import chute_case, start_shift
+from analysis.dem.chute import ChuteSimulation
+from analysis.fields import steady_state
+from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
+from analysis.fields.bulk_region import bulk_bins as bulk_region_bins
 
 LOG = logging.getLogger(__name__)
 
 def side_cases(config: dict):
     """The two :class:`ChuteCase` of a bracketed mixture configuration."""
-    from .case import start_shift  # noqa: PLC0415
-    from .run import chute_case  # noqa: PLC0415
 
     bracket = config["bracket"]
     cases = []
@@ -61,7 +64,7 @@ def side_cases(config: dict):
 
 def bulk_bins(edges: np.ndarray, total_density: np.ndarray) -> np.ndarray:
     """Bins of the bulk of one segment's number-density profile
-    (:data:`analysis.bulk_region.RUN_CONTROL_EXCLUSION` from the base and the surface)."""
+    (:data:`analysis.fields.bulk_region.RUN_CONTROL_EXCLUSION` from the base and the surface)."""
     centres = 0.5 * (edges[:-1] + edges[1:])
     phi = np.nan_to_num(np.asarray(total_density, dtype=float)) * PARTICLE_VOLUME
     return bulk_region_bins(centres, phi, RUN_CONTROL_EXCLUSION)
@@ -109,9 +112,6 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
 def _side(index: int, config: dict, base_file: str, lammps_log, checkpoint_dir,
           checkpoint_seconds: float, progress_seconds: float, conn) -> None:
     """One start of the bracket, in its own process."""
-    from . import signals  # noqa: PLC0415
-    from .base import load_base  # noqa: PLC0415
-    from .chute import ChuteSimulation  # noqa: PLC0415
 
     case = side_cases(config)[index]
     logging.basicConfig(level=logging.INFO,
@@ -261,7 +261,6 @@ class Bracket:
 def bracket_dataset(results: list[dict], config: dict):
     """The first start's fields with both starts' equilibration histories (``start``
     dimension) and the bracket's verdict."""
-    from ..variables import describe  # noqa: PLC0415
 
     ds = results[0]["fields"]
     starts = list(config["bracket"]["starts"])

@@ -4,17 +4,18 @@
 lengths, steady-state test, averaging) and :class:`TracerSetup` (the tracer study of §4.1)
 are plain data; the functions below turn them into numbers of particles, bins and steps
 exactly as the driver (:mod:`.chute`) runs them, so that the cost estimate
-(:mod:`analysis.cost_estimate`) can count steps without LAMMPS.
+(:mod:`analysis.campaign.cost_estimate`) can count steps without LAMMPS.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from dataclasses import fields as dataclass_fields
 
 import numpy as np
 
-from ..contact import PARTICLE_VOLUME, ContactModel
+from analysis.core.contact import PARTICLE_VOLUME, ContactModel
 
 #: initial arrangements of a mixture (:class:`ChuteCase`)
 FLOWING_ARRANGEMENTS = ("predicted_flowing", "predicted_below", "predicted_above")
@@ -61,7 +62,9 @@ class TracerSetup:
     """Tracer study (§2, §4.1): per block, ``per_run`` tracers at height y0 get mass m_H."""
 
     height: float = 10.0
-    per_run: int = 16
+    #: None until set: the campaign sets the paper's dilution for the box (16 per 400 d²,
+    #: :func:`analysis.campaign.config.tracers_per_run`) unless the scene gives a number
+    per_run: int | None = None
     discard_time: float = 2.0
     record_time: float = 2.0
     separation_time: float = 2.0
@@ -218,3 +221,32 @@ def profile_bin_edges(case: ChuteCase) -> np.ndarray:
     top = max(PROFILE_TOP_OVER_HEIGHT * case.height, MIN_PROFILE_BINS * w)
     n_bins = int(math.ceil(top / w))
     return np.arange(n_bins + 1) * w
+
+
+def _pick(cls, values: dict):
+    names = {f.name for f in dataclass_fields(cls)}
+    return cls(**{k: v for k, v in values.items() if k in names})
+
+
+def chute_case(config: dict) -> ChuteCase:
+    """The :class:`ChuteCase` of a case configuration (:func:`analysis.campaign.config.case_config`)."""
+    point = config["case"]
+    study = point["study"]
+    protocol = _pick(Protocol, config["protocol"])
+    tracer = None
+    if study == "tracer":
+        settings = config["tracer"]
+        tracer = _pick(TracerSetup, {**settings, "height": point["tracer_height"]})
+        protocol.n_blocks = int(settings["runs"])
+    warm_start = config.get("continuum") or {}
+    return ChuteCase(
+        name=config["name"], study=study, theta_deg=float(point["theta_deg"]),
+        height=float(config["height"]), length_x=float(config["box"]["length_x"]),
+        length_z=float(config["box"]["length_z"]),
+        mass_ratio=float(point.get("mass_ratio", 1.0)),
+        heavy_fraction=float(point.get("heavy_fraction", 0.0)),
+        seed=int(config["seed"]), bin_width=float(config["bin_width"]),
+        contact=_pick(ContactModel, config["contact"]), protocol=protocol, tracer=tracer,
+        initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
+        warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"),
+        warm_start_shift=float(config.get("warm_start_shift", 0.0)))

@@ -41,9 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fields import ContactForceAccumulator, FluctuationAccumulator
-from ..files import atomic_path, write_bytes_atomic
-from ..msd import MSDByStartingBin
+from analysis.core.files import atomic_path, write_bytes_atomic
+from analysis.fields.msd import MSDByStartingBin
+from analysis.fields.profiles import ContactForceAccumulator, FluctuationAccumulator
 
 LOG = logging.getLogger(__name__)
 

@@ -1,7 +1,7 @@
 """Command line of one DEM case: ``python -m analysis.dem.cli`` (what the simulate rules run).
 
 The same arguments as :func:`analysis.dem.run.run_case`.  The case is its configuration
-(:func:`analysis.campaign.case_config`: the slice of a scene that determines the case), as
+(:func:`analysis.campaign.config.case_config`: the slice of a scene that determines the case), as
 JSON text or as the path of a JSON file::
 
     python -m analysis.campaign case --scene test --study base --case theta25_mu0.5 > case.json
@@ -29,6 +29,10 @@ import math
 import sys
 from pathlib import Path
 
+from analysis.dem import signals
+from analysis.dem.lammps_loader import mpi_communicator
+from analysis.dem.run import run_case
+
 LOG = logging.getLogger("analysis.dem.cli")
 
 
@@ -47,7 +51,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m analysis.dem.cli",
                                 description="Run one DEM case (base, mixture or tracer).")
     p.add_argument("--case", type=load_json, required=True,
-                   help="the case configuration (analysis.campaign.case_config): JSON text "
+                   help="the case configuration (analysis.campaign.config.case_config): JSON text "
                         "or a JSON file")
     p.add_argument("--base", required=True, help="rough base packing (.npz)")
     p.add_argument("--fields", required=True, help="output fields.nc")
@@ -65,33 +69,8 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def mpiexec_beside(python: str) -> str:
-    """The ``mpiexec`` of the environment of ``python`` (the mpich wheel puts it in its bin/),
-    else whatever ``mpiexec`` the PATH finds."""
-    candidate = Path(python).with_name("mpiexec")
-    return str(candidate) if candidate.exists() else "mpiexec"
-
-
-def mpi_launcher(resources) -> str:
-    """Command prefix ``<mpi> -n <tasks>`` of a job with ``tasks`` > 1, empty for one task.
-
-    ``resources`` are a Snakemake job's resources (anything with ``get``); several tasks
-    without an ``mpi`` launcher is an error rather than N copies of the same case.
-    """
-    tasks = int(resources.get("tasks", 1) or 1)
-    if tasks <= 1:
-        return ""
-    mpi = resources.get("mpi")
-    if not mpi:
-        raise ValueError(f"{tasks} MPI tasks requested without the resource `mpi` (the "
-                         "launcher, e.g. --set-resources RULE:mpi=mpiexec)")
-    return f"{mpi} -n {tasks}"
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    from .lammps_loader import mpi_communicator  # noqa: PLC0415
-
     comm = mpi_communicator()
     rank, size = (0, 1) if comm is None else (comm.Get_rank(), comm.Get_size())
     prefix = f"[rank {rank}/{size}] " if size > 1 else ""
@@ -99,9 +78,6 @@ def main(argv: list[str] | None = None) -> int:
                         format=f"%(asctime)s %(levelname)s {prefix}%(message)s")
     LOG.info("DEM case %s on %d MPI rank(s): %s", args.case.get("name"), size,
              json.dumps(args.case, sort_keys=True))
-    from . import signals  # noqa: PLC0415 - after logging is set up
-    from .run import run_case  # noqa: PLC0415
-
     signals.install()
     try:
         run_case(args.case, args.base, args.fields, restart_in=args.restart_in,

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact import ContactModel
-from .extract import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
-from .fragments import render
-from .lammps_loader import new_lammps
+from analysis.core.contact import ContactModel
+from analysis.dem.extract import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+from analysis.dem.fragments import render
+from analysis.dem.lammps_loader import new_lammps
 
 
 def _two_sphere_lammps(model: ContactModel, mass_1, mass_2, x1, y1, x2, y2, frozen_2):

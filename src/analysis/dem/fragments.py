@@ -1,4 +1,4 @@
-"""Fill the commented LAMMPS fragments of ``analysis/dem/lammps_inputs/`` with case values.
+"""Fill the commented LAMMPS fragments of ``lammps_inputs/`` with case values.
 
 Every LAMMPS command that defines the model or the protocol (box, contact model, particle
 properties, gravity, averaging, the tracer masses) lives in a fragment: plain LAMMPS input
@@ -7,9 +7,10 @@ substitutes them (every placeholder must be given, so a typo fails loudly) and r
 text, which the driver feeds to LAMMPS with ``commands_string``.  The driver itself issues
 only control commands (``run``, ``reset_timestep``, ``unfix``, ``write_restart``).
 
-The fragments are package data of :mod:`analysis.dem` (``[tool.setuptools.package-data]``
-in ``pyproject.toml``): they are found through :mod:`importlib.resources`, in an editable
-install as in a wheel.
+The fragments live in ``lammps_inputs/`` at the top of the repository, where a LAMMPS user
+looks for them; ``pyproject.toml`` installs that folder as the package data
+``analysis.lammps_inputs``, so they are found through :mod:`importlib.resources` in an
+editable install as in a wheel.
 """
 
 from __future__ import annotations
@@ -20,24 +21,24 @@ from importlib import resources
 
 import numpy as np
 
-#: folder of the fragments inside the package
-INPUTS_FOLDER = "lammps_inputs"
+#: the package (data only) that holds the fragments: the repository's lammps_inputs/
+INPUTS_PACKAGE = "analysis.lammps_inputs"
 
 
 @functools.lru_cache(maxsize=None)
 def fragment_text(fragment: str) -> str:
     """Text of ``lammps_inputs/<fragment>.lmp`` (read once per process: the tracer protocol
     renders its mass fragment for every tracer of every block)."""
-    path = resources.files(__package__).joinpath(INPUTS_FOLDER, f"{fragment}.lmp")
+    path = resources.files(INPUTS_PACKAGE).joinpath(f"{fragment}.lmp")
     if not path.is_file():
-        raise FileNotFoundError(f"LAMMPS fragment {INPUTS_FOLDER}/{fragment}.lmp not found in "
-                                f"the package {__package__}")
+        raise FileNotFoundError(f"LAMMPS fragment lammps_inputs/{fragment}.lmp not found in "
+                                f"the package {INPUTS_PACKAGE}")
     return path.read_text()
 
 
 def fragment_names() -> list[str]:
     """Names of every fragment shipped with the package."""
-    folder = resources.files(__package__).joinpath(INPUTS_FOLDER)
+    folder = resources.files(INPUTS_PACKAGE)
     return sorted(p.name[:-4] for p in folder.iterdir() if p.name.endswith(".lmp"))
 
 

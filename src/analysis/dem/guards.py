@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..contact import ContactModel
+from analysis.core.contact import ContactModel
 
 
 class SimulationError(RuntimeError):

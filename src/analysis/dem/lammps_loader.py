@@ -52,7 +52,7 @@ def import_lammps():
     """Return the ``lammps`` module after loading MPI; raise a clear error if impossible."""
     load_mpi_library()
     try:
-        import lammps  # noqa: PLC0415 - deliberately late: MPI must be loaded first
+        import lammps
     except ImportError as error:  # pragma: no cover - depends on the installation
         raise LammpsUnavailableError(
             "cannot import the LAMMPS Python module; install the project with "
@@ -65,11 +65,20 @@ def import_lammps():
 def mpi_communicator():
     """``MPI.COMM_WORLD`` when mpi4py is importable and more than one rank runs, else None."""
     try:
-        from mpi4py import MPI  # noqa: PLC0415
+        from mpi4py import MPI
     except ImportError:
         return None
     comm = MPI.COMM_WORLD
     return comm if comm.Get_size() > 1 else None
+
+
+#: when set (to anything), :func:`new_lammps` refuses to start LAMMPS: tests/conftest.py sets
+#: it for every test not marked ``slow``, so that the fast subset provably runs no LAMMPS
+FORBID_VARIABLE = "GRANULAR_FORBID_LAMMPS"
+
+
+class LammpsForbiddenError(RuntimeError):
+    """LAMMPS was started where :data:`FORBID_VARIABLE` forbids it."""
 
 
 def new_lammps(log_file: str | os.PathLike | None = None, screen: bool = False, comm=None):
@@ -84,6 +93,10 @@ def new_lammps(log_file: str | os.PathLike | None = None, screen: bool = False, 
     comm : mpi4py communicator or None
         Defaults to ``MPI.COMM_WORLD`` when running on several ranks.
     """
+    if os.environ.get(FORBID_VARIABLE):
+        raise LammpsForbiddenError(
+            f"LAMMPS was started with {FORBID_VARIABLE} set: the test suite sets it for tests "
+            "not marked `slow` (pytest -m 'not slow' is the subset that never runs LAMMPS)")
     lammps = import_lammps()
     args = ["-nocite", "-log", str(log_file) if log_file else "none"]
     if not screen:

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .case import ChuteCase, flowing_particle_count
-from .extract import gather
-from .fragments import render
+from analysis.continuum import predict
+from analysis.dem.case import ChuteCase, flowing_particle_count
+from analysis.dem.extract import gather
+from analysis.dem.fragments import render
 
 #: side (d) of the cubic lattice of a new layer: just over one diameter, so no two
 #: particles touch at the start
@@ -99,7 +100,6 @@ def predicted_order(case: ChuteCase, heights: np.ndarray, n_heavy: int,
     ``case.profile_shift`` (f_pred(y + shift)); exactly n_heavy are drawn (without
     replacement).  Returns the particle order with the heavy ones last.
     """
-    from ..continuum import predict  # noqa: PLC0415 - only needed for warm starts
 
     n = len(heights)
     if n_heavy == 0 or n_heavy == n:

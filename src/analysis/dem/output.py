@@ -1,8 +1,8 @@
 """The fields file of one DEM case: per-bin block means, equilibration history, attributes.
 
 :func:`fields_dataset` turns the driver's production and equilibration results into the
-xarray Dataset of :func:`analysis.fields.build_fields` (every variable described by the
-catalogue of :mod:`analysis.variables`), with the case's definition and the run's own
+xarray Dataset of :func:`analysis.fields.profiles.build_fields` (every variable described by the
+catalogue of :mod:`analysis.core.variables`), with the case's definition and the run's own
 numbers as attributes.
 """
 
@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..fields import build_fields, trim_empty_bins
-from ..variables import describe
-from .case import ChuteCase
+from analysis.core.variables import describe
+from analysis.dem.case import ChuteCase
+from analysis.fields.profiles import build_fields, trim_empty_bins
 
 #: where y = 0 lies (stated in every fields file)
 Y_ORIGIN = "plane through the highest base-particle centre"

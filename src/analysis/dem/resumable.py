@@ -15,9 +15,9 @@ from __future__ import annotations
 import math
 import time
 
-from . import signals
-from .checkpoint import Checkpointer
-from .guards import SimulationError
+from analysis.dem import signals
+from analysis.dem.checkpoint import Checkpointer
+from analysis.dem.guards import SimulationError
 
 #: Wall seconds of one chunk of a LAMMPS run: between chunks the driver looks for a stop
 #: signal, so a SIGTERM is answered within about this time plus one checkpoint write

@@ -9,50 +9,21 @@ from __future__ import annotations
 import logging
 import math
 import os
-from dataclasses import fields as dataclass_fields
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ..contact import ContactModel
-from ..files import atomic_path
-from ..netcdf import TITLES, netcdf_safe, write_netcdf_atomic
-from ..variables import describe
-from .base import load_base
-from .case import ChuteCase, Protocol, TracerSetup
-from .chute import ChuteSimulation
+from analysis.core.files import atomic_path
+from analysis.core.netcdf import TITLES, netcdf_safe, write_netcdf_atomic
+from analysis.core.variables import describe
+from analysis.dem import signals
+from analysis.dem.base import load_base
+from analysis.dem.bracket import Bracket, bracket_dataset
+from analysis.dem.case import ChuteCase, chute_case
+from analysis.dem.chute import ChuteSimulation
 
 LOG = logging.getLogger(__name__)
-
-
-def _pick(cls, values: dict):
-    names = {f.name for f in dataclass_fields(cls)}
-    return cls(**{k: v for k, v in values.items() if k in names})
-
-
-def chute_case(config: dict) -> ChuteCase:
-    """The :class:`ChuteCase` of a case configuration (:func:`analysis.campaign.case_config`)."""
-    point = config["case"]
-    study = point["study"]
-    protocol = _pick(Protocol, config["protocol"])
-    tracer = None
-    if study == "tracer":
-        settings = config["tracer"]
-        tracer = _pick(TracerSetup, {**settings, "height": point["tracer_height"]})
-        protocol.n_blocks = int(settings["runs"])
-    warm_start = config.get("continuum") or {}
-    return ChuteCase(
-        name=config["name"], study=study, theta_deg=float(point["theta_deg"]),
-        height=float(config["height"]), length_x=float(config["box"]["length_x"]),
-        length_z=float(config["box"]["length_z"]),
-        mass_ratio=float(point.get("mass_ratio", 1.0)),
-        heavy_fraction=float(point.get("heavy_fraction", 0.0)),
-        seed=int(config["seed"]), bin_width=float(config["bin_width"]),
-        contact=_pick(ContactModel, config["contact"]), protocol=protocol, tracer=tracer,
-        initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
-        warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"),
-        warm_start_shift=float(config.get("warm_start_shift", 0.0)))
 
 
 def tracer_dataset(records: list[dict], case: ChuteCase) -> xr.Dataset:
@@ -78,7 +49,7 @@ def run_case(config: dict, base_file: str, fields_out: str,
              tracers_out: str | None = None, base_fields: str | None = None,
              lammps_log: str | None = None, checkpoint_dir: str | None = None,
              checkpoint_seconds: float = math.inf, progress_seconds: float = math.inf) -> None:
-    """Run one case (``config`` from :func:`analysis.campaign.case_config`) and write its
+    """Run one case (``config`` from :func:`analysis.campaign.config.case_config`) and write its
     outputs; with ``checkpoint_dir`` it checkpoints every ``checkpoint_seconds`` of wall
     time and resumes from the latest checkpoint there."""
     if config.get("certification") == "bracket":
@@ -129,8 +100,6 @@ def run_bracketed_case(config: dict, base_file: str, fields_out: str, lammps_log
                        progress_seconds: float = math.inf) -> None:
     """A mixture certified by a bracket (:mod:`.bracket`): both starts at once, the first
     one's production, both histories in the fields file."""
-    from . import signals  # noqa: PLC0415
-    from .bracket import Bracket, bracket_dataset  # noqa: PLC0415
 
     LOG.info("case %s: bracket of the starts %s (one process each)", config["name"],
              " and ".join(config["bracket"]["starts"]))

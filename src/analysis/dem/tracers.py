@@ -6,16 +6,16 @@ thick at height y0, at least ``min_separation`` apart in the x–z plane (period
 mass m_H; ``discard_time`` lets them adjust, then for ``record_time`` their sinking velocity
 and the normal and tangential contact forces on them are recorded (every
 ``sample_steps`` steps); then they become light again.  The drag fit
-(:mod:`analysis.drag`) reads the records.
+(:mod:`analysis.fits.drag`) reads the records.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .case import TracerSetup
-from .extract import gather
-from .fragments import render
+from analysis.dem.case import TracerSetup
+from analysis.dem.extract import gather
+from analysis.dem.fragments import render
 
 #: tracers are chosen among the particles within this distance (d) of y0: a slab one
 #: diameter thick
@@ -82,6 +82,9 @@ def tracer_block(sim, block: int, sample_steps: int, samples_per_block: int, sam
     if positions is None:
         positions = gather(sim.lmp, "x", count=3)
     lengths = np.array([case.length_x, case.length_z])
+    if tracer.per_run is None:
+        raise ValueError(f"{case.name}: the tracer setup has no per_run (the campaign sets the "
+                         "paper's dilution for the box; give it when building a TracerSetup)")
     chosen = select_tracers(positions, sim.layer.n_base, tracer, lengths, tracer.per_run,
                             sim.rng)
     chosen_ids = chosen + 1

@@ -1,7 +1,7 @@
 """Headline table of the report: each number the paper states beside the measured value,
 with a verdict.
 
-The paper's numbers and their places are in :mod:`analysis.report.paper`; the rows compare:
+The paper's numbers and their places are in :mod:`analysis.core.paper`; the rows compare:
 
 * F_b/cosθ at the inclinations of table 3 (μp = 0.5) and the frictions of table 4 (θ = 25°),
   and the theory F_b/cosθ = 1 (eq. 3.25) at inclinations the tables do not list;
@@ -44,7 +44,7 @@ Definitions where the paper is ambiguous (stated in the notes):
   temperature would be 1/3 of u² and T_E/T_K three times larger.
 * Re = ρ_m v/η with ρ_m = φ ρ_L, the effective medium's density at the tracer (§3.1).
 * The predictor's no-slip plane against the DEM's y = 0: measured as the offset δ of
-  :func:`analysis.comparison.fit_velocity_offset` and shown in the comparison's note.
+  :func:`analysis.comparison.steady.fit_velocity_offset` and shown in the comparison's note.
 
 No plotting here: the rows are plain dicts (quantity, paper, measured, verdict, note,
 section); :mod:`analysis.report.html` renders them.
@@ -59,13 +59,17 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..bulk_region import bulk_mean_packing_fraction
-from ..finished_cases import AnalysisSettings, is_steady
-from ..steady_state import ONE_SIDED
-from ..continuum import TABLE2, predict
-from ..regression import weighted_mean
-from . import paper
-from .formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
+from analysis.continuum import TABLE2, predict
+from analysis.core import paper
+from analysis.core.formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
+from analysis.fields.bulk_region import bulk_mean_packing_fraction
+from analysis.fields.finished_cases import AnalysisSettings, is_steady
+from analysis.fields.steady_state import ONE_SIDED
+from analysis.fits.regression import weighted_mean
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: headline_rows reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio")
 
 AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient data", "inconclusive"
 #: verdict of a number measured on a mixture that ended ``steady_one_sided`` (its bracket's two
@@ -445,10 +449,10 @@ def comparison_rows(comparisons) -> list[dict]:
     return rows
 
 
-def convergence_rows(convergence: xr.Dataset | None) -> list[dict]:
-    if convergence is None:
+def error_against_run_time_rows(error_against_run_time: xr.Dataset | None) -> list[dict]:
+    if error_against_run_time is None:
         return []
-    a = convergence.attrs
+    a = error_against_run_time.attrs
     target = a["target_relative_error"]
     rows = []
     for name in ("b", "c"):
@@ -465,7 +469,7 @@ def convergence_rows(convergence: xr.Dataset | None) -> list[dict]:
 
 
 def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diffusivity=None,
-                  temperatures=None, segregation=None, comparisons=(), convergence=None) -> list[dict]:
+                  temperatures=None, segregation=None, comparisons=(), error_against_run_time=None) -> list[dict]:
     rows = []
     rows += buoyancy_rows(buoyancy)
     rows += drag_rows(coefficients, drag)
@@ -474,7 +478,7 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     rows += temperature_rows(temperatures)
     rows += segregation_rows(segregation)
     rows += comparison_rows(comparisons)
-    rows += convergence_rows(convergence)
+    rows += error_against_run_time_rows(error_against_run_time)
     return rows
 
 

@@ -13,12 +13,12 @@ import html
 import numpy as np
 import xarray as xr
 
-from ..bulk_region import LAYERING_LIMIT
-from ..buoyancy import PARTS, reference_friction, reference_inclination
-from ..finished_cases import case_table
-from . import paper
-from .formatting import plus_minus
-from .headline import (
+from analysis.core import paper
+from analysis.core.formatting import plus_minus
+from analysis.fields.bulk_region import LAYERING_LIMIT
+from analysis.fields.finished_cases import case_table
+from analysis.fits.buoyancy import PARTS, reference_friction, reference_inclination
+from analysis.report.headline import (
     AGREE,
     DISAGREE,
     INCONCLUSIVE,

@@ -8,7 +8,7 @@ plots.  Each ``plot_*`` function writes one PNG and returns its path.
 * :mod:`.diffusion`    figs 7, 8, 12 (mean square displacement, D(y), D against γ̇);
 * :mod:`.mixtures`     figs 6, 9–11, 13–14 (profiles, effective temperature, segregation check);
 * :mod:`.prediction`   figs 15–17 (predictor against DEM) and the segregation transient;
-* :mod:`.convergence`  error against run time.
+* :mod:`.error_against_run_time`  error against run time.
 
 The profile figures take the scene's ``analysis.surface_ratio`` (keyword ``surface_ratio``):
 bins above that free surface are not drawn.  The mixture cases of each sweep come from

@@ -7,9 +7,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from ...buoyancy import reference_friction, reference_inclination
-from .. import paper
-from .common import (
+from analysis.core import paper
+from analysis.fits.buoyancy import reference_friction, reference_inclination
+from analysis.report.figures.common import (
     LABEL,
     case_colours,
     case_label,

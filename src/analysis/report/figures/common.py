@@ -6,7 +6,7 @@ the paper; all quantities are in the units of table 1 (mass m_L, length d, time 
 DEM data are symbols (error bars: block-average standard errors), model lines are lines.
 Cases that did not reach a steady state are drawn grey and dashed and labelled with their
 status; they are never left out silently.  Bins above the free surface (φ < surface_ratio ·
-φ_bulk, :mod:`analysis.bulk_region`, with the scene's ``analysis.surface_ratio``) are not
+φ_bulk, :mod:`analysis.fields.bulk_region`, with the scene's ``analysis.surface_ratio``) are not
 drawn in the profiles: their γ̇ and η are artefacts of the one-sided difference with the
 empty bin above.
 """
@@ -21,8 +21,8 @@ import numpy as np
 import xarray as xr
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from ...bulk_region import free_surface_height
-from ...finished_cases import is_steady, steady_state_status
+from analysis.fields.bulk_region import free_surface_height
+from analysis.fields.finished_cases import is_steady, steady_state_status
 
 #: axis label of each variable, with its table-1 unit
 LABEL = {
@@ -137,7 +137,7 @@ def case_style(ds, colour):
 
 
 def below_free_surface(ds, surface_ratio: float) -> np.ndarray:
-    """Mask of the bins at or below the free surface of :mod:`analysis.bulk_region` (φ falls
+    """Mask of the bins at or below the free surface of :mod:`analysis.fields.bulk_region` (φ falls
     below ``surface_ratio`` · φ_bulk, the scene's ``analysis.surface_ratio``).  φ is the
     fields' ``packing_fraction`` or a comparison's ``dem_packing_fraction``; without either,
     every bin."""

@@ -8,10 +8,17 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from ...msd import strain_window_starts_ends
-from .. import paper
-from ..formatting import plus_minus
-from .common import LABEL, case_colours, case_label, no_data, plot_profile, save_figure
+from analysis.core import paper
+from analysis.core.formatting import plus_minus
+from analysis.fields.msd import strain_window_starts_ends
+from analysis.report.figures.common import (
+    LABEL,
+    case_colours,
+    case_label,
+    no_data,
+    plot_profile,
+    save_figure,
+)
 
 
 def plot_mean_square_displacement(ds: xr.Dataset | None, path, species="heavy") -> str:

@@ -10,10 +10,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from .. import paper
-from ..formatting import plus_minus
-from .common import case_colours, save_figure
-
+from analysis.core import paper
+from analysis.core.formatting import plus_minus
+from analysis.report.figures.common import case_colours, save_figure
 
 #: characters per line of the left-out caption (keeps the figure's width)
 CAPTION_WIDTH = 110
@@ -21,7 +20,7 @@ CAPTION_WIDTH = 110
 
 def left_out_caption(drag: xr.Dataset) -> str:
     """One text line per inclination whose tracer cases were left out or whose c is missing:
-    the note of the fit (:func:`analysis.drag.left_out_text`: each case and why)."""
+    the note of the fit (:func:`analysis.fits.drag.left_out_text`: each case and why)."""
     lines = [textwrap.fill(f"θ = {theta:g}°: {note}", width=CAPTION_WIDTH)
              for theta, note in zip(drag["inclination"].values, drag["note"].values) if str(note)]
     return "\n".join(lines)

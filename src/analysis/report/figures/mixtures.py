@@ -8,9 +8,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from .. import paper
-from ..formatting import plus_minus
-from .common import (
+from analysis.core import paper
+from analysis.core.formatting import plus_minus
+from analysis.report.figures.common import (
     LABEL,
     below_free_surface,
     case_colours,

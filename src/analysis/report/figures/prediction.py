@@ -1,14 +1,14 @@
 """Figures of the predictor (§4.3): the combined flow and segregation model (lines)
 against the DEM (symbols) for each sweep (figs 15–17), and the approach to the segregated
-state, DEM against the time-dependent model of eq. 3.21 (:mod:`analysis.transient`)."""
+state, DEM against the time-dependent model of eq. 3.21 (:mod:`analysis.comparison.transient`)."""
 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ...finished_cases import is_steady
-from .common import (
+from analysis.fields.finished_cases import is_steady
+from analysis.report.figures.common import (
     LABEL,
     below_free_surface,
     case_colours,
@@ -23,7 +23,7 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
                     surface_ratio: float) -> str:
     """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines),
     with the model band (± the jackknife error from b and c, ``<name>_stderr`` of the
-    prediction; :func:`analysis.comparison.predict_with_band`) shaded."""
+    prediction; :func:`analysis.comparison.steady.predict_with_band`) shaded."""
     names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
     fig, axes = panels(len(names))
     for ds, colour in zip(cases, case_colours(len(cases))):
@@ -61,7 +61,7 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
 def plot_transient(rows, path) -> str:
     """The approach to the segregated state: Δy(t) of every equilibration history of the
     mixtures (symbols) and of the time-dependent model from the same first segment (lines),
-    with the relaxation times τ of both (:mod:`analysis.transient`)."""
+    with the relaxation times τ of both (:mod:`analysis.comparison.transient`)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for row, colour in zip(rows, case_colours(len(rows))):
         label = f"{row['case']} {row['start']}"

@@ -1,12 +1,12 @@
 """Diffusivity against shear rate: the slope b of D = b γ̇ (eq. 3.31, §4.2, fig 12).
 
 Savage's scaling D = b γ̇ d² (3.24) is tested by pooling, from every steady mixture (and base)
-case of a scene, the bulk bins (see :mod:`analysis.bulk_region`) of both species: one point
+case of a scene, the bulk bins (see :mod:`analysis.fields.bulk_region`) of both species: one point
 (γ̇, D_s) per bin and species s with a diffusivity, where the species' number fraction
 exceeds ``heavy_fraction_limit`` (a D from one or two particles of a
 species is noise; D_H is undefined where there are no heavy particles).  b is the weighted least-squares slope through the origin with errors
-in both coordinates (:func:`analysis.regression.fit_proportional`), and its standard error
-the delete-one-block jackknife of the whole fit (:mod:`analysis.resampling`; the fit's own
+in both coordinates (:func:`analysis.fits.regression.fit_proportional`), and its standard error
+the delete-one-block jackknife of the whole fit (:mod:`analysis.fits.resampling`; the fit's own
 Birge-inflated error is kept as ``b_stderr_fit``).
 
 Two fits of b are made (§4.2, fig 12):
@@ -19,7 +19,7 @@ Two fits of b are made (§4.2, fig 12):
   never pooled: b is a property of the μp = 0.5 material the predictor models.
 
 The predictor uses the subset b where the scene has such cases, else the pooled b (see
-:mod:`analysis.coefficients`), as the paper used its fig-12 value.  Each case left out of a
+:mod:`analysis.fits.coefficients`), as the paper used its fig-12 value.  Each case left out of a
 fit is listed with its reason (``excluded_cases``: not steady, friction, no bulk bin with a
 diffusivity; ``paper_subset_excluded_cases``: outside θ, m_H or f_T of fig 12).
 
@@ -39,15 +39,19 @@ import math
 import numpy as np
 import xarray as xr
 
-from .bulk_region import bulk_limits
-from .finished_cases import AnalysisSettings, is_steady, steady_state_status
-from .regression import fit_proportional
-from .report import paper
-from .resampling import jackknife_stderr, leave_one_block_out
-from .steady_state import ONE_SIDED
-from .variables import describe
+from analysis.core import paper
+from analysis.core.variables import describe
+from analysis.fields.bulk_region import bulk_limits
+from analysis.fields.finished_cases import AnalysisSettings, is_steady, steady_state_status
+from analysis.fields.steady_state import ONE_SIDED
+from analysis.fits.regression import fit_proportional
+from analysis.fits.resampling import jackknife_stderr, leave_one_block_out
 
-#: per-point columns of the pooled (shear rate, D) points (metadata: analysis.variables)
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: diffusivity_fit_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio", "heavy_fraction_limit", "error_floor")
+
+#: per-point columns of the pooled (shear rate, D) points (metadata: analysis.core.variables)
 _POINT_COLUMNS = ("shear_rate", "shear_rate_stderr", "diffusivity", "diffusivity_stderr", "y",
                   "theta_deg", "mass_ratio", "heavy_fraction_total", "heavy_fraction", "friction")
 
@@ -159,7 +163,23 @@ def paper_subset(points: xr.Dataset) -> xr.Dataset:
 
 
 def fit_diffusivity_slope(points: xr.Dataset, settings: AnalysisSettings):
-    """b of D = b γ̇ (weighted, through the origin, errors in γ̇ and D)."""
+    """b of D = b γ̇ (weighted, through the origin, errors in γ̇ and D).
+
+    Examples
+    --------
+    Bins that obey Savage's scaling exactly give b back, with the error of the points:
+
+    >>> import numpy as np, xarray as xr
+    >>> from analysis.fields.finished_cases import AnalysisSettings
+    >>> shear_rate = np.array([0.2, 0.4, 0.6, 0.8])
+    >>> points = xr.Dataset({
+    ...     "shear_rate": ("point", shear_rate), "shear_rate_stderr": ("point", np.full(4, 0.01)),
+    ...     "diffusivity": ("point", 0.05 * shear_rate),
+    ...     "diffusivity_stderr": ("point", np.full(4, 0.001))})
+    >>> fit = fit_diffusivity_slope(points, AnalysisSettings())
+    >>> round(fit.slope, 6), round(fit.slope_stderr, 4), fit.n_points
+    (0.05, 0.001, 4)
+    """
     return fit_proportional(points["shear_rate"].values, points["diffusivity"].values,
                             points["diffusivity_stderr"].values,
                             x_err=points["shear_rate_stderr"].values,
@@ -202,7 +222,7 @@ def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
 def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=None) -> xr.Dataset:
     """Points, fit of b and the D_H–D_L comparison as one Dataset (``fits/diffusivity.nc``).
 
-    ``replicates`` (from :func:`analysis.resampling.leave_one_block_out` of the steady cases)
+    ``replicates`` (from :func:`analysis.fits.resampling.leave_one_block_out` of the steady cases)
     give the jackknife errors; without them the fit's Birge-inflated error is reported.
     """
     points = diffusivity_points(datasets, settings)

@@ -15,14 +15,14 @@ error the scatter of the run means (one run = one independent tracer selection) 
 
 Per inclination, the points (x, (m_H − 1) cosθ) of all its tracer cases lie on a line through
 the origin of slope cπ (fig 4).  The error is in x, so x = k (m_H − 1) cosθ is fitted
-(:func:`analysis.regression.fit_proportional`) and cπ = 1/k.  The error of c (and of the
-c(φ) fit below) is the delete-one-run jackknife of the whole fit (:mod:`analysis.resampling`;
+(:func:`analysis.fits.regression.fit_proportional`) and cπ = 1/k.  The error of c (and of the
+c(φ) fit below) is the delete-one-run jackknife of the whole fit (:mod:`analysis.fits.resampling`;
 with one run, the fit's own error σ_cπ = σ_k / k²).  The packing
 fraction of the inclination is the mean of φ(ȳ) over its cases.  Then c(φ) = c0 + c1 φ is a
 weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 decreasing with φ).
 
 Tracer cases are used when their base flow is steady and their mean height lies in the bulk
-of the base flow (:mod:`analysis.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
+of the base flow (:mod:`analysis.fields.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
 for boundary effects).  Every case left out keeps its reason (``reason``: the base flow's
 status, the height, no tracer recorded, no viscosity) and its sinking velocity, and the note of
 its inclination names it (:func:`left_out_text`), so a missing c says why it is missing
@@ -30,7 +30,7 @@ wherever it is shown (headline note, fig 4/5, log).
 
 The jackknife replicates (one per left-out run) of c per inclination and of the c(φ) line
 are kept (``c_replicate``, ``c_of_phi_*_replicate``): the predictor's band is recomputed from
-them (:func:`analysis.comparison.prediction_band`).
+them (:func:`analysis.comparison.steady.prediction_band`).
 
 Reynolds number (§4.1): Re = ρ_m |v| / η with ρ_m = φ ρ_L, ρ_L = m_L / V = 6/π (table 1
 units, d = 1); the paper's maximum is 0.185.  Which density: the paper writes Re = ρ_m v/η
@@ -47,14 +47,18 @@ import math
 import numpy as np
 import xarray as xr
 
-from .bulk_region import bulk_limits
-from .finished_cases import AnalysisSettings, is_steady
-from .contact import PARTICLE_VOLUME
-from .regression import LineFit, fit_line, fit_proportional, weighted_mean
-from .report import paper
-from .report.formatting import plus_minus
-from .resampling import jackknife_covariance, jackknife_stderr
-from .variables import describe
+from analysis.core import paper
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.core.formatting import plus_minus
+from analysis.core.variables import describe
+from analysis.fields.bulk_region import bulk_limits
+from analysis.fields.finished_cases import AnalysisSettings, is_steady
+from analysis.fits.regression import LineFit, fit_line, fit_proportional, weighted_mean
+from analysis.fits.resampling import jackknife_covariance, jackknife_stderr
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: drag_fit_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio", "error_floor")
 
 LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
 
@@ -137,7 +141,24 @@ def _inclination_note(points: list[dict], c_pi: float) -> str:
 
 
 def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
-    """cπ and c of one inclination from its used tracer points (fit x = k (m_H − 1) cosθ)."""
+    """cπ and c of one inclination from its used tracer points (fit x = k (m_H − 1) cosθ).
+
+    Examples
+    --------
+    Tracers of m_H = 2-20 that obey the granular Stokes law (3.28), (m_H − 1) cosθ =
+    c π η v, with c = 2.5 exactly give c back:
+
+    >>> import math
+    >>> from analysis.fields.finished_cases import AnalysisSettings
+    >>> def point(m_H, c=2.5, theta=25.0):
+    ...     force = (m_H - 1) * math.cos(math.radians(theta))
+    ...     return {"used": True, "theta_deg": theta, "net_force": force,
+    ...             "viscosity_times_velocity": force / (c * math.pi),
+    ...             "viscosity_times_velocity_stderr": 0.01, "packing_fraction": 0.56}
+    >>> fit = fit_inclination([point(m) for m in (2.0, 5.0, 10.0, 20.0)], AnalysisSettings())
+    >>> round(fit["c"], 6), fit["n_cases"], fit["packing_fraction"]
+    (2.5, 4, 0.56)
+    """
     used = [p for p in points if p["used"]]
     theta = points[0]["theta_deg"]
     net = np.array([p["net_force"] for p in used])
@@ -220,7 +241,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         method = f"delete-one-run jackknife over {len(runs)} runs"
         c_replicates = np.array([[r["c"] for r in rep] for rep in replicates], dtype=float)
         line_replicates = np.array([[ln.intercept, ln.slope] for ln in lines], dtype=float)
-    # units and long names: analysis.variables; what the per-case columns are taken from:
+    # units and long names: analysis.core.variables; what the per-case columns are taken from:
     case_columns = {
         "theta_deg": None, "mass_ratio": None, "tracer_height": None, "mean_height": None,
         "n_tracers": None, "n_runs": None, "net_force": None,

@@ -54,8 +54,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
-from .files import write_text_atomic
+from analysis.campaign.config import CaseSpec, case_configs, fmt, get_scene, scene_cases
+from analysis.core.files import write_text_atomic
+from analysis.dem.base import expected_slab_particles, generate_base, load_base, pile_work
+from analysis.dem.case import (
+    ChuteCase,
+    Protocol,
+    chute_case,
+    equilibration_segments,
+    flowing_particle_count,
+    production_plan,
+    segment_steps,
+)
+from analysis.dem.chute import ChuteSimulation
+from analysis.dem.lammps_loader import new_lammps
+from analysis.dem.stability import study_work
 
 LOG = logging.getLogger(__name__)
 #: layer heights (d) of the two calibration runs in a 10 d × 10 d box
@@ -91,8 +106,6 @@ def _flat_base(length: float) -> np.ndarray:
 
 def _time_driver(height: float) -> tuple[int, int, float]:
     """(atoms, steps, seconds) of the chute driver's phases for one layer height."""
-    from .dem.case import ChuteCase, Protocol  # noqa: PLC0415
-    from .dem.chute import ChuteSimulation  # noqa: PLC0415
 
     case = ChuteCase(name=f"calibration_H{height:g}", study="base", theta_deg=25.0,
                      height=height, length_x=CALIBRATION_BOX, length_z=CALIBRATION_BOX,
@@ -119,8 +132,6 @@ def _process_seconds(code: str) -> float:
 
 def calibrate() -> dict:
     """Measure the per-step cost line a + b × atoms and the start-up costs on this machine."""
-    from .dem.base import generate_base, pile_work  # noqa: PLC0415
-    from .dem.lammps_loader import new_lammps  # noqa: PLC0415
 
     lmp = new_lammps()
     version = int(lmp.version())
@@ -216,7 +227,6 @@ class JobEstimate:
 
 def finished_equilibration(results: Path, study: str) -> dict[str, float]:
     """Equilibration and production times of the finished cases of ``study``."""
-    import xarray as xr  # noqa: PLC0415
 
     found = {"equilibration_time": [], "production_time": []}
     for path in sorted((results / study).glob("*/fields.nc")):
@@ -237,7 +247,6 @@ def throughput_correction(results_root: Path, calib: dict) -> tuple[float, int]:
 
     Finished runs include what the calibration leaves out (a fully developed dense flow,
     other jobs sharing the machine), so they correct it where they exist."""
-    import xarray as xr  # noqa: PLC0415
 
     ratios = []
     for path in sorted(Path(results_root).glob("*/*/*/fields.nc")):
@@ -255,7 +264,6 @@ def throughput_correction(results_root: Path, calib: dict) -> tuple[float, int]:
 
 def base_particle_count(scene: dict, base_file: Path) -> int:
     """Particles of the scene's rough base: from its cache file, else at random close packing."""
-    from .dem.base import expected_slab_particles, load_base  # noqa: PLC0415
 
     if base_file.exists():
         try:
@@ -267,14 +275,7 @@ def base_particle_count(scene: dict, base_file: Path) -> int:
 
 
 def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
-    """Steps by phase of one DEM case (its :func:`analysis.campaign.case_config`)."""
-    from .dem.case import (  # noqa: PLC0415
-        equilibration_segments,
-        flowing_particle_count,
-        production_plan,
-        segment_steps,
-    )
-    from .dem.run import chute_case  # noqa: PLC0415
+    """Steps by phase of one DEM case (its :func:`analysis.campaign.config.case_config`)."""
 
     case = chute_case(config)
     dt = case.timestep
@@ -304,7 +305,6 @@ def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
         if plan["max_blocks"] > plan["n_blocks"] and measured.get("production_time"):
             production = min(production_max, int(round(
                 statistics.median(measured["production_time"]) / dt)) + tail)
-    from .campaign import CaseSpec  # noqa: PLC0415
 
     after = f"base/{CaseSpec(**config['case']).base_case}" if case.study == "tracer" else None
     processes = 2 if config.get("certification") == "bracket" else 1
@@ -342,8 +342,6 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
     ``pending``: names ``study/case`` of the DEM jobs that will run (from Snakemake's
     DAG); by default the cases without a ``fields.nc`` (all of them with ``everything``).
     """
-    from .campaign import case_configs, fmt, get_scene  # noqa: PLC0415
-    from .dem.base import pile_work  # noqa: PLC0415
 
     name, scene = get_scene(config, scene_name)
     results = Path(results_root) / name
@@ -379,7 +377,6 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
     wants_stability = (("stability" in pending) if pending is not None else
                        everything or not (results / "stability" / "stability.nc").exists())
     if scene.get("stability") and wants_stability:
-        from .dem.stability import study_work  # noqa: PLC0415
 
         settings = scene["stability"]
         work = study_work(settings["normal_stiffness"], settings["timestep_fraction"],
@@ -422,7 +419,6 @@ def analysis_job_count(scene: dict) -> int:
     if "tracer" in studies:
         n += 2  # drag fit and figures
     if "mixture" in studies:
-        from .campaign import scene_cases  # noqa: PLC0415
 
         n += 6 + len(scene_cases(scene)["mixture"])  # b, T_E, check, 2 figure rules + predictions
     if scene.get("stability"):

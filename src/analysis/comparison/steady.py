@@ -7,7 +7,7 @@ that the model holds the same particle inventory per area as the DEM layer,
 H = (∫ φ_DEM dy) / φ_model.
 
 The prediction is sampled at the DEM bin centres and compared over the bulk bins
-(:mod:`analysis.bulk_region`) for f, v_x, γ̇, τ_xy, φ (and the inertial number
+(:mod:`analysis.fields.bulk_region`) for f, v_x, γ̇, τ_xy, φ (and the inertial number
 I = γ̇ / sqrt(P/ρ_mix), ρ_mix = [f m_H + (1 − f)]/V, from the DEM fields for fig 15):
 
     RMS = sqrt(mean_bulk (X_model − X_DEM)²),    max |X_model − X_DEM|,
@@ -28,7 +28,7 @@ band is zero (``band_note`` says so).
 
 c(φ) at the DEM's φ.  The model's φ is uniform, the table-2 φ(θ) of eq. 3.34, while the
 tracer fit gives c as a function of the measured φ; c is evaluated at the DEM case's bulk φ
-(:func:`analysis.bulk_region.bulk_mean_packing_fraction`), and both φ and both c values are
+(:func:`analysis.fields.bulk_region.bulk_mean_packing_fraction`), and both φ and both c values are
 kept in the attributes, with their difference in ``drag_coefficient_packing_note``.
 
 The no-slip plane.  The DEM's y = 0 is the plane through the highest base-particle centre;
@@ -45,14 +45,17 @@ import math
 
 import numpy as np
 import xarray as xr
-
 from scipy.optimize import minimize_scalar
 
-from .bulk_region import bulk_mask, bulk_mean_packing_fraction
-from .finished_cases import AnalysisSettings, steady_state_status
-from .continuum import PARTICLE_VOLUME, predict
-from .resampling import jackknife_stderr
-from .variables import describe, reduced_units
+from analysis.continuum import PARTICLE_VOLUME, predict
+from analysis.core.variables import describe, reduced_units
+from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
+from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
+from analysis.fits.resampling import jackknife_stderr
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: predict_with_band and compare reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio")
 
 COMPARED = ("heavy_fraction", "velocity_x", "shear_rate", "shear_stress", "packing_fraction",
             "inertial_number")

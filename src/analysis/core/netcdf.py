@@ -1,7 +1,7 @@
-"""Writing the campaign's NetCDF files: CF-1.10 global attributes and an atomic write.
+"""Writing the campaign's NetCDF files: CF-1.8 global attributes and an atomic write.
 
 :func:`write_netcdf_atomic` is the one way an output file is written: it sets the variable
-metadata from the catalogue (:func:`analysis.variables.describe`), the global attributes
+metadata from the catalogue (:func:`analysis.core.variables.describe`), the global attributes
 (:func:`cf_global_attributes`: Conventions, title, source, history, references and the
 reduced-units convention) and renames a finished temporary file into place.
 """
@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import __version__
-from .files import atomic_path
-from .variables import REDUCED_UNITS_CONVENTION, describe
+from analysis import __version__
+from analysis.core.files import atomic_path
+from analysis.core.variables import REDUCED_UNITS_CONVENTION, describe
 
 #: the newest CF version that the PyPI CF checker (cfchecker 4.1) implements, so the claim
 #: is checked (tests/test_cf_outputs.py); the files use nothing newer
@@ -34,7 +34,7 @@ TITLES = {
     "prediction.nc": "Continuum prediction of steady density segregation in an inclined chute flow",
     "comparison.nc": "Continuum prediction against the DEM fields of a mixture case (figs 15-17)",
     "buoyancy.nc": "Buoyancy F_b/cos(theta) and its normal and tangential parts (tables 3-4)",
-    "convergence.nc": "Error of the fields and fitted coefficients against run time",
+    "error_against_run_time.nc": "Error of the fields and fitted coefficients against run time",
     "diffusivity.nc": "Diffusivity D = b shear rate fitted on the bulk bins (fig 12)",
     "drag.nc": "Drag on heavy tracers: (m_H - 1) cos(theta) = c pi eta v (eq. 3.28, figs 4-5)",
     "effective_temperature.nc": "Effective and kinetic granular temperatures (figs 9, 11)",
@@ -126,7 +126,7 @@ def cf_encoding(ds: xr.Dataset) -> dict:
 
 
 def write_netcdf_atomic(ds: xr.Dataset, path: str | os.PathLike, title: str | None = None) -> None:
-    """Write ``ds`` as a CF-1.10 file: catalogue metadata on every variable, the global
+    """Write ``ds`` as a CF-1.8 file: catalogue metadata on every variable, the global
     attributes, to a temporary file next to ``path`` renamed into place.
 
     ``title`` defaults to the dataset's own ``title`` or the one :data:`TITLES` gives the file
@@ -135,7 +135,7 @@ def write_netcdf_atomic(ds: xr.Dataset, path: str | os.PathLike, title: str | No
     path = Path(path)
     title = title or ds.attrs.get("title") or TITLES.get(path.name)
     if not title:
-        raise ValueError(f"no title for {path.name}: pass title= or add it to analysis.netcdf.TITLES")
+        raise ValueError(f"no title for {path.name}: pass title= or add it to analysis.core.netcdf.TITLES")
     describe(ds)
     cf_global_attributes(ds, title)
     with atomic_path(path) as tmp:

@@ -4,7 +4,7 @@ A fitted coefficient is a non-linear function of the block means of every case i
 per-point errors that weight the fit come from the same blocks).  Weighting by per-point
 errors estimated from few blocks makes the fit's own error estimate too small (the weights
 are noisy and correlated with the values), so, as for every non-linear quantity of the
-fields (:mod:`analysis.block_average`), the error of b and c is a delete-one-block jackknife:
+fields (:mod:`analysis.fields.block_average`), the error of b and c is a delete-one-block jackknife:
 
     σ² = (n − 1)/n Σ_j (θ_(−j) − θ̄_(·))²,
 
@@ -27,7 +27,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from .fields import rebuild_fields
+from analysis.fields.profiles import rebuild_fields
 
 
 def jackknife_stderr(replicates, axis: int | None = None):

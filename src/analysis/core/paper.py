@@ -65,7 +65,7 @@ TRACER_INCLINATIONS = PaperValue((22.0, 29.0), None, "§4.1, fig 4", "'θ = 22°
 
 # ----------------------------------------------------------------------------- tables 3-4: buoyancy
 def _buoyancy_row(table: str, key: str, total, normal, tangential):
-    """(F_b, F_n, F_t)/cosθ of one row of table 3 or 4, in the order of ``analysis.buoyancy.PARTS``."""
+    """(F_b, F_n, F_t)/cosθ of one row of table 3 or 4, in the order of ``analysis.fits.buoyancy.PARTS``."""
     return tuple(PaperValue(v, e, f"{table}, {key}", f"{name}/cosθ")
                  for name, (v, e) in zip(("F_b", "F_n", "F_t"), (total, normal, tangential)))
 

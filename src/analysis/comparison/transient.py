@@ -4,10 +4,10 @@ continuum model, eq. (3.21) of §3 (:func:`analysis.continuum.evolve`), from the
 The paper states only the DEM's time to segregate from heavy-on-top (~3000 (d/g)^½ at
 H = 25, §4.2); the model predicts the whole transient.  Here a mixture's equilibration
 history (segment means of f(y) and of the segregation order parameter
-Δy = ȳ_light − ȳ_heavy, :func:`analysis.steady_state.separation`) is compared with
+Δy = ȳ_light − ȳ_heavy, :func:`analysis.fields.steady_state.separation`) is compared with
 ``evolve`` run from the DEM's own first segment (its f(y) on the model's cells, scaled to
 the inventory f_T) over the same times, at the case's θ, m_H, f_T and the DEM layer's
-height (its solid height over the model's φ, as in :func:`analysis.comparison.predict_for_case`).
+height (its solid height over the model's φ, as in :func:`analysis.comparison.steady.predict_for_case`).
 
 The DEM's Δy is scaled by (H/2)/ȳ, ȳ the segment's mean height of all flowing particles:
 a layer that compacts after a spin-up at a steeper angle shrinks every height alike, which
@@ -24,8 +24,8 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq, curve_fit
 
-from .continuum import evolve, predict
-from .steady_state import separation
+from analysis.continuum import evolve, predict
+from analysis.fields.steady_state import separation
 
 
 def model_separation(f: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -5,7 +5,7 @@ At steady state the segregation flux balances diffusion (3.22) and
     [f (1 − f)]⁻¹ df/dy = −(m_H − 1) cos θ / T_E                                 (3.29)
 
 so [f(1 − f)]⁻¹ df/dy plotted against 1/T_E (T_E = cπηD from the DEM fields,
-:mod:`analysis.effective_temperature`) should fall on a line through the origin of slope
+:mod:`analysis.fits.effective_temperature`) should fall on a line through the origin of slope
 −(m_H − 1) cosθ, with no fitted parameter.  Per case the measured slope is fitted through the
 origin (errors in both coordinates) over the bulk bins with ``heavy_fraction_limit`` < f <
 1 − limit (the paper notes deviations in the tails where f → 0) and compared with the theory.
@@ -22,9 +22,13 @@ import math
 import numpy as np
 import xarray as xr
 
-from .finished_cases import AnalysisSettings
-from .regression import fit_proportional
-from .variables import describe
+from analysis.core.variables import describe
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.regression import fit_proportional
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: segregation_check_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("error_floor", "heavy_fraction_limit")
 
 
 def segregation_gradient(y, f, f_err):

@@ -1,7 +1,7 @@
 """Statistical error against run time (how long must a scene run?).
 
 Every fields file stores the block means of its production window, so the fields of the first
-k blocks can be rebuilt (:func:`analysis.fields.rebuild_fields`) as if the run had stopped
+k blocks can be rebuilt (:func:`analysis.fields.profiles.rebuild_fields`) as if the run had stopped
 there.  For k = 1 … n_blocks this module records, against the simulated production time
 t_k (``block_end_time``) and the wall-clock seconds W_k (``block_wall_seconds``, from the
 start of production):
@@ -9,8 +9,8 @@ start of production):
 * per case, the median over the bulk bins of the relative standard error σ_X/|X| of the main
   fields (v_x, φ, τ_xy, γ̇, η, D, T_K) and the absolute standard error of f (mixtures);
 * per scene, b and its standard error refitted on the k-block fields of every case
-  (:mod:`analysis.diffusivity_fit`), and c refitted on the first k tracer runs
-  (:mod:`analysis.drag`; the pooled c is the weighted mean over inclinations), with the same
+  (:mod:`analysis.fits.diffusivity_fit`), and c refitted on the first k tracer runs
+  (:mod:`analysis.fits.drag`; the pooled c is the weighted mean over inclinations), with the same
   delete-one-block (run) jackknife errors as the final fits, so at k = n_blocks the values
   are those of ``diffusivity.nc`` and ``drag.nc``;
 * per mixture case, the RMS over the bulk of f_DEM,k − f_model (the predictor evaluated once
@@ -30,14 +30,21 @@ import math
 import numpy as np
 import xarray as xr
 
-from .bulk_region import bulk_mask
-from .finished_cases import AnalysisSettings, is_steady
-from .diffusivity_fit import diffusivity_fit_dataset
-from .drag import drag_fit_dataset
-from .fields import rebuild_fields
-from .regression import weighted_mean
-from .resampling import leave_one_block_out
-from .variables import describe
+from analysis.core.variables import describe
+from analysis.fields.bulk_region import bulk_mask
+from analysis.fields.finished_cases import AnalysisSettings, is_steady
+from analysis.fields.profiles import rebuild_fields
+from analysis.fits import diffusivity_fit, drag
+from analysis.fits.diffusivity_fit import diffusivity_fit_dataset
+from analysis.fits.drag import drag_fit_dataset
+from analysis.fits.regression import weighted_mean
+from analysis.fits.resampling import leave_one_block_out
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: error_against_run_time_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = tuple(dict.fromkeys(("target_relative_error", "bulk_exclusion", "surface_ratio",
+                                           *drag.ANALYSIS_SETTINGS,
+                                           *diffusivity_fit.ANALYSIS_SETTINGS)))
 
 #: field -> "relative" (σ/|X|) or "absolute" (σ)
 MAIN_FIELDS = {
@@ -92,9 +99,9 @@ def loglog_slope(times, errors) -> float:
     return float(np.polyfit(np.log(t[ok]), np.log(e[ok]), 1)[0])
 
 
-def convergence_dataset(fields_datasets, tracer_cases, comparisons, settings: AnalysisSettings,
+def error_against_run_time_dataset(fields_datasets, tracer_cases, comparisons, settings: AnalysisSettings,
                         scene_name: str) -> xr.Dataset:
-    """The error-against-run-time Dataset of a scene (``fits/convergence.nc``).
+    """The error-against-run-time Dataset of a scene (``fits/error_against_run_time.nc``).
 
     fields_datasets : fields of base, mixture and tracer cases.
     tracer_cases : list of (tracers, tracer_fields, base_fields).

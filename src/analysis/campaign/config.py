@@ -20,7 +20,7 @@ every problem at once.
 driver: the slice of the scene that determines the case's trajectory and nothing else (so
 that Snakemake reruns a finished case only when its own physics changes).  The simulate
 rules pass it as their only physics parameter, ``python -m analysis.dem.cli --case`` reads
-it, and :func:`analysis.dem.run.chute_case` turns it into the driver's case.
+it, and :func:`analysis.dem.case.chute_case` turns it into the driver's case.
 :func:`load_config` reads and checks ``config.yaml`` and fills the schema's defaults: the
 schema is the only home of the configuration's defaults.
 """
@@ -33,12 +33,12 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .continuum import flowing_range
-from .dem.case import start_shift
-from .report import paper
+from analysis.continuum import flowing_range
+from analysis.core import paper
+from analysis.dem.case import start_shift
 
 STUDIES = ("base", "mixture", "tracer")
-PROJECT = Path(__file__).resolve().parents[2]
+PROJECT = Path(__file__).resolve().parents[3]
 SCHEMA = PROJECT / "workflow" / "schemas" / "config.schema.yaml"
 #: Scene keys that change how a case runs, never what it computes: they are not part of a
 #: case's configuration (changing them does not rerun a finished case).
@@ -119,6 +119,10 @@ def checked_config(config: dict, schema: dict, schema_path) -> dict:
     if problems:
         raise SceneError(problems)
     validate(config, schema=str(schema_path))
+    for scene in config["scenes"].values():  # the paper's b and c: their one home is paper
+        continuum = scene.setdefault("continuum", {})
+        continuum.setdefault("b", paper.DIFFUSIVITY_SLOPE.value)
+        continuum.setdefault("c", paper.DRAG_COEFFICIENT.value)
     return config
 
 
@@ -356,76 +360,3 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 problems.append(f"{where}.box: {area:g} d² holds less than half a tracer at the "
                                 f"paper's dilution; set studies.tracer.per_run explicitly")
     return problems
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m analysis.campaign estimate|case|publish``: the cost of a scene before
-    launch, the configuration of one case (what its simulate job receives), or a finished
-    scene's small outputs copied into a folder (:mod:`analysis.publish`)."""
-    import argparse  # noqa: PLC0415
-    import json  # noqa: PLC0415
-    import os  # noqa: PLC0415
-
-    parser = argparse.ArgumentParser(prog="python -m analysis.campaign")
-    parser.add_argument("--config", default="config.yaml", help="the configuration file")
-    sub = parser.add_subparsers(dest="command", required=True)
-    est = sub.add_parser("estimate", help="atoms, steps by phase and wall time of every "
-                                          "pending DEM job, and the campaign's wall time")
-    est.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
-    est.add_argument("--cores", type=int, default=os.cpu_count() or 1,
-                     help="cores the campaign runs on (default: this machine's)")
-    est.add_argument("--results", default="results", help="results folder (default results)")
-    est.add_argument("--all", action="store_true",
-                     help="every case of the scene, finished or not")
-    est.add_argument("--recalibrate", action="store_true",
-                     help="measure this machine's throughput again")
-    pub = sub.add_parser("publish", help="copy a finished scene's small outputs (headline, "
-                                         "coefficients, summaries, figures) into a folder")
-    pub.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
-    pub.add_argument("--results", default="results", help="results folder (default results)")
-    pub.add_argument("--to", required=True, type=Path, help="destination folder, e.g. reference")
-    pub.add_argument("--snakemake-log", type=Path,
-                     help="the run's Snakemake log (.snakemake/log/…): its wall time is recorded")
-    pub.add_argument("--with-fields", action="store_true", help="also the per-case fields files")
-    pub.add_argument("--notes", type=Path, help="a Markdown file put under the README's heading")
-    one = sub.add_parser("case", help="print the configuration of one case as JSON")
-    one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
-    one.add_argument("--study", required=True, choices=STUDIES)
-    one.add_argument("--case", required=True, help="case name, e.g. theta25_mu0.5")
-    args = parser.parse_args(argv)
-    if args.command == "estimate" and args.cores < 1:
-        parser.error(f"--cores must be at least 1, got {args.cores}")
-    try:
-        config = load_config(args.config)
-        name, scene = get_scene(config, args.scene)
-    except SceneError as error:
-        parser.exit(2, f"{error}\n")
-    if args.command == "publish":
-        from .publish import PublishError, publish  # noqa: PLC0415
-
-        try:
-            provenance = publish(Path(args.results) / name, args.to, args.snakemake_log,
-                                 args.with_fields, args.notes.read_text() if args.notes else "")
-        except (PublishError, OSError) as error:
-            parser.exit(2, f"{error}\n")
-        print(json.dumps(provenance, indent=1))
-        return 0
-    if args.command == "case":
-        cases = case_configs(scene).get(args.study, {})
-        if args.case not in cases:
-            parser.exit(2, f"scene {name} has no {args.study} case {args.case!r}; its "
-                           f"{args.study} cases are {', '.join(cases) or '(none)'}\n")
-        print(json.dumps(cases[args.case], indent=1, sort_keys=True))
-        return 0
-    from .cost_estimate import calibration, estimate, format_estimate  # noqa: PLC0415
-
-    result = estimate(config, name, args.cores, Path(args.results), everything=args.all,
-                      calib=calibration(refresh=args.recalibrate))
-    print(format_estimate(result))
-    return 0
-
-
-if __name__ == "__main__":
-    import sys  # noqa: PLC0415
-
-    sys.exit(main())

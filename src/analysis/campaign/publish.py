@@ -26,7 +26,7 @@ import subprocess
 from datetime import datetime
 from pathlib import Path
 
-from .report.headline import not_measured_line
+from analysis.report.headline import not_measured_line
 
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
 SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison.nc", "figures/*.png",

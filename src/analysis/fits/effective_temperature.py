@@ -5,14 +5,14 @@ Effective temperature from the Einstein (fluctuation–dissipation) relation (3.
     T_E = c π η D,      D = f D_H + (1 − f) D_L                                 (§4.2)
 
 with η = |τ_xy|/γ̇ and D_H, D_L the species self-diffusivities of the DEM fields, and c the
-Stokes coefficient from the tracer study (:class:`analysis.drag.DragCoefficientModel`,
+Stokes coefficient from the tracer study (:class:`analysis.fits.drag.DragCoefficientModel`,
 evaluated at the local φ of the bin when c(φ) was fitted).  Where one species is absent its
 diffusivity is undefined and D is the other's.  Kinetic granular temperature (4.1):
 
     T_K = ½ [f m_H u_H² + (1 − f) m_L u_L²]
 
 (``granular_temperature`` of the fields), with u_s² the mean square of the full three-component
-fluctuation velocity of species s (see :mod:`analysis.fields`; the paper does not say total or
+fluctuation velocity of species s (see :mod:`analysis.fields.profiles`; the paper does not say total or
 per component, and a per-component u² would make T_E/T_K three times larger).  The paper finds T_E/T_K ≈ 10–100 (one to two
 orders of magnitude).  Errors are propagated to first order from the independent errors of
 η, D_H, D_L and T_K (c is treated as exact here; its error is in coefficients.json).
@@ -25,10 +25,14 @@ import math
 import numpy as np
 import xarray as xr
 
-from .bulk_region import bulk_mask
-from .finished_cases import AnalysisSettings, steady_state_status
-from .report import paper
-from .variables import describe
+from analysis.core import paper
+from analysis.core.variables import describe
+from analysis.fields.bulk_region import bulk_mask
+from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: temperature_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio")
 
 
 def mean_diffusivity(ds: xr.Dataset):

@@ -1,4 +1,4 @@
-"""The one catalogue of the campaign's output variables: units and long names (CF-1.10).
+"""The one catalogue of the campaign's output variables: units and long names (CF-1.8).
 
 Every NetCDF file the campaign writes takes ``units``, ``long_name`` and ``reduced_units`` of
 each variable and coordinate from :data:`CATALOGUE`, through :func:`describe`, so one name has
@@ -158,7 +158,7 @@ CATALOGUE: dict[str, Variable] = {
     "equilibration_separation": _reduced(LENGTH, "segregation order parameter: centre-of-mass height of the light minus the heavy particles, segment mean during equilibration"),
     "equilibration_heavy_fraction": _number("heavy number fraction f(y), segment mean during equilibration"),
     "equilibration_mean_height": _reduced(LENGTH, "mean height of the flowing particles, segment mean during equilibration"),
-    # the approach to the segregated state against the model (analysis.transient)
+    # the approach to the segregated state against the model (analysis.comparison.transient)
     "history": _label("mixture case and start of an equilibration history"),
     "dem_relaxation_time": _reduced(TIME, "relaxation time tau of the DEM's segregation order parameter (exponential fit)"),
     "model_relaxation_time": _reduced(TIME, "relaxation time tau of the model's segregation order parameter from the DEM's first segment (exponential fit)"),
@@ -231,7 +231,7 @@ CATALOGUE: dict[str, Variable] = {
     "distance_to_steady": _number("distance to the steady state E(t) = (1/H) int |f - f_steady| dy"),
     "heavy_inventory": _number("heavy inventory (1/H) int f dy"),
     "time_to_95_percent": _reduced(TIME, "first time at which E(t) <= 0.05 E(0)"),
-    # error against run time (convergence.nc)
+    # error against run time (error_against_run_time.nc)
     "simulated_time": _reduced(TIME, "simulated production time of the first k blocks"),
     "wall_seconds": _seconds("wall-clock seconds of production up to block k"),
     "overhead_wall_seconds": _seconds("wall-clock seconds outside production (spin-up, equilibration)"),

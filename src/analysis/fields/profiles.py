@@ -33,11 +33,11 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .block_average import block_mean_and_stderr, jackknife
-from .contact import PARTICLE_VOLUME
-from .msd import diffusivity_from_msd, diffusivity_in_strain_window
-from .netcdf import netcdf_safe
-from .variables import describe
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.core.netcdf import netcdf_safe
+from analysis.core.variables import describe
+from analysis.fields.block_average import block_mean_and_stderr, jackknife
+from analysis.fields.msd import diffusivity_from_msd, diffusivity_in_strain_window
 
 LIGHT, HEAVY = 0, 1
 
@@ -163,7 +163,7 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
 
     D is fitted over the lags τ ≥ ``msd_fit_start`` or, with ``msd_strain_window`` = (min,
     max), per bin over the lags of strain min ≤ γ̇τ ≤ max, γ̇ the bin's mean shear rate over
-    the blocks given (:func:`analysis.msd.diffusivity_in_strain_window`).
+    the blocks given (:func:`analysis.fields.msd.diffusivity_in_strain_window`).
     """
     edges = np.asarray(bin_edges, dtype=float)
     y = 0.5 * (edges[1:] + edges[:-1])
@@ -252,7 +252,7 @@ def build_fields(bin_edges, bin_volume: float, mass_ratio: float, blocks: dict,
 
     if store_blocks:
         _store_blocks(ds, blocks)
-    ds.attrs.update({"Conventions": "CF-1.10", "n_blocks": int(n_all.shape[0]),
+    ds.attrs.update({"Conventions": "CF-1.8", "n_blocks": int(n_all.shape[0]),
                      "bin_width": float(edges[1] - edges[0]), "bin_volume": float(bin_volume),
                      "mass_ratio": float(mass_ratio)})
     if block_duration is not None:

@@ -25,13 +25,17 @@ import math
 import numpy as np
 import xarray as xr
 
-from .block_average import block_mean_and_stderr
-from .bulk_region import bulk_mask
-from .finished_cases import AnalysisSettings, steady_state_status
-from .report import paper
-from .variables import describe
+from analysis.core import paper
+from analysis.core.variables import describe
+from analysis.fields.block_average import block_mean_and_stderr
+from analysis.fields.bulk_region import bulk_mask
+from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
 
-#: the parts of the buoyancy, in the order of the paper's tables 3–4 (analysis.report.paper)
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: buoyancy_dataset reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio")
+
+#: the parts of the buoyancy, in the order of the paper's tables 3–4 (analysis.core.paper)
 PARTS = ("total", "normal", "tangential")
 _FIELD = {"total": "contact_force_y", "normal": "contact_force_y_normal",
           "tangential": "contact_force_y_tangential"}

@@ -3,7 +3,7 @@
 Keys
 ----
 b, b_stderr, b_error_method, b_stderr_fit, b_stderr_statistical, b_chi2_reduced, b_n_points
-    the **pooled** slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.diffusivity_fit`):
+    the **pooled** slope of D = b γ̇ (eq. 3.31, fig 12; :mod:`analysis.fits.diffusivity_fit`):
     every steady mixture and every steady base flow of μp = 0.5; its standard error
     (delete-one-block jackknife; the fit's own errors for comparison); null when the scene
     has no mixture study or too few points.  ``b_replicates``: the jackknife replicates.
@@ -19,7 +19,7 @@ b_used, b_source, b_used_fit, b_used_replicates
 c, c_error_method
     list of {theta_deg, packing_fraction, c, c_stderr, c_pi, c_pi_stderr, n_cases, note,
     c_replicates}, one per inclination with tracer cases (eq. 3.28, fig 4;
-    :mod:`analysis.drag`); errors from the delete-one-run jackknife, whose replicate values
+    :mod:`analysis.fits.drag`); errors from the delete-one-run jackknife, whose replicate values
     are ``c_replicates``; ``note`` names the left-out tracer cases and why.
 c_of_phi
     {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points,
@@ -27,7 +27,7 @@ c_of_phi
     without two fitted inclinations.
 c_configured, c_source, c_model
     the configured ``continuum.c`` (used when the scene has no tracers), where the c used
-    downstream comes from, and its description (:class:`analysis.drag.DragCoefficientModel`).
+    downstream comes from, and its description (:class:`analysis.fits.drag.DragCoefficientModel`).
 species_ratio
     {k, k_stderr, n_points} of D_H = k D_L.
 max_reynolds_number
@@ -47,8 +47,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .finished_cases import AnalysisSettings
-from .drag import DragCoefficientModel
+from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fits.drag import DragCoefficientModel
+
+#: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
+#: coefficients_document reads, its callees' included: what its rule passes
+ANALYSIS_SETTINGS = ("diffusivity_slope", "drag_coefficient")
 
 
 def _number(value):

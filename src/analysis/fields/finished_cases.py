@@ -15,9 +15,10 @@ from pathlib import Path
 
 import xarray as xr
 
-from .bulk_region import LAYERING_LIMIT, packing_fraction_variation
-from .fields import with_msd_strain_window
-from .steady_state import STEADY
+from analysis.core import paper
+from analysis.fields.bulk_region import LAYERING_LIMIT, packing_fraction_variation
+from analysis.fields.profiles import with_msd_strain_window
+from analysis.fields.steady_state import STEADY
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class AnalysisSettings:
     drag_coefficient : c used when the scene has no tracer study (paper ≈ 3).
     diffusivity_slope : b used when the scene has no mixture study (paper 0.041).
     msd_strain_window : (min, max) strain γ̇τ of the MSD fit per bin, D refitted from the
-        stored block MSD (:func:`analysis.fields.with_msd_strain_window`); None keeps the D
+        stored block MSD (:func:`analysis.fields.profiles.with_msd_strain_window`); None keeps the D
         the DEM job fitted over its time window [msd_fit_start, msd_max_lag].
     """
 
@@ -45,8 +46,8 @@ class AnalysisSettings:
     error_floor: float = 0.2
     heavy_fraction_limit: float = 0.05
     target_relative_error: float = 0.02
-    drag_coefficient: float = 3.0
-    diffusivity_slope: float = 0.041
+    drag_coefficient: float = paper.DRAG_COEFFICIENT.value
+    diffusivity_slope: float = paper.DIFFUSIVITY_SLOPE.value
     msd_strain_window: tuple[float, float] | None = None
 
     @classmethod
@@ -70,8 +71,45 @@ class AnalysisSettings:
                                  f"{list(self.msd_strain_window)}")
             object.__setattr__(self, "msd_strain_window", window)
 
+    @classmethod
+    def restricted(cls, values: dict) -> "AnalysisSettings":
+        """Settings that hold only the keys of ``values`` (the other fields keep their
+        defaults but cannot be read: reading one raises :class:`AttributeError`).
+
+        Each analysis rule passes only the keys it reads (so that editing another key never
+        reruns it); a key read but not passed would silently take its default, so its script
+        builds its settings with this."""
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown analysis settings: {', '.join(sorted(unknown))}")
+        settings = cls(**values)
+        object.__setattr__(settings, "_readable", frozenset(values))
+        return settings
+
+    def __getattribute__(self, name):
+        readable = object.__getattribute__(self, "__dict__").get("_readable")
+        if readable is not None and name in AnalysisSettings.__dataclass_fields__ \
+                and name not in readable:
+            raise AttributeError(f"analysis setting {name!r} was not passed to this rule (it "
+                                 f"has {', '.join(sorted(readable)) or 'none'}): add it to the "
+                                 "keys the rule reads")
+        return object.__getattribute__(self, name)
+
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The settings as a dict (of a restricted one: only its readable keys)."""
+        readable = self.__dict__.get("_readable")
+        if readable is None:
+            return asdict(self)
+        return {k: getattr(self, k) for k in self.__dataclass_fields__ if k in readable}
+
+    def keys_for(self, keys) -> dict:
+        """The subset ``keys`` of these settings (a rule's params)."""
+        values = self.as_dict()
+        return {k: values[k] for k in keys}
+
+
+#: the settings :func:`open_fields` reads
+OPEN_FIELDS_SETTINGS = ("msd_strain_window",)
 
 
 def steady_state_status(ds: xr.Dataset) -> str:
@@ -102,7 +140,7 @@ def open_cases(paths) -> list[xr.Dataset]:
 def case_table(datasets) -> list[dict]:
     """One row per case: study, case, parameters, steady-state status, run cost and the
     layering diagnostic (``bulk_packing_variation``, ``layered``:
-    :func:`analysis.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)."""
+    :func:`analysis.fields.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)."""
     rows = []
     for ds in datasets:
         a = ds.attrs

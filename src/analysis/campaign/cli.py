@@ -1,0 +1,76 @@
+"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish``.
+
+The cost of a scene before launch (:mod:`analysis.campaign.cost_estimate`), the
+configuration of one case as its simulate job receives it (:mod:`analysis.campaign.config`),
+or a finished scene's small outputs copied into a folder (:mod:`analysis.campaign.publish`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+from analysis.campaign.config import STUDIES, SceneError, case_configs, get_scene, load_config
+from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
+from analysis.campaign.publish import PublishError, publish
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m analysis.campaign estimate|case|publish``: the cost of a scene before
+    launch, the configuration of one case (what its simulate job receives), or a finished
+    scene's small outputs copied into a folder (:mod:`analysis.campaign.publish`)."""
+    parser = argparse.ArgumentParser(prog="python -m analysis.campaign")
+    parser.add_argument("--config", default="config.yaml", help="the configuration file")
+    sub = parser.add_subparsers(dest="command", required=True)
+    est = sub.add_parser("estimate", help="atoms, steps by phase and wall time of every "
+                                          "pending DEM job, and the campaign's wall time")
+    est.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    est.add_argument("--cores", type=int, default=os.cpu_count() or 1,
+                     help="cores the campaign runs on (default: this machine's)")
+    est.add_argument("--results", default="results", help="results folder (default results)")
+    est.add_argument("--all", action="store_true",
+                     help="every case of the scene, finished or not")
+    est.add_argument("--recalibrate", action="store_true",
+                     help="measure this machine's throughput again")
+    pub = sub.add_parser("publish", help="copy a finished scene's small outputs (headline, "
+                                         "coefficients, summaries, figures) into a folder")
+    pub.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    pub.add_argument("--results", default="results", help="results folder (default results)")
+    pub.add_argument("--to", required=True, type=Path, help="destination folder, e.g. reference")
+    pub.add_argument("--snakemake-log", type=Path,
+                     help="the run's Snakemake log (.snakemake/log/…): its wall time is recorded")
+    pub.add_argument("--with-fields", action="store_true", help="also the per-case fields files")
+    pub.add_argument("--notes", type=Path, help="a Markdown file put under the README's heading")
+    one = sub.add_parser("case", help="print the configuration of one case as JSON")
+    one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    one.add_argument("--study", required=True, choices=STUDIES)
+    one.add_argument("--case", required=True, help="case name, e.g. theta25_mu0.5")
+    args = parser.parse_args(argv)
+    if args.command == "estimate" and args.cores < 1:
+        parser.error(f"--cores must be at least 1, got {args.cores}")
+    try:
+        config = load_config(args.config)
+        name, scene = get_scene(config, args.scene)
+    except SceneError as error:
+        parser.exit(2, f"{error}\n")
+    if args.command == "publish":
+        try:
+            provenance = publish(Path(args.results) / name, args.to, args.snakemake_log,
+                                 args.with_fields, args.notes.read_text() if args.notes else "")
+        except (PublishError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(json.dumps(provenance, indent=1))
+        return 0
+    if args.command == "case":
+        cases = case_configs(scene).get(args.study, {})
+        if args.case not in cases:
+            parser.exit(2, f"scene {name} has no {args.study} case {args.case!r}; its "
+                           f"{args.study} cases are {', '.join(cases) or '(none)'}\n")
+        print(json.dumps(cases[args.case], indent=1, sort_keys=True))
+        return 0
+    result = estimate(config, name, args.cores, Path(args.results), everything=args.all,
+                      calib=calibration(refresh=args.recalibrate))
+    print(format_estimate(result))
+    return 0
