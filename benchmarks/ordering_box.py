@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import os
 import signal
 import sys
@@ -37,45 +36,7 @@ from analysis.dem.base import generate_base, load_base, save_base
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 from analysis.fields.bulk_region import bulk_bins as bulk_region_bins
-
-try:  # the package's measure once it exists
-    from analysis.fields.profiles.ordering import layering_amplitude, steinhardt_q6
-except ImportError:  # the worktree of the previous commit: the same functions, here
-    def layering_amplitude(y, window=3.0, spacings=np.arange(0.70, 1.0501, 0.005)):
-        """Mean over windows of ``window`` d of max_a |<exp(2πi y/a)>| (planes ⟂ y)."""
-        y = np.sort(np.asarray(y, dtype=float))
-        if y.size == 0:
-            return float("nan"), 0
-        starts = np.arange(y[0], y[-1] - window + 1e-9, window)
-        amps, counts = [], []
-        k = 2 * np.pi / spacings[:, None]
-        for s in starts:
-            w = y[(y >= s) & (y < s + window)]
-            if w.size < 10:
-                continue
-            amps.append(float(np.abs(np.exp(1j * k * w[None, :]).mean(axis=1)).max()))
-            counts.append(w.size)
-        return (float(np.mean(amps)) if amps else float("nan")), int(np.mean(counts) if counts else 0)
-
-    def steinhardt_q6(positions, length_x, length_z, select):
-        """Mean local q6 and Lechner-Dellago averaged q̄6 (12 nearest neighbours) of the
-        selected particles; x and z periodic."""
-        import freud
-
-        pos = np.asarray(positions, dtype=float).copy()
-        y_mid = 0.5 * (pos[:, 1].min() + pos[:, 1].max())
-        height = pos[:, 1].max() - pos[:, 1].min() + 10.0
-        pos[:, 0] = np.mod(pos[:, 0], length_x) - 0.5 * length_x
-        pos[:, 2] = np.mod(pos[:, 2], length_z) - 0.5 * length_z
-        pos[:, 1] -= y_mid
-        box = freud.box.Box(Lx=length_x, Ly=height, Lz=length_z)
-        box.periodic_y = False
-        out = {}
-        for name, average in (("q6", False), ("q6_averaged", True)):
-            st = freud.order.Steinhardt(6, average=average)
-            st.compute((box, pos), neighbors={"num_neighbors": 12})
-            out[name] = float(np.nanmean(st.particle_order[select]))
-        return out
+from analysis.fields.ordering import ordering_record
 
 LOG = logging.getLogger("ordering_box")
 
@@ -101,23 +62,18 @@ def case_config(box: float, start: str, seed: int) -> dict:
 
 
 def snapshot_record(sim, edges, total_density, length_x, length_z) -> tuple[dict, np.ndarray, np.ndarray]:
+    """The ordering record of the current state (:func:`ordering_record`) with the 1 d bin
+    φ variation of the segment, and the flowing particles' positions and types."""
     x = extract.gather(sim.lmp, "x", count=3)
     types = extract.gather(sim.lmp, "type", integer=True)
     flow = types != 3
-    pos = x[flow]
-    y = pos[:, 1]
-    top = float(np.quantile(y, 0.99))
-    bulk = (y > 3.0) & (y < top - 3.0)
-    amplitude, per_window = layering_amplitude(y[bulk])
-    q6 = steinhardt_q6(pos, length_x, length_z, bulk)
+    record = ordering_record(x[flow], length_x, length_z)
     centres = 0.5 * (edges[:-1] + edges[1:])
     phi = np.nan_to_num(np.asarray(total_density, dtype=float)) * PARTICLE_VOLUME
     sel = bulk_region_bins(centres, phi, 3.0)
-    variation = float(np.std(phi[sel]) / np.mean(phi[sel])) if sel.sum() > 1 else float("nan")
-    record = {"layering_amplitude": amplitude, "layering_window_particles": per_window,
-              "layering_noise_floor": float(2.5 / math.sqrt(max(per_window, 1))),
-              "bulk_phi_variation": variation, "n_bulk": int(bulk.sum()), "surface_y99": top, **q6}
-    return record, pos.astype(np.float32), types[flow].astype(np.int8)
+    record["bulk_phi_variation"] = (float(np.std(phi[sel]) / np.mean(phi[sel])) if sel.sum() > 1
+                                    else float("nan"))
+    return record, x[flow].astype(np.float32), types[flow].astype(np.int8)
 
 
 def main(argv=None) -> int:
@@ -171,7 +127,7 @@ def main(argv=None) -> int:
         if n % 5 == 0:
             LOG.info("seg %d t %.0f dy %.2f KE %.1f psi %.3f q6bar %.3f phivar %.3f", n, t,
                      rec["separation"], rec["kinetic_energy"], rec["layering_amplitude"],
-                     rec["q6_averaged"], rec["bulk_phi_variation"])
+                     rec["bond_order"], rec["bulk_phi_variation"])
         if t >= args.until - 1e-6:
             os.kill(os.getpid(), signal.SIGTERM)  # stop like a signalled run: resumable
         return steady_state.SteadyStateVerdict(steady_state.EVOLVING)

@@ -158,6 +158,11 @@ CATALOGUE: dict[str, Variable] = {
     "equilibration_separation": _reduced(LENGTH, "segregation order parameter: centre-of-mass height of the light minus the heavy particles, segment mean during equilibration"),
     "equilibration_heavy_fraction": _number("heavy number fraction f(y), segment mean during equilibration"),
     "equilibration_mean_height": _reduced(LENGTH, "mean height of the flowing particles, segment mean during equilibration"),
+    # ordering into planes (analysis.fields.ordering), one snapshot per segment or block
+    "equilibration_layering_amplitude": _number("layering amplitude psi_y of the bulk (planes normal to y) at the end of the equilibration segment"),
+    "equilibration_bond_order": _number("averaged Steinhardt q6 of the bulk (12 neighbours) at the end of the equilibration segment"),
+    "block_layering_amplitude": _number("layering amplitude psi_y of the bulk (planes normal to y) at the end of the production block"),
+    "block_bond_order": _number("averaged Steinhardt q6 of the bulk (12 neighbours) at the end of the production block"),
     # the approach to the segregated state against the model (analysis.comparison.transient)
     "history": _label("mixture case and start of an equilibration history"),
     "dem_relaxation_time": _reduced(TIME, "relaxation time tau of the DEM's segregation order parameter (exponential fit)"),

@@ -20,6 +20,7 @@ from analysis.dem.case import equilibration_segments, segment_steps
 from analysis.dem.fragments import render
 from analysis.dem.progress import ProgressReporter
 from analysis.fields import steady_state
+from analysis.fields.ordering import ordering_record
 
 LOG = logging.getLogger(__name__)
 #: the steady-state test's numbers stored with the fields (``steady_state_<key>``)
@@ -27,6 +28,15 @@ STEADY_STATE_KEYS = ("energy_change", "energy_noise", "profile_change", "profile
                      "separation_change", "separation_noise")
 #: LAMMPS fixes and compute of the segment averaging (removed when the phase ends)
 SEGMENT_FIXES = ("seg_ke", "seg_heavy", "seg_all")
+
+
+def ordering_history(records: list | None, phase: str) -> dict:
+    """``<phase>_layering_amplitude`` and ``<phase>_bond_order`` arrays of a list of
+    ordering records (:func:`analysis.fields.ordering.ordering_record`); none without one."""
+    if not records:
+        return {}
+    return {f"{phase}_layering_amplitude": np.array([r["layering_amplitude"] for r in records]),
+            f"{phase}_bond_order": np.array([r["bond_order"] for r in records])}
 
 
 class EquilibrationPhase:
@@ -90,6 +100,7 @@ class EquilibrationPhase:
         reporter.advance(seg_steps)
         self.check_health("during equilibration")
         eq["energies"].append(extract.fix_scalar(self.lmp, "seg_ke") / self.n_flow)
+        self._record_ordering(eq.setdefault("ordering", []))
         n_bins = len(edges) - 1
         if not self.mixture:
             return np.full(n_bins, np.nan)
@@ -101,6 +112,17 @@ class EquilibrationPhase:
         eq["separations"].append(float(steady_state.separation(centres, heavy, total)))
         eq["mean_heights"].append(float(np.nansum(total * centres) / np.nansum(total)))
         return total
+
+    def _record_ordering(self, records: list) -> None:
+        """Append the ordering measures of the current state (:mod:`analysis.fields.ordering`):
+        a layer that orders into planes is flagged when it does, not only at the end."""
+        if self.case.tracer is not None:
+            return  # a tracer case runs on the base flow's steady state: measured there
+        x = extract.gather(self.lmp, "x", count=3)
+        types = extract.gather(self.lmp, "type", integer=True)
+        record = ordering_record(x[types != 3], self.case.length_x, self.case.length_z)
+        records.append({"layering_amplitude": record["layering_amplitude"],
+                        "bond_order": record["bond_order"]})
 
     def _own_verdict(self, eq: dict, final: bool):
         """This run's own steady-state test (:func:`steady_state.assess`) of its history."""
@@ -134,6 +156,7 @@ class EquilibrationPhase:
                 "equilibration_separation": np.asarray(eq["separations"], dtype=float),
                 "equilibration_mean_height": np.asarray(eq["mean_heights"], dtype=float)}
                if self.mixture else {}),
+            **ordering_history(eq.get("ordering"), "equilibration"),
             **{f"steady_state_{k}": getattr(verdict, k) for k in STEADY_STATE_KEYS},
             **eq.get("bracket", {}),
         }

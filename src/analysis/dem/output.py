@@ -13,10 +13,37 @@ import xarray as xr
 
 from analysis.core.variables import describe
 from analysis.dem.case import ChuteCase
+from analysis.fields.ordering import LAYERING_THRESHOLD, ordering_status
 from analysis.fields.profiles import build_fields, trim_empty_bins
 
 #: where y = 0 lies (stated in every fields file)
 Y_ORIGIN = "plane through the highest base-particle centre"
+
+
+def _add_ordering(ds: xr.Dataset, production: dict, equilibration: dict) -> None:
+    """The ordering measures after every equilibration segment and production block, and
+    the case's ordering status (:func:`analysis.fields.ordering.ordering_status`)."""
+    amplitudes, times = [], []
+    layering = equilibration.get("equilibration_layering_amplitude")
+    if layering is not None and np.size(layering) == ds.sizes.get("segment", -1):
+        ds["equilibration_layering_amplitude"] = ("segment", np.asarray(layering))
+        ds["equilibration_bond_order"] = ("segment", np.asarray(
+            equilibration["equilibration_bond_order"]))
+        amplitudes += list(layering)
+        times += list(ds["equilibration_time_axis"].values)
+    records = production.get("ordering") or []
+    if len(records) == ds.sizes["block"]:
+        ds["block_layering_amplitude"] = ("block", np.array([r["layering_amplitude"] for r in records]))
+        ds["block_bond_order"] = ("block", np.array([r["bond_order"] for r in records]))
+        end = float(times[-1]) if times else 0.0
+        amplitudes += list(ds["block_layering_amplitude"].values)
+        times += list(end + ds["block_end_time"].values)
+    status, onset = ordering_status(amplitudes, times)
+    ds.attrs["ordering_status"] = status
+    ds.attrs["ordering_onset_time"] = onset
+    ds.attrs["ordering_threshold"] = LAYERING_THRESHOLD
+    ds.attrs["layering_amplitude_max"] = float(np.nanmax(amplitudes)) if np.isfinite(
+        np.asarray(amplitudes, dtype=float)).any() else float("nan")
 
 
 def fields_dataset(case: ChuteCase, production: dict, equilibration: dict, run: dict) -> xr.Dataset:
@@ -67,6 +94,7 @@ def fields_dataset(case: ChuteCase, production: dict, equilibration: dict, run: 
         ds["equilibration_separation"] = ("segment", np.asarray(separation))
         ds["equilibration_mean_height"] = ("segment", np.asarray(
             equilibration["equilibration_mean_height"]))
+    _add_ordering(ds, production, equilibration)
     history = equilibration.get("equilibration_heavy_fraction")
     if history is not None and np.ndim(history) == 2 and np.shape(history)[1] == ds.sizes["y"]:
         ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history))

@@ -117,7 +117,8 @@ def results(prod: dict, plan: dict, edges: np.ndarray, timestep: float) -> dict:
             "block_samples": prod["block_samples"][:done],
             "samples_per_block": plan["samples_per_block"],
             "stopped_by": prod.get("stopped_by", "n_blocks"),
-            "production_error": prod.get("last_error", float("nan"))}
+            "production_error": prod.get("last_error", float("nan")),
+            "ordering": list(prod.get("ordering", []))}
 
 
 class ProductionPhase:
@@ -147,6 +148,7 @@ class ProductionPhase:
             self._safe_point()
             self._run_block(prod, block, plan, reporter)
             self._read_block(block, prod["block_data"], len(edges) - 1)
+            self._record_ordering(prod.setdefault("ordering", []))
             prod["block_wall"][block] = prod["wall_so_far"] + time.perf_counter() - attempt_start
             prod["block"] = block + 1
             if self._production_done(prod, plan, edges):

@@ -17,6 +17,7 @@ import xarray as xr
 
 from analysis.core import paper
 from analysis.fields.bulk_region import LAYERING_LIMIT, packing_fraction_variation
+from analysis.fields.ordering import ORDERED
 from analysis.fields.profiles import with_msd_strain_window
 from analysis.fields.steady_state import STEADY
 
@@ -113,6 +114,12 @@ OPEN_FIELDS_SETTINGS = ("msd_strain_window",)
 
 
 def steady_state_status(ds: xr.Dataset) -> str:
+    """The case's status for every analysis: its steady-state verdict, or ``ordered`` when
+    its layer ordered into planes (:mod:`analysis.fields.ordering`): an ordered layer is not
+    the paper's flow, so it is never certified and never pooled into a fit, whatever its
+    steady-state verdict (kept in ``steady_state_status`` of its fields file)."""
+    if ds.attrs.get("ordering_status") == ORDERED:
+        return ORDERED
     return str(ds.attrs.get("steady_state_status", "unknown"))
 
 
@@ -138,9 +145,11 @@ def open_cases(paths) -> list[xr.Dataset]:
 
 
 def case_table(datasets) -> list[dict]:
-    """One row per case: study, case, parameters, steady-state status, run cost and the
-    layering diagnostic (``bulk_packing_variation``, ``layered``:
-    :func:`analysis.fields.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)."""
+    """One row per case: study, case, parameters, steady-state status, run cost, the
+    layering diagnostic of the 1 d bins (``bulk_packing_variation``, ``layered``:
+    :func:`analysis.fields.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)
+    and the bin-independent ordering (``ordering_status``, its onset time and the largest
+    layering amplitude, :mod:`analysis.fields.ordering`)."""
     rows = []
     for ds in datasets:
         a = ds.attrs
@@ -160,4 +169,7 @@ def case_table(datasets) -> list[dict]:
         })
         variation = rows[-1]["bulk_packing_variation"]
         rows[-1]["layered"] = bool(variation == variation and variation > LAYERING_LIMIT)
+        rows[-1]["ordering_status"] = str(a.get("ordering_status", "not_measured"))
+        rows[-1]["ordering_onset_time"] = float(a.get("ordering_onset_time", float("nan")))
+        rows[-1]["layering_amplitude_max"] = float(a.get("layering_amplitude_max", float("nan")))
     return rows

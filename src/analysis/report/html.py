@@ -17,6 +17,7 @@ from analysis.core import paper
 from analysis.core.formatting import plus_minus
 from analysis.fields.bulk_region import LAYERING_LIMIT
 from analysis.fields.finished_cases import case_table
+from analysis.fields.ordering import LAYERING_THRESHOLD
 from analysis.fits.buoyancy import PARTS, reference_friction, reference_inclination
 from analysis.report.headline import (
     AGREE,
@@ -130,6 +131,15 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
             "ordered into sliding planes diffuses far less and segregates differently, so its D, T_E, "
             "segregation check and profiles are not those of the flow the paper models (a small "
             "periodic box favours it: compare a larger box).</p>")
+    ordered = [c for c in cases if c["ordering_status"] == "ordered"]
+    if ordered:
+        intro.append("<p class='disagree'><b>Ordered into planes (never certified, left out of "
+                     "every fit):</b> " + ", ".join(
+                         f"{html.escape(c['study'])}/{html.escape(c['case'])} (layering amplitude "
+                         f"up to {c['layering_amplitude_max']:.2f} against the limit "
+                         f"{LAYERING_THRESHOLD:g}, first above it at t = {c['ordering_onset_time']:.0f})"
+                         for c in ordered) + ". The bulk particles sit in planes normal to y: the "
+                     "flow the paper models is disordered.</p>")
     if flagged:
         intro.append("<p class='disagree'><b>Cases without a steady state (shown in the figures, "
                      "left out of the fits):</b> " + ", ".join(
@@ -182,16 +192,28 @@ def reference_html(rows, reference: dict) -> str:
                     table_id="reference-only"))
 
 
+def ordering_cell(row: dict) -> str:
+    """The ordering status of a case-table row, with its largest layering amplitude."""
+    status = row["ordering_status"]
+    if status == "not_measured":
+        return "not measured"
+    text = f"{status} (ψ_y ≤ {row['layering_amplitude_max']:.2f})"
+    if status == "ordered":
+        text = f"ordered at t = {row['ordering_onset_time']:.0f} (ψ_y up to {row['layering_amplitude_max']:.2f})"
+    return text
+
+
 def case_status_html(fields) -> str:
     """Every DEM case with its parameters, steady-state status and run times, as an HTML page."""
     header = ["study", "case", "θ", "μp", "m_H", "f_T", "steady-state status", "in fits",
-              "simulated time", "production time", "wall s", "bulk φ variation"]
+              "simulated time", "production time", "wall s", "bulk φ variation", "ordering"]
     body = [table_row([r["study"], r["case"], f"{r['theta_deg']:g}", f"{r['friction']:g}",
                        f"{r['mass_ratio']:g}", f"{r['heavy_fraction_total']:g}",
                        r["steady_state_status"], "yes" if r["used_in_fits"] else "no (flagged)",
                        f"{r['simulated_time']:.4g}", f"{r['production_time']:.4g}",
                        f"{r['wall_seconds']:.4g}",
-                       f"{100 * r['bulk_packing_variation']:.1f} %" + (" (layered?)" if r["layered"] else "")],
+                       f"{100 * r['bulk_packing_variation']:.1f} %" + (" (layered?)" if r["layered"] else ""),
+                       ordering_cell(r)],
                       css_class=None if r["used_in_fits"] else "disagree")
             for r in case_table(fields)]
     return html_page("DEM cases and their steady-state status",
