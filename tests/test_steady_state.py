@@ -179,3 +179,42 @@ def test_bins_of_one_species_only_do_not_blind_the_profile_test():
     above[0][:, 0] = 0.9  # the same noiseless bin, different on the two sides: disagreement
     different = ss.certify_bracket(*below, *above, window=8)
     assert different.profile_z > 100 and not different.agree
+
+
+def test_correlated_segments_widen_the_window_errors_by_the_root_of_the_inefficiency():
+    below, above = _approach(+1.0, 80, seed=1), _approach(-0.6, 80, seed=2)
+    plain = ss.certify_bracket(*below, *above, window=8)
+    correlated = ss.certify_bracket(*below, *above, window=8, inefficiency=9.0)
+    assert np.allclose(correlated.separation_error, 3 * np.asarray(plain.separation_error))
+    assert np.allclose(correlated.profile_error, 3 * np.asarray(plain.profile_error))
+    assert correlated.inefficiency == 9.0
+
+
+def test_two_bracketing_starts_within_the_precision_are_certified_whatever_their_errors():
+    """The state lies between two starts from opposite sides: once they are within the
+    precision of each other it is known to that precision (model-free)."""
+    below, above = _approach(+1.0, 80, noise=0.004, seed=9), _approach(-0.6, 80, noise=0.004, seed=10)
+    verdict = ss.certify_bracket(*below, *above, window=8, inefficiency=400.0)
+    assert not verdict.precise  # the correlated errors alone would not certify
+    assert verdict.converged and verdict.status == ss.STEADY
+
+
+def test_converged_starts_from_one_side_are_still_not_certified():
+    first, second = _approach(+1.0, 100, noise=0.004, seed=7), _approach(+0.5, 100, tau=12.0, noise=0.004, seed=8)
+    verdict = ss.certify_bracket(*first, *second, window=8)
+    assert not verdict.bracketed and not verdict.converged and verdict.status == ss.EVOLVING
+
+
+def test_the_pooled_inefficiency_of_ar1_segment_series():
+    from analysis.fields.correlation import pooled_inefficiency
+
+    rng = np.random.default_rng(4)
+    series = []
+    for _ in range(2):
+        x = np.zeros(400)
+        for i in range(1, 400):
+            x[i] = 0.7 * x[i - 1] + rng.normal()
+        series.append(12.0 + 0.01 * np.arange(400) + 0.05 * x)  # a slow drift, correlated noise
+    g = pooled_inefficiency(series)  # the last 100 segments of each, about a line
+    assert 3.0 < g < 9.0  # (1 + a)/(1 - a) = 5.7
+    assert np.isnan(pooled_inefficiency([s[:5] for s in series]))

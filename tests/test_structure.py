@@ -191,3 +191,15 @@ def test_a_bracket_may_start_its_under_segregated_side_nearer():
     assert config["bracket"]["shift_above"] == 0.5 and config != plain
     below, above = side_cases(config)
     assert (below.profile_shift, above.profile_shift) == (1.0, -0.5)
+
+
+def test_the_heavy_on_bottom_flowing_start_gives_the_lowest_particles_the_heavy_mass():
+    """The upper start of a bracket: complete segregation of the spun-up light layer."""
+    from analysis.dem.layer import flowing_order
+
+    case = _case("heavy_on_bottom_flowing")
+    heights = np.random.default_rng(2).uniform(0.0, 10.0, 200)
+    order = flowing_order(case, heights, 60, np.random.default_rng(0))
+    heavy = order[-60:]
+    assert np.max(heights[heavy]) < np.min(np.delete(heights, heavy))
+    assert case.flowing_start

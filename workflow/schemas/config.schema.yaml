@@ -132,7 +132,7 @@ $defs:
             required: [height, sweeps]
             properties:
               height: {type: number, exclusiveMinimum: 2, description: "layer height H of the mixture, d (paper 25)"}
-              initial_arrangement: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above], default: heavy_on_top, description: "initial placement of heavy particles (one-sided certification): heavy_on_top (paper), heavy_on_bottom, mixed (random), predicted (heavy lattice sites drawn from the continuum model's f(y)), predicted_flowing (light-only spin-up, then heavy masses drawn by height from the prediction), predicted_below / predicted_above (the same from the prediction shifted down / up by bracket.shift)"}
+              initial_arrangement: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing], default: heavy_on_top, description: "initial placement of heavy particles (one-sided certification): heavy_on_top (paper), heavy_on_bottom, mixed (random), predicted (heavy lattice sites drawn from the continuum model's f(y)), predicted_flowing (light-only spin-up, then heavy masses drawn by height from the prediction), predicted_below / predicted_above (the same from the prediction shifted down / up by bracket.shift), heavy_on_bottom_flowing (light-only spin-up, then the heavy masses to the lowest particles: complete segregation)"}
               certification:
                 type: string
                 enum: [one_sided, bracket]
@@ -144,7 +144,7 @@ $defs:
                 additionalProperties: false
                 description: the two starts of a bracketed mixture and the precision they must reach
                 properties:
-                  starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
+                  starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
                   shift: {type: number, minimum: 0, default: 2.0, description: "d by which predicted_below / predicted_above shift the predicted f(y) down / up"}
                   shift_above: {type: [number, "null"], minimum: 0, default: null, description: "d by which predicted_above shifts the predicted f(y) up, where it differs from shift (null: shift); the under-segregated side relaxes slower in the DEM, so it may start nearer"}
                   precision: {type: number, exclusiveMinimum: 0, default: 0.02, description: "largest RMS standard error of each start's bulk f(y) over the test window"}

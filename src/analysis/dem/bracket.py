@@ -17,6 +17,17 @@ every equilibration segment both report their history (kinetic energy, f(y), Δy
   ``steady``; else the first start's own flag (``accelerating``, ``not_converged``).
 * ``jammed`` as soon as either start jams.
 
+Two starts that bracket by construction: ``heavy_on_bottom_flowing`` (the heavy masses given
+to the lowest particles of the spun-up light layer: complete segregation, Δy at its largest,
+so on the over-segregated side of any steady state) against a prediction shifted toward the
+under-segregated side (``predicted_above``) by more than the prediction's measured miss.
+Once the two are within the precision of each other the state, which lies between them, is
+certified whatever their errors (:func:`analysis.fields.steady_state.certify_bracket`).
+
+The window errors count the correlation between segments: the statistical inefficiency of
+both starts' Δy series (residuals about a line over the last 100 segments,
+:func:`analysis.fields.correlation.pooled_inefficiency`) multiplies every window variance.
+
 The test window is sized from the measured noise: the smallest number of segments (at least
 ``steady_window``) whose mean reaches the precision at the per-segment scatter of the last
 ``steady_window`` segments.  Both starts' equilibration histories go to the fields file
@@ -47,6 +58,7 @@ from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
 from analysis.fields.bulk_region import bulk_bins as bulk_region_bins
+from analysis.fields.correlation import pooled_inefficiency
 
 LOG = logging.getLogger(__name__)
 
@@ -96,7 +108,8 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
         profiles[0], reports[0]["separations"], profiles[1], reports[1]["separations"],
         window=window, precision=bracket["precision"],
         separation_precision=bracket["separation_precision"],
-        heights_a=reports[0].get("heights"), heights_b=reports[1].get("heights"))
+        heights_a=reports[0].get("heights"), heights_b=reports[1].get("heights"),
+        inefficiency=pooled_inefficiency([r["separations"] for r in reports]))
     details = {"bracket_window": window, "bracket_bulk_bins": int(bulk.sum()),
                **{f"bracket_{k}": v for k, v in dataclasses.asdict(verdict).items()
                   if k != "status"}}

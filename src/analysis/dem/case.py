@@ -18,7 +18,8 @@ import numpy as np
 from analysis.core.contact import PARTICLE_VOLUME, ContactModel
 
 #: initial arrangements of a mixture (:class:`ChuteCase`)
-FLOWING_ARRANGEMENTS = ("predicted_flowing", "predicted_below", "predicted_above")
+FLOWING_ARRANGEMENTS = ("predicted_flowing", "predicted_below", "predicted_above",
+                        "heavy_on_bottom_flowing")
 ARRANGEMENTS = ("heavy_on_top", "heavy_on_bottom", "mixed", "predicted", *FLOWING_ARRANGEMENTS)
 #: the bins of the profiles reach this multiple of the nominal layer height: above the
 #: free surface of a layer dilated by the flow (φ drops from ~0.58 nominal to ~0.5)
@@ -95,7 +96,9 @@ class ChuteCase:
     #: lattice sites drawn from the continuum model's f(y)), or a flowing warm start: the
     #: layer spins up light only and heavy masses are then drawn by height from the
     #: prediction ("predicted_flowing"), from it shifted down by ``warm_start_shift``
-    #: (heavier below than predicted: "predicted_below") or up ("predicted_above")
+    #: (heavier below than predicted: "predicted_below") or up ("predicted_above"), or
+    #: given to the lowest flowing particles ("heavy_on_bottom_flowing": complete
+    #: segregation, Δy at its largest, so certainly on the over-segregated side)
     initial_arrangement: str = "heavy_on_top"
     #: continuum coefficients of the warm start's predicted f(y) (``predicted`` only):
     #: D = b γ̇ (eq. 3.31) and the Stokes drag coefficient c (eq. 3.28)

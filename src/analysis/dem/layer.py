@@ -173,14 +173,25 @@ def read_layer(lmp, restart_file: str) -> Layer:
                  y_high=float(lmp.extract_box()[1][1]))
 
 
+def flowing_order(case: ChuteCase, heights: np.ndarray, n_heavy: int,
+                  rng: np.random.Generator) -> np.ndarray:
+    """Order of the flowing particles (by their ``heights`` after the light-only spin-up)
+    with the ones that become heavy last: the lowest for ``heavy_on_bottom_flowing`` (ties
+    at random), else drawn from the prediction (:func:`predicted_order`)."""
+    if case.initial_arrangement == "heavy_on_bottom_flowing":
+        return np.lexsort((rng.random(len(heights)), -np.asarray(heights)))
+    return predicted_order(case, heights, n_heavy, rng)
+
+
 def assign_heavy_by_height(lmp, case: ChuteCase, n_heavy: int,
                            rng: np.random.Generator) -> None:
     """Flowing warm start: after the light-only spin-up, the heavy masses go to the
-    particles drawn by height from the prediction (:func:`predicted_order`)."""
+    particles drawn by height from the prediction (:func:`predicted_order`), or, for
+    ``heavy_on_bottom_flowing``, to the lowest ones (ties at random)."""
     x = gather(lmp, "x", count=3)
     types = gather(lmp, "type", integer=True)
     flow = np.flatnonzero(types != BASE)
-    order = predicted_order(case, x[flow, 1], n_heavy, rng)
+    order = flowing_order(case, x[flow, 1], n_heavy, rng)
     types[flow[order[len(flow) - n_heavy:]]] = HEAVY
     lmp.scatter_atoms("type", 0, 1, np.ctypeslib.as_ctypes(types.astype(np.int32)))
     lmp.commands_string(render("heavy_assignment", mass_ratio=case.mass_ratio))

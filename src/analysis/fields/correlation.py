@@ -110,3 +110,21 @@ def correlated_mean(series, detrend: bool = False) -> CorrelatedMean:
     quantile = float(stats.t.ppf(ONE_SIGMA_QUANTILE, max(effective - 1.0, 1.0)))
     error = quantile * spread * math.sqrt(g / n) / math.sqrt(1.0 - g / n)
     return CorrelatedMean(float(x.mean()), error, g, g_ar1, g_pymbar, effective, n)
+
+
+#: segments over which a bracket estimates the inefficiency of its Δy series (the issue's
+#: "over ≥ 50 segments": the last 100, or all of them while fewer)
+INEFFICIENCY_SPAN = 100
+#: fewer segments than this: no estimate (NaN), the window errors stay uncorrected
+INEFFICIENCY_MINIMUM = 10
+
+
+def pooled_inefficiency(series_list, span: int = INEFFICIENCY_SPAN,
+                        minimum: int = INEFFICIENCY_MINIMUM) -> float:
+    """The larger statistical inefficiency of the last ``span`` entries of each series
+    (residuals about a fitted line: a slow drift is not correlation), NaN while the
+    shortest has fewer than ``minimum``."""
+    series = [np.asarray(s, dtype=float)[-span:] for s in series_list]
+    if not series or min(s.size for s in series) < minimum:
+        return math.nan
+    return max(correlated_mean(s, detrend=True).statistical_inefficiency for s in series)

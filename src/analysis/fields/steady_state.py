@@ -26,6 +26,7 @@ heavy-on-top run, the halves test on f(y) alone passed at 400 (d/g)^½ with the 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -186,6 +187,8 @@ class BracketVerdict:
     bracketed: bool = False
     precise: bool = False
     agree: bool = False
+    converged: bool = False
+    inefficiency: float = float("nan")
 
 
 def window_mean(values, window: int):
@@ -205,7 +208,7 @@ def window_mean(values, window: int):
 def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: int,
                     precision: float = 0.02, separation_precision: float = 0.05,
                     z_max: float = 3.0, profile_z_max: float = 2.0, heights_a=None,
-                    heights_b=None) -> BracketVerdict:
+                    heights_b=None, inefficiency: float = float("nan")) -> BracketVerdict:
     """Certify a steady state from two starts on opposite sides of it (the bracket).
 
     Each side gives its segment history of f(y) over the bulk bins (``profiles_*``,
@@ -222,6 +225,15 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
       With ``heights_*`` (the mean height of all flowing particles per segment) the test
       uses Δy/ȳ, which a dilated early layer (a spin-up at a steeper angle) does not
       change.
+
+    Successive segments are correlated: with ``inefficiency`` g (the statistical
+    inefficiency of the segment series, :func:`analysis.fields.correlation.pooled_inefficiency`)
+    every window error is σ/√n × √g (NaN: not estimated, σ/√n).
+
+    Model-free certification: two starts that bracket the state hold it between them, so
+    once they are within the precision of each other (|Δy_a − Δy_b| ≤
+    ``separation_precision`` and the RMS of f_a − f_b over the bulk ≤ ``precision``) the
+    state is known to that precision whatever their errors (``converged``; also STEADY).
     """
     if window < 4:
         raise ValueError(f"bracket window must span at least 4 segments, got {window}")
@@ -229,14 +241,15 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
                  (np.asarray(profiles_b, dtype=float), np.asarray(separation_b, dtype=float))]
     if any(len(s) < window for _, s in histories):
         return BracketVerdict(EVOLVING)
+    inflation = math.sqrt(inefficiency) if inefficiency == inefficiency and inefficiency > 1 else 1.0
     means, errors, f_means, f_errors = [], [], [], []
     for profiles, separations in histories:
         m, e = window_mean(separations, window)
         means.append(float(m))
-        errors.append(float(e))
+        errors.append(float(e) * inflation)
         fm, fe = window_mean(profiles, window)
         f_means.append(fm)
-        f_errors.append(fe)
+        f_errors.append(fe * inflation)
     keep = np.isfinite(f_means[0]) & np.isfinite(f_means[1])
     keep &= np.isfinite(f_errors[0]) & np.isfinite(f_errors[1])
     profile_error = tuple(float(np.sqrt(np.mean(fe[keep] ** 2))) if keep.any() else float("inf")
@@ -263,7 +276,11 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
         separation_z=float(separation_z), profile_error=profile_error, profile_z=profile_z,
         bracketed=bool(starts[0] * starts[1] < 0),
         precise=bool(max(profile_error) <= precision and max(errors) <= separation_precision),
-        agree=bool(separation_z <= z_max and profile_z <= profile_z_max))
-    if verdict.bracketed and verdict.precise and verdict.agree:
+        agree=bool(separation_z <= z_max and profile_z <= profile_z_max),
+        inefficiency=float(inefficiency))
+    rms_difference = float(np.sqrt(np.mean(difference**2))) if keep.any() else float("inf")
+    verdict.converged = bool(verdict.bracketed and abs(means[0] - means[1]) <= separation_precision
+                             and rms_difference <= precision)
+    if verdict.bracketed and ((verdict.precise and verdict.agree) or verdict.converged):
         verdict.status = STEADY
     return verdict
