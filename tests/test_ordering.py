@@ -82,8 +82,13 @@ def test_bond_order_of_a_crystal_and_of_a_random_packing():
 
 
 def test_status_and_onset():
-    assert ordering_status([0.15, 0.2, 0.5, 0.6], times=[10, 20, 30, 40]) == (ORDERED, 30.0)
-    assert ordering_status([0.15, 0.2]) [0] == DISORDERED
+    """Ordered once the median of 5 consecutive records exceeds the threshold; one noisy
+    snapshot above it (the disordered 6 d mixture reached 0.37 once) is not an ordering."""
+    series = [0.2, 0.19, 0.37, 0.2, 0.21, 0.2, 0.5, 0.6, 0.55, 0.62, 0.58]
+    times = 10.0 * np.arange(1, len(series) + 1)
+    assert ordering_status(series, times=times) == (ORDERED, 50.0)
+    assert ordering_status(series[:7])[0] == DISORDERED
+    assert ordering_status([0.6, 0.62]) == (ORDERED, 0.0)  # fewer records: their median
     assert ordering_status([np.nan])[0] == NOT_MEASURED
 
 

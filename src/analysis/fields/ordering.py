@@ -19,8 +19,9 @@ and from the free surface):
   Steinhardt q6 with the 12 nearest neighbours (freud; x and z periodic): about 0.15 in the
   disordered flows measured here, 0.3-0.5 for close-packed crystals.
 
-A record is ``ordered`` when ψ_y exceeds :data:`LAYERING_THRESHOLD`; a case is ordered when
-any of its records is (:func:`ordering_status`), and the first such record dates the onset.
+A case is ``ordered`` when the median ψ_y of :data:`PERSISTENCE` consecutive records (one
+per equilibration segment and production block) exceeds :data:`LAYERING_THRESHOLD`
+(:func:`ordering_status`); the first record of that run dates the onset.
 """
 
 from __future__ import annotations
@@ -29,11 +30,16 @@ import math
 
 import numpy as np
 
-#: ψ_y above which a snapshot counts as ordered into planes: between the disordered layers
-#: measured (0.14-0.21, 6-10 d boxes, H = 25, benchmarks/ordering_box.py) and the ≈ 0.6 of
-#: the reference's ordered 6 d layer; a synthetic test holds both sides
-#: (tests/test_ordering.py)
+#: ψ_y above which a layer counts as ordered into planes (for the running median of
+#: :data:`PERSISTENCE` records): between the disordered layers measured (6 d box, H = 25,
+#: 2 x 150 snapshots, benchmarks/ordering_box.py: single snapshots 0.14-0.37, median 0.195,
+#: 99th percentile 0.30; running medians of 5 at most 0.25; uniformly random centres
+#: 0.14-0.18) and the ≈ 0.6 of the reference's ordered 6 d layer; a synthetic test holds
+#: both sides (tests/test_ordering.py)
 LAYERING_THRESHOLD = 0.35
+#: consecutive records whose median must exceed the threshold: a single snapshot's ψ_y is
+#: noisy (a 3 d window of a 6 d box holds ~120 centres), an ordered layer stays ordered
+PERSISTENCE = 5
 #: width (d) of the windows of the layering amplitude: several planes, few enough particles
 #: per window that a slow drift of the plane spacing does not wash the phase out
 LAYERING_WINDOW = 3.0
@@ -116,17 +122,20 @@ def ordering_record(positions, length_x: float, length_z: float,
             "bulk_particles": int(bulk.sum()), "surface_height": surface}
 
 
-def ordering_status(amplitudes, times=None,
-                    threshold: float = LAYERING_THRESHOLD) -> tuple[str, float]:
-    """(status, onset): ``ordered`` when any ψ_y of ``amplitudes`` exceeds ``threshold``
-    (onset: the ``times`` entry of the first, else its index), ``disordered`` when none
-    does, ``not_measured`` without a finite value."""
+def ordering_status(amplitudes, times=None, threshold: float = LAYERING_THRESHOLD,
+                    persistence: int = PERSISTENCE) -> tuple[str, float]:
+    """(status, onset) of a series of ψ_y records: ``ordered`` when the median of some
+    ``persistence`` consecutive finite records (of all of them, while fewer) exceeds
+    ``threshold`` (onset: the ``times`` entry of the first record of the first such run,
+    else its index), ``disordered`` when none does, ``not_measured`` without a finite
+    record."""
     values = np.asarray(amplitudes, dtype=float)
-    finite = np.isfinite(values)
-    if not finite.any():
+    keep = np.flatnonzero(np.isfinite(values))
+    if keep.size == 0:
         return NOT_MEASURED, math.nan
-    above = np.flatnonzero(finite & (values > threshold))
-    if above.size == 0:
-        return DISORDERED, math.nan
-    first = int(above[0])
-    return ORDERED, float(times[first]) if times is not None else float(first)
+    width = min(persistence, keep.size)
+    for start in range(keep.size - width + 1):
+        if np.median(values[keep[start:start + width]]) > threshold:
+            first = int(keep[start])
+            return ORDERED, float(times[first]) if times is not None else float(first)
+    return DISORDERED, math.nan
