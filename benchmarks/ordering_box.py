@@ -90,7 +90,15 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s",
                         handlers=[logging.FileHandler(out / "run.log"), logging.StreamHandler()])
     config = case_config(args.box, args.start, args.seed)
-    (out / "case.json").write_text(json.dumps(config, indent=1))
+    saved = out / "case.json"
+    if saved.exists():  # a run resumed (unpacked) elsewhere: its own case, whatever the
+        config = json.loads(saved.read_text())  # reference scene of this config.yaml says
+        if (config["box"]["length_x"], config["initial_arrangement"], config["seed"]) != (
+                args.box, args.start, args.seed):
+            p.error(f"{saved} is the case of another run: box {config['box']['length_x']}, "
+                    f"{config['initial_arrangement']}, seed {config['seed']}")
+    else:
+        saved.write_text(json.dumps(config, indent=1))
     bases = Path(args.bases or out.parent / "bases")
     bases.mkdir(parents=True, exist_ok=True)
     base_file = bases / f"base_L{args.box:g}_t{config['base_thickness']:g}_seed{args.seed}.npz"

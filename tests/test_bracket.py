@@ -83,6 +83,22 @@ def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir)
 
 
 # ----------------------------------------------------------------------------- stopped and resumed
+def starts_alive(workdir) -> list[int]:
+    """PIDs of the bracket's start processes (spawned by multiprocessing) in ``workdir``."""
+    import os
+
+    alive = []
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                cmdline = handle.read().decode(errors="replace")
+            if "multiprocessing" in cmdline and os.readlink(f"/proc/{entry}/cwd") == str(workdir):
+                alive.append(int(entry))
+        except OSError:
+            continue
+    return alive
+
+
 @pytest.mark.slow
 def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_scene_workdir):
     """SIGTERM to the DEM job of a bracketed mixture (the coordinator only: it forwards the
@@ -140,8 +156,14 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
     sent, _ = signal_when(
         process, lambda: all(segments(s) is not None and staged(s) >= 4 for s in starts),
         lambda: job_processes(tmp_path), signal.SIGTERM, timeout=600.0)
-    assert sent is not None, "the case finished before it could be signalled"
+    if sent is None:  # say why: the job's log and what the poll saw
+        log = tmp_path / f"results/test/logs/mixture/{case}.log"
+        pytest.fail(f"the case finished before it could be signalled (exit {process.wait()}); "
+                    f"checkpoint versions seen {versions}; log: "
+                    f"{log.read_text()[-2000:] if log.exists() else 'none'}")
     status = process.wait(timeout=120)
+    while starts_alive(tmp_path) and time.perf_counter() - sent < 120:
+        time.sleep(0.05)  # the starts commit their checkpoints as they exit
     stopped_after = time.perf_counter() - sent
     assert status != 0 and stopped_after < 60
     assert not (tmp_path / target).exists()
