@@ -71,22 +71,35 @@ def test_analysis_only_edit_reruns_no_case(finished):
     assert jobs.get("fit_diffusivity") == 1  # the rules that read it do rerun
 
 
+#: every analysis rule that takes analysis settings, with one output of its job
+ANALYSIS_RULE_OUTPUTS = {
+    "fit_drag": "fits/drag.nc", "fit_diffusivity": "fits/diffusivity.nc",
+    "coefficients": "fits/coefficients.json", "buoyancy": "fits/buoyancy.nc",
+    "effective_temperature": "fits/effective_temperature.nc",
+    "segregation_check": "fits/segregation_check.nc",
+    "error_against_run_time": "fits/error_against_run_time.nc",
+    "predict_continuum": "continuum/theta25_mH3_fT0.5/prediction.nc",
+    "headline_table": "fits/headline.json",
+}
+
+
 def rules_with_changed_params(workdir: Path, edit) -> set[str]:
-    """The rules that a dry run after ``edit`` schedules because their params changed (the
-    others run only because an input of theirs will be rewritten)."""
+    """The analysis rules whose own params change with ``edit``: each rule's output is asked
+    for with only that rule allowed to run and only params as a rerun trigger, so that a job
+    already due because an input of it will be rewritten cannot hide its params (a dry run
+    reports one reason per job)."""
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
     edit(config["scenes"]["test"])
     (workdir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
-                             "--directory", str(workdir), "--cores", "2", "-n",
-                             "--config", "scene=test"], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    changed, rule = set(), None
-    for line in (result.stdout + result.stderr).splitlines():
-        match = re.match(r"^(?:local)?rule (\w+):", line)
-        if match:
-            rule = match.group(1)
-        elif "reason:" in line and "Params have changed" in line:
+    changed = set()
+    for rule, output in ANALYSIS_RULE_OUTPUTS.items():
+        result = subprocess.run(
+            [sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"), "--directory",
+             str(workdir), "--cores", "2", "-n", f"results/test/{output}", "--allowed-rules",
+             rule, "--rerun-triggers", "params", "--config", "scene=test"],
+            capture_output=True, text=True)
+        assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+        if re.search(rf"^(?:local)?rule {rule}:", result.stdout + result.stderr, flags=re.MULTILINE):
             changed.add(rule)
     return changed
 

@@ -127,8 +127,14 @@ def test_publish_copies_the_small_outputs_with_provenance_and_a_readme_table(tmp
     readme = (out / "README.md").read_text()
     assert "| b\\|x | p | 0.04 ± 0.01 | agree |" in readme and "101.2 min" in readme
     assert "Not measured by this scene: φ (one θ)." in readme
+    (out / "measurements").mkdir()
+    (out / "measurements/README.md").write_text("# ordering against box size\n")
+    (out / "figures/fig04_drag.png").write_text("stale")
     publish(results, out, with_fields=True)  # replaces the folder, fields now included
     assert (out / "base/theta25_mu0.5/fields.nc").is_file() and not list(tmp_path.glob(".reference*"))
+    assert (out / "figures/fig04_drag.png").read_text() == "png"  # the scene's outputs replaced
+    assert (out / "measurements/README.md").read_text() == "# ordering against box size\n"
+    assert "[measurements/README.md](measurements/README.md)" in (out / "README.md").read_text()
 
 
 def test_publish_refuses_an_unfinished_scene_or_run_and_leaves_nothing(tmp_path):

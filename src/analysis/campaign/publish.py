@@ -41,6 +41,10 @@ class PublishError(ValueError):
     """The scene cannot be published (not finished, or the destination is not a folder)."""
 
 
+#: the folder of a published scene that publishing keeps (and links from the README)
+MEASUREMENTS = "measurements"
+
+
 def snakemake_wall_time(log: Path) -> dict:
     """First and last job timestamp of a Snakemake log and the seconds between them (the
     campaign's wall time as Snakemake saw it)."""
@@ -82,7 +86,9 @@ def readme_table(doc: dict) -> str:
 def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
             with_fields: bool = False, notes: str = "") -> dict:
     """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
-    ``destination``, replacing it; return the provenance written into its headline.json."""
+    ``destination``, replacing it but for its :data:`MEASUREMENTS` folder (measurements
+    made beside the scene, by hand or by benchmark scripts, which no rule produces); return
+    the provenance written into its headline.json."""
     results, destination = Path(results), Path(destination)
     headline = results / "fits" / "headline.json"
     if not headline.is_file():
@@ -102,6 +108,9 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
             target = staging / path.relative_to(results)
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, target)
+    kept = destination / MEASUREMENTS
+    if kept.is_dir():  # measurements no scene produces (the ordering runs...): kept as they are
+        shutil.copytree(kept, staging / MEASUREMENTS)
     # the headline document the other scenes read sits at the top of the folder
     (staging / "fits" / "headline.json").unlink()
     doc["provenance"] = provenance
@@ -120,6 +129,9 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
                "`benchmarks/` (wall time of every job)"
                + (", and the base flows' and mixtures' `fields.nc`, the tracer cases' `tracers.nc`"
                   if with_fields else "") + ".", ""]
+    if (staging / MEASUREMENTS / "README.md").is_file():
+        readme += [f"Measured beside the scene and kept across publications: "
+                   f"[{MEASUREMENTS}/README.md]({MEASUREMENTS}/README.md).", ""]
     (staging / "README.md").write_text("\n".join(readme))
     if destination.exists():
         old = destination.with_name(f".{destination.name}.old")
