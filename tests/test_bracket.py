@@ -83,6 +83,21 @@ def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir)
 
 
 # ----------------------------------------------------------------------------- stopped and resumed
+def two_segments_staged(checkpoints, versions: dict) -> bool:
+    """Whether both starts of a bracket (``checkpoints``/<start>/) have finished two
+    equilibration segments: their checkpoint files are staged anew at the start of every
+    segment, so the spin-up's and three staged versions (``versions`` collects them between
+    calls) mean two segments done.  A condition, not a delay: a loaded machine runs slower."""
+    for start, seen in versions.items():
+        for path in (checkpoints / start).glob("state-*.npz"):
+            try:
+                info = path.stat()
+            except OSError:
+                continue
+            seen.add((path.name, info.st_ino, info.st_mtime_ns))
+    return all(len(seen) >= 4 for seen in versions.values())
+
+
 def starts_alive(workdir) -> list[int]:
     """PIDs of the bracket's start processes (spawned by multiprocessing) in ``workdir``."""
     import os
@@ -139,22 +154,8 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
 
     starts = ("predicted_below", "predicted_above")
     versions = {start: set() for start in starts}
-
-    def staged(start):
-        """Versions of the checkpoint files seen so far: the spin-up's, then one staged at
-        the start of every equilibration segment (rewritten each time)."""
-        for path in (checkpoints / start).glob("state-*.npz"):
-            try:
-                info = path.stat()
-            except OSError:
-                continue
-            versions[start].add((path.name, info.st_ino, info.st_mtime_ns))
-        return len(versions[start])
-
-    # signalled once both starts have finished two segments (a condition, not a delay: a
-    # loaded machine runs the segments slower); spin-up + three staged starts = 4 versions
     sent, _ = signal_when(
-        process, lambda: all(segments(s) is not None and staged(s) >= 4 for s in starts),
+        process, lambda: two_segments_staged(checkpoints, versions),
         lambda: job_processes(tmp_path), signal.SIGTERM, timeout=600.0)
     if sent is None:  # say why: the job's log and what the poll saw
         log = tmp_path / f"results/test/logs/mixture/{case}.log"

@@ -1,8 +1,9 @@
-"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish``.
+"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack``.
 
 The cost of a scene before launch (:mod:`analysis.campaign.cost_estimate`), the
 configuration of one case as its simulate job receives it (:mod:`analysis.campaign.config`),
-or a finished scene's small outputs copied into a folder (:mod:`analysis.campaign.publish`).
+a finished scene's small outputs copied into a folder (:mod:`analysis.campaign.publish`), or a
+half-run scene packed to continue in another checkout (:mod:`analysis.campaign.pack`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from analysis.campaign.config import STUDIES, SceneError, case_configs, get_scene, load_config
 from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
+from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.publish import PublishError, publish
 
 
@@ -43,6 +45,15 @@ def main(argv: list[str] | None = None) -> int:
                      help="the run's Snakemake log (.snakemake/log/…): its wall time is recorded")
     pub.add_argument("--with-fields", action="store_true", help="also the per-case fields files")
     pub.add_argument("--notes", type=Path, help="a Markdown file put under the README's heading")
+    pk = sub.add_parser("pack", help="pack a half-run scene (checkpoints, finished outputs and "
+                                     "Snakemake's records of them) to continue it elsewhere")
+    pk.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    pk.add_argument("--to", required=True, type=Path, help="the archive to write (.tar.gz)")
+    pk.add_argument("--workdir", type=Path, default=Path("."), help="the campaign's folder")
+    un = sub.add_parser("unpack", help="unpack a pack into a fresh checkout, then run the same "
+                                       "snakemake command there")
+    un.add_argument("archive", type=Path)
+    un.add_argument("--workdir", type=Path, default=Path("."), help="the campaign's folder")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -62,6 +73,20 @@ def main(argv: list[str] | None = None) -> int:
         except (PublishError, OSError) as error:
             parser.exit(2, f"{error}\n")
         print(json.dumps(provenance, indent=1))
+        return 0
+    if args.command == "unpack":
+        try:
+            members = unpack(args.archive, args.workdir)
+        except (PackError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(f"{len(members)} files unpacked into {args.workdir}; run the same snakemake "
+              "command to continue")
+        return 0
+    if args.command == "pack":
+        try:
+            print(json.dumps(pack(args.workdir, name, args.to), indent=1))
+        except (PackError, OSError) as error:
+            parser.exit(2, f"{error}\n")
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

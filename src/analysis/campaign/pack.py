@@ -1,0 +1,90 @@
+"""Move a half-run campaign to another checkout: pack its checkpoints and finished outputs,
+unpack them in a fresh clone, and run the same Snakemake command there.
+
+A case stopped by a signal (a scheduler's time limit, the end of a session) keeps its
+checkpoint in ``results/<scene>/checkpoints/<study>/<case>/`` (:mod:`analysis.dem.resumable`).
+:func:`pack` writes one ``.tar.gz`` with
+
+* every checkpoint folder of the scene (what the stopped cases resume from),
+* every finished output of the scene (``results/<scene>/``, logs and benchmarks included)
+  and the rough bases of ``resources/base/``, with their modification times,
+* Snakemake's record of each of those outputs (``.snakemake/metadata/``: the params, code
+  and input of the job that wrote it), so that in the new checkout the finished jobs count as
+  finished: ``snakemake -n`` schedules only the stopped cases and the rules below them.
+
+:func:`unpack` extracts it into a checkout's working directory (refusing to overwrite a
+newer campaign there).  The same configuration and code must be on both sides (a clone of
+the same commit): Snakemake reruns a job whose params or code changed.
+
+A resumed case is statistically, not bitwise, the case run without a stop
+(docs/known_discrepancies.md: LAMMPS' setup after ``read_restart`` changes the round-off).
+"""
+
+from __future__ import annotations
+
+import base64
+import tarfile
+from pathlib import Path
+
+#: Snakemake's per-output records, named by the urlsafe base64 of the output's path
+METADATA = Path(".snakemake") / "metadata"
+#: what a pack holds besides the scene's results
+RESOURCES = Path("resources") / "base"
+
+
+class PackError(RuntimeError):
+    """A pack that cannot be written or unpacked as asked."""
+
+
+def metadata_name(path: Path) -> str:
+    """The file name of Snakemake's record of the output ``path`` (relative to the working
+    directory)."""
+    return base64.urlsafe_b64encode(str(path).encode()).decode()
+
+
+def packed_files(workdir: Path, scene: str) -> list[Path]:
+    """The files (relative to ``workdir``) a pack of ``scene`` holds."""
+    workdir = Path(workdir)
+    results = workdir / "results" / scene
+    if not results.is_dir():
+        raise PackError(f"{results} does not exist: nothing of scene {scene!r} has run here")
+    files = [p for p in results.rglob("*") if p.is_file()]
+    files += [p for p in (workdir / RESOURCES).glob("*") if p.is_file()]
+    relative = [p.relative_to(workdir) for p in files]
+    records = [METADATA / metadata_name(p) for p in relative]
+    return sorted(relative) + sorted(r for r in records if (workdir / r).is_file())
+
+
+def pack(workdir, scene: str, archive) -> dict:
+    """Write ``archive`` (.tar.gz) from the campaign in ``workdir``; return what it holds:
+    the checkpointed cases, the number of files and the archive's size in bytes."""
+    workdir, archive = Path(workdir), Path(archive)
+    files = packed_files(workdir, scene)
+    checkpointed = sorted({"/".join(p.parts[3:5]) for p in files
+                           if p.parts[:3] == ("results", scene, "checkpoints") and len(p.parts) > 5})
+    archive.parent.mkdir(parents=True, exist_ok=True)
+    partial = archive.with_name(f".{archive.name}.partial")
+    with tarfile.open(partial, "w:gz") as tar:
+        for path in files:
+            tar.add(workdir / path, arcname=str(path), recursive=False)
+    partial.replace(archive)
+    return {"scene": scene, "checkpointed_cases": checkpointed, "files": len(files),
+            "bytes": archive.stat().st_size}
+
+
+def unpack(archive, workdir) -> list[str]:
+    """Extract ``archive`` into ``workdir`` (times kept); refuses a member that would leave
+    the folder or overwrite an existing file.  Returns the members' names."""
+    archive, workdir = Path(archive), Path(workdir)
+    with tarfile.open(archive, "r:gz") as tar:
+        members = tar.getmembers()
+        for member in members:
+            target = (workdir / member.name).resolve()
+            if workdir.resolve() not in target.parents or not member.isfile():
+                raise PackError(f"{archive}: member {member.name!r} is not a file inside the "
+                                "working directory")
+            if target.exists():
+                raise PackError(f"{target} exists: unpack into a fresh checkout (a pack never "
+                                "overwrites a campaign)")
+        tar.extractall(workdir, members=members, filter="data")
+    return [m.name for m in members]
