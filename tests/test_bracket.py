@@ -100,18 +100,9 @@ def two_segments_staged(checkpoints, versions: dict) -> bool:
 
 def starts_alive(workdir) -> list[int]:
     """PIDs of the bracket's start processes (spawned by multiprocessing) in ``workdir``."""
-    import os
+    from test_resume import job_processes
 
-    alive = []
-    for entry in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            with open(f"/proc/{entry}/cmdline", "rb") as handle:
-                cmdline = handle.read().decode(errors="replace")
-            if "multiprocessing" in cmdline and os.readlink(f"/proc/{entry}/cwd") == str(workdir):
-                alive.append(int(entry))
-        except OSError:
-            continue
-    return alive
+    return job_processes(workdir, marker="multiprocessing")
 
 
 @pytest.mark.slow

@@ -51,9 +51,10 @@ def command(workdir):
                         "--cores", "1", f"results/test/base/{CASE}/fields.nc"]
 
 
-def job_processes(workdir):
-    """PIDs of the DEM job started from ``workdir``: every process running the entry point
-    ``analysis.dem.cli`` (its shell, the MPI launcher and the ranks) with ``workdir`` as its
+def job_processes(workdir, marker: str = "analysis.dem.cli"):
+    """PIDs of the DEM job started from ``workdir``: every process whose command line holds
+    ``marker`` (by default the entry point ``analysis.dem.cli``: its shell, the MPI launcher
+    and the ranks; ``multiprocessing``: a bracket's spawned starts) with ``workdir`` as its
     working directory."""
     pids = []
     for entry in os.listdir("/proc"):
@@ -65,7 +66,7 @@ def job_processes(workdir):
             cwd = os.readlink(f"/proc/{entry}/cwd")
         except OSError:
             continue
-        if "analysis.dem.cli" in cmdline and cwd == os.path.realpath(workdir):
+        if marker in cmdline and cwd == os.path.realpath(workdir):
             pids.append(int(entry))
     return pids
 
