@@ -63,12 +63,12 @@ scenes:
   # ---------------------------------------------------------------------------------
   reference:
     description: >
-      Every kind of headline number in about 2 hours on 2 cores: base flows at 22, 25 and
-      28 degrees (H = 20; phi(theta), F_b/cos(theta)), heavy tracers at the paper's dilution
-      at those inclinations (c at three packing fractions and its trend, Re), and the
-      paper's 50:50 m_H = 3 mixture at 25 degrees (H = 25) certified by a bracket of two
-      flowing warm starts (b, D_H/D_L, T_E/T_K, figs 13-14, the predictor). A 6 d x 6 d box
-      is what fits the budget: the medium scene (10 d x 10 d) checks the box size.
+      The paper's first half in under 2 hours on 2 cores: base flows at 22, 24, 25, 26 and
+      28 degrees (H = 20; phi(theta), F_b/cos(theta)) and the tracer study of figs 4-5 at the
+      paper's dilution: m_H = 20 at y0 = 10 and 14 at every inclination (c, its trend with
+      phi, Re), the mass sweep m_H = 2, 10, 20 at 25 and 28 degrees (linearity of eq. 3.28),
+      y0 = 6 and 18 at 24-28 degrees (fig 4 only) and a doubled recording window at 22 and
+      28 degrees (the protocol check). The mixtures are the scene reference_mixtures.
     box: {length_x: 6.0, length_z: 6.0}
     bin_width: 1.0
     seed: 2013
@@ -95,21 +95,69 @@ scenes:
       base:
         height: 20.0
         sweeps:
-          - {theta_deg: [22.0, 25.0, 28.0]}
-      mixture:
-        height: 25.0
-        certification: bracket
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
-        sweeps:
-          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0]}
       tracer:
         runs: 48
         sweeps:
-          - {theta_deg: [22.0, 25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
+          # c at every inclination: the paper's m_H = 20 at the two heights it keeps at all θ
+          - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0, 14.0]}
+          # linearity of eta v in (m_H - 1) cos(theta): three masses at a middle and a fast θ
+          - {theta_deg: [25.0, 28.0], mass_ratio: [2.0, 10.0], tracer_height: [10.0]}
+          # near the base and the surface (fig 4 only: the paper drops them from c)
+          - {theta_deg: [24.0, 25.0, 26.0, 28.0], mass_ratio: [20.0], tracer_height: [6.0, 18.0], runs: 16}
+          # the protocol check: 4 (d/g)^0.5 recorded instead of 2, at the slowest and a fast θ
+          - {theta_deg: [22.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0], record_time: 4.0}
     continuum: {b: 0.041, c: 3.0}
     # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
     # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
-    # 6 % below; README "MSD fit window")
+    # 6 % below; README "MSD fit window"); c from y0 = 10 and 14 only (section 4.1)
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
+               drag_fit_heights: [10.0, 14.0]}
+
+  # ---------------------------------------------------------------------------------
+  reference_mixtures:
+    description: >
+      The paper's second half, mixture by mixture (issue 20): the 50:50 m_H = 3 mixture at
+      25 degrees and one point off it in each sweep of figs 15-17 (theta = 28, m_H = 2,
+      f_T = 0.25), H = 25, each certified by a bracket whose starts lie on either side of
+      the steady state by construction (heavy particles lowest in the spun-up flowing layer;
+      the prediction shifted 1 d up, more than its measured miss of 0.9 d); c(phi) from the
+      reference scene's tracer study. About 4 h of both cores per mixture: run across
+      sessions with `python -m analysis.campaign pack` / `unpack` (packs/README.md).
+    box: {length_x: 8.0, length_z: 8.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 3200.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    stability:
+      normal_stiffness: [200000.0, 2000000.0]
+      timestep_fraction: [0.04, 0.02]
+      mass_ratios: [3.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 200.0}
+      chute: {height: 6.0, duration: 2.0}
+    studies:
+      mixture:
+        height: 25.0
+        certification: bracket
+        bracket: {starts: [heavy_on_bottom_flowing, predicted_above], shift: 1.0, shift_above: 1.0}
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
+    drag_from: reference/fits/drag.nc
+    continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
   # ---------------------------------------------------------------------------------
@@ -301,6 +349,8 @@ scenes:
         separation_time: 0.5
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0]}
+          # a window check (the doubled recording time of the reference scene)
+          - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0], record_time: 1.0}
     continuum: {b: 0.041, c: 3.0}
     # 6-8 d layers: 1 d of bulk exclusion
     analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}

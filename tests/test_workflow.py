@@ -85,12 +85,25 @@ def test_lint_is_clean():
     assert "Congratulations" in result.stdout + result.stderr
 
 
-@pytest.mark.parametrize("scene", ["quick", "medium", "paper", "test"])
+@pytest.mark.parametrize("scene", ["quick", "reference", "medium", "paper", "test"])
 def test_every_scene_builds_its_dag(tmp_path, scene):
     shutil.copy(PROJECT / "config.yaml", tmp_path / "config.yaml")
     result = run_snakemake(tmp_path, "--config", f"scene={scene}", "-n")
     assert "simulate_base" in result.stdout
     assert not (tmp_path / "results").exists()
+
+
+def test_the_mixture_scene_takes_c_from_the_committed_reference(tmp_path):
+    """reference_mixtures runs mixtures only; its coefficients read the committed
+    reference's drag fit (drag_from), so T_E and the predictor use the fitted c(phi)."""
+    shutil.copy(PROJECT / "config.yaml", tmp_path / "config.yaml")
+    result = run_snakemake(tmp_path, "--config", "scene=reference_mixtures", "-n", "-p",
+                           "--forcerun", "coefficients")
+    assert "simulate_mixture" in result.stdout
+    assert "simulate_base" not in result.stdout and "simulate_tracer" not in result.stdout
+    coefficients = result.stdout[result.stdout.index("rule coefficients:"):]
+    coefficients = coefficients[:coefficients.index("\n\n")]
+    assert str(PROJECT / "reference" / "fits" / "drag.nc") in coefficients
 
 
 def test_scene_runs_only_the_rules_it_needs(tmp_path):

@@ -65,6 +65,8 @@ def fit_files():
         files["diffusivity"] = f"{FITS}/diffusivity.nc"
     if HAS["tracer"]:
         files["drag"] = f"{FITS}/drag.nc"
+    elif SCENE.get("drag_from"):  # c(phi) of another scene's tracer study (a committed file)
+        files["drag"] = _os.path.join(workflow.basedir, SCENE["drag_from"])
     return files
 
 

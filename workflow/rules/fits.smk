@@ -59,6 +59,7 @@ rule coefficients:
         f"{RESULTS}/benchmarks/fits/coefficients.tsv"
     params:
         scene=SCENE_NAME,
+        drag_from=None if HAS["tracer"] else SCENE.get("drag_from"),
         analysis=ANALYSIS["coefficients"],
     threads: 1
     conda:

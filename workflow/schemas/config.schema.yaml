@@ -66,6 +66,7 @@ $defs:
               duration: {type: number, exclusiveMinimum: 0, description: "spin-up time, (d/g)^0.5"}
       checkpoint_seconds: {type: number, minimum: 0, default: 300, description: "wall seconds between checkpoints (LAMMPS restart + averaging state) of a running case; how a case runs, not what it computes (changing it reruns nothing)"}
       progress_seconds: {type: number, exclusiveMinimum: 0, default: 30, description: "wall seconds between progress lines (step, simulated time, ETA) in a case's log; changing it reruns nothing"}
+      drag_from: {type: string, description: "a scene without a tracer study takes c and c(phi) from this drag fit of another scene (e.g. reference/fits/drag.nc, the committed reference's tracer study) instead of the configured continuum.c; a path from the repository root"}
       mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec); changing it reruns nothing"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}
       contact:
@@ -183,6 +184,8 @@ $defs:
                     theta_deg: {$ref: "#/$defs/angle_list"}
                     mass_ratio: {type: array, minItems: 1, items: {type: number}, description: "tracer mass m_H / m_L"}
                     tracer_height: {type: array, minItems: 1, items: {type: number}, description: "tracer slab height y0, d"}
+                    record_time: {type: number, exclusiveMinimum: 0, description: "this sweep's recording time per run (e.g. a doubled window to check the paper's 2); its cases are named _rec<time> and are a window check, not part of the c fit; unset: the study's record_time"}
+                    runs: {type: integer, minimum: 2, description: "this sweep's runs per case; unset: the study's runs"}
       continuum:
         type: object
         default: {}
@@ -205,4 +208,5 @@ $defs:
           error_floor: {type: number, minimum: 0, maximum: 1, default: 0.2, description: "smallest per-point error in a weighted fit, as a fraction of the median point error"}
           heavy_fraction_limit: {type: number, minimum: 0, exclusiveMaximum: 0.5, default: 0.05, description: "smallest number fraction of a species for its per-bin D to enter the b fit; the segregation check (figs 13-14) uses bins with limit < f < 1 - limit"}
           target_relative_error: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.02, description: "relative standard error of b (and c) whose wall time the report states"}
+          drag_fit_heights: {type: [array, "null"], minItems: 1, items: {type: number, exclusiveMinimum: 0}, default: null, description: "tracer heights y0 whose cases enter the fit of c; the other heights are drawn in fig 4 only (the paper drops y = 6 and 18 from c); null: every height whose tracers' mean lies in the bulk"}
           msd_strain_window: {type: [array, "null"], minItems: 2, maxItems: 2, items: {type: number, minimum: 0}, default: null, description: "[min, max] strain shear_rate * lag over which each bin's MSD is fitted for D (refitted from the stored block MSD; bins whose window holds fewer than 5 lags have no D); null: the DEM job's time window [msd_fit_start, msd_max_lag]"}

@@ -13,6 +13,7 @@ logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 inp, p = snakemake.input, snakemake.params
 fits = {name: xr.load_dataset(inp.get(name)) if inp.get(name) else None
         for name in ("diffusivity", "drag")}
-doc = coefficients_document(p.scene, AnalysisSettings.restricted(p.analysis), **fits)
+doc = coefficients_document(p.scene, AnalysisSettings.restricted(p.analysis), **fits,
+                            drag_from=p.drag_from)
 logging.info("b = %s (%s); c: %s", doc["b_used"], doc["b_source"], doc["c_model"])
 write_json_atomic(doc, snakemake.output.coefficients)

@@ -70,6 +70,10 @@ class CaseSpec:
     mass_ratio: float = 1.0
     heavy_fraction: float = 0.0
     tracer_height: float | None = None
+    #: a tracer sweep's own recording time (the window check, issue 21) and number of
+    #: runs; None: the study's.  Only a recording time changes the name (``_rec4``)
+    record_time: float | None = None
+    runs: int | None = None
 
     @property
     def name(self) -> str:
@@ -79,7 +83,8 @@ class CaseSpec:
             return (f"theta{fmt(self.theta_deg)}_mH{fmt(self.mass_ratio)}"
                     f"_fT{fmt(self.heavy_fraction)}")
         return (f"theta{fmt(self.theta_deg)}_mH{fmt(self.mass_ratio)}"
-                f"_y{fmt(self.tracer_height)}")
+                f"_y{fmt(self.tracer_height)}"
+                + (f"_rec{fmt(self.record_time)}" if self.record_time is not None else ""))
 
     @property
     def base_case(self) -> str:
@@ -151,6 +156,9 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
         config["height"] = studies["base"]["height"]
         tracer = {k: v for k, v in studies["tracer"].items() if k != "sweeps"}
         tracer["per_run"] = tracers_per_run(scene)
+        for key in ("record_time", "runs"):  # the sweep's own, where it gives one
+            if getattr(spec, key) is not None:
+                tracer[key] = getattr(spec, key)
         config["tracer"] = tracer
     else:
         config["height"] = studies[spec.study]["height"]
@@ -207,11 +215,14 @@ def scene_cases(scene: dict) -> dict[str, list[CaseSpec]]:
     if "tracer" in studies:
         found = {}
         for block in studies["tracer"]["sweeps"]:
+            record_time, runs = block.get("record_time"), block.get("runs")
             for theta, m, y0 in _sweep_points(block,
                                               ("theta_deg", "mass_ratio", "tracer_height")):
                 spec = CaseSpec("tracer", float(theta), friction_default, float(m),
-                                tracer_height=float(y0))
-                found[spec.name] = spec
+                                tracer_height=float(y0),
+                                record_time=None if record_time is None else float(record_time),
+                                runs=None if runs is None else int(runs))
+                found.setdefault(spec.name, spec)
         cases["tracer"] = sorted(found.values(), key=lambda c: (c.theta_deg, c.mass_ratio,
                                                                  c.tracer_height))
     return cases
@@ -274,7 +285,7 @@ def validate_scene(name: str, scene: dict) -> list[str]:
     for study, spec in studies.items():
         for i, block in enumerate(spec.get("sweeps", [])):
             for key, values in block.items():
-                if len(values) != len(set(values)):
+                if isinstance(values, list) and len(values) != len(set(values)):
                     problems.append(f"{where}.studies.{study}.sweeps[{i}].{key}: duplicate "
                                     f"values {values}; each case must be listed once")
             for theta in block.get("theta_deg", []):
@@ -330,6 +341,13 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                         f"{where}.studies.mixture.sweeps[{i}].heavy_fraction: {f} is one "
                         f"species only, which has no segregated state to bracket; use "
                         f"0 < f_T < 1 or certification: one_sided")
+    if scene.get("drag_from") is not None:
+        if "tracer" in studies:
+            problems.append(f"{where}.drag_from: the scene has a tracer study, which fits its own c; "
+                            f"drop drag_from or the tracer study")
+        elif not (PROJECT / scene["drag_from"]).is_file():
+            problems.append(f"{where}.drag_from: {scene['drag_from']} does not exist (a drag fit, "
+                            f"fits/drag.nc, of a published scene, from the repository root)")
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")
@@ -339,6 +357,18 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                     problems.append(f"{where}.studies.tracer.sweeps[{i}].tracer_height: {y0} "
                                     f"is outside the layer; it must lie in [1, {height - 1:g}] d "
                                     f"(base height {height:g} d)")
+        runs_of: dict[str, set] = {}
+        for block in tracer.get("sweeps", []):
+            runs = block.get("runs", tracer.get("runs"))
+            for theta, m, y0 in _sweep_points(block, ("theta_deg", "mass_ratio", "tracer_height")):
+                name = CaseSpec("tracer", float(theta), 0.0, float(m), tracer_height=float(y0),
+                                record_time=block.get("record_time")).name
+                runs_of.setdefault(name, set()).add(runs)
+        for name, runs in sorted(runs_of.items()):
+            if len(runs) > 1:
+                problems.append(f"{where}.studies.tracer.sweeps: the tracer case {name} is in "
+                                f"two sweeps with different runs ({', '.join(map(str, sorted(runs)))}); "
+                                f"give it once, or the same runs in both")
         if "base" not in studies:
             problems.append(f"{where}.studies.tracer: tracer cases start from the steady base "
                             f"flow; add a 'base' study with the same inclinations")

@@ -40,6 +40,9 @@ class AnalysisSettings:
     msd_strain_window : (min, max) strain γ̇τ of the MSD fit per bin, D refitted from the
         stored block MSD (:func:`analysis.fields.profiles.with_msd_strain_window`); None keeps the D
         the DEM job fitted over its time window [msd_fit_start, msd_max_lag].
+    drag_fit_heights : the tracer heights y0 (d) whose cases enter the fit of c; the others
+        are drawn in fig 4 only (the paper drops y = 6 and 18 from c); None: every height
+        whose tracers' mean lies in the bulk.
     """
 
     bulk_exclusion: float = 3.0
@@ -50,6 +53,7 @@ class AnalysisSettings:
     drag_coefficient: float = paper.DRAG_COEFFICIENT.value
     diffusivity_slope: float = paper.DIFFUSIVITY_SLOPE.value
     msd_strain_window: tuple[float, float] | None = None
+    drag_fit_heights: tuple[float, ...] | None = None
 
     @classmethod
     def from_scene(cls, scene: dict) -> "AnalysisSettings":
@@ -61,8 +65,10 @@ class AnalysisSettings:
             analysis.setdefault("diffusivity_slope", continuum["b"])
         known = set(cls.__dataclass_fields__)
         window = analysis.pop("msd_strain_window", None)
+        heights = analysis.pop("drag_fit_heights", None)
         return cls(**{k: float(v) for k, v in analysis.items() if k in known},
-                   msd_strain_window=None if window is None else tuple(float(v) for v in window))
+                   msd_strain_window=None if window is None else tuple(float(v) for v in window),
+                   drag_fit_heights=None if heights is None else tuple(float(v) for v in heights))
 
     def __post_init__(self):
         if self.msd_strain_window is not None:
@@ -71,6 +77,11 @@ class AnalysisSettings:
                 raise ValueError(f"msd_strain_window must be [min, max] with 0 <= min < max, got "
                                  f"{list(self.msd_strain_window)}")
             object.__setattr__(self, "msd_strain_window", window)
+        if self.drag_fit_heights is not None:
+            heights = tuple(float(v) for v in self.drag_fit_heights)
+            if not heights:
+                raise ValueError("drag_fit_heights must list at least one tracer height (or be null)")
+            object.__setattr__(self, "drag_fit_heights", heights)
 
     @classmethod
     def restricted(cls, values: dict) -> "AnalysisSettings":

@@ -25,6 +25,17 @@ c_of_phi
     {intercept, slope, intercept_stderr, slope_stderr, covariance, chi2_reduced, n_points,
     intercept_replicates, slope_replicates} of c(φ) = intercept + slope φ (fig 5); null
     without two fitted inclinations.
+    Also ``slope_interval_2sigma``, ``resolvable_slope`` (2σ of the slope),
+    ``tracers_per_inclination`` and ``tracers_needed`` (per inclination, for the measured
+    slope to lie 2σ from zero; :func:`analysis.fits.drag.trend_resolution`).
+    Each row of ``c`` also has n_tracers, n_masses, free_fit_intercept(_stderr) and
+    ``linearity`` (:func:`analysis.fits.drag.linearity_verdict`).
+window_checks
+    list of {window_check, window_reference_case, window_theta_deg, window_record_time, …,
+    window_difference, window_difference_stderr, window_verdict}: ηv of a tracer case
+    recorded over a longer window against the case of the paper's window.
+c_from
+    the drag fit of another scene the c comes from (the scene's ``drag_from``), or null.
 c_configured, c_source, c_model
     the configured ``continuum.c`` (used when the scene has no tracers), where the c used
     downstream comes from, and its description (:class:`analysis.fits.drag.DragCoefficientModel`).
@@ -69,6 +80,9 @@ def _records(ds: xr.Dataset, dim: str, names) -> list[dict]:
     for i in range(ds.sizes[dim]):
         row = {}
         for name in names:
+            if name not in ds.variables:  # a fit written before the variable existed
+                row[name] = None
+                continue
             value = ds[name].values[i] if name in ds else ds.coords[name].values[i]
             row[name] = str(value) if isinstance(value, (str, np.str_)) else _number(value)
         out.append(row)
@@ -82,9 +96,11 @@ def _numbers(values) -> list:
 
 def coefficients_document(scene_name: str, settings: AnalysisSettings,
                           diffusivity: xr.Dataset | None = None,
-                          drag: xr.Dataset | None = None) -> dict:
-    """Assemble the coefficients document from the fit Datasets (either may be absent)."""
-    doc: dict = {"scene": scene_name}
+                          drag: xr.Dataset | None = None, drag_from: str | None = None) -> dict:
+    """Assemble the coefficients document from the fit Datasets (either may be absent).
+    ``drag_from`` names the file ``drag`` was read from when it is another scene's tracer
+    fit (the scene's ``drag_from``), None when it is the scene's own."""
+    doc: dict = {"scene": scene_name, "c_from": drag_from}
     if diffusivity is not None:
         a = diffusivity.attrs
         doc.update({k: _number(a.get(k)) for k in (
@@ -139,6 +155,12 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
                 "c_pi": _number(drag["c_pi"].values[i]),
                 "c_pi_stderr": _number(drag["c_pi_stderr"].values[i]),
                 "n_cases": _number(drag["n_cases"].values[i]),
+                "n_tracers": _number(drag["n_tracers_of_inclination"].values[i]) if "n_tracers_of_inclination" in drag else None,
+                "n_masses": _number(drag["n_masses"].values[i]) if "n_masses" in drag else None,
+                "free_fit_intercept": _number(drag["free_fit_intercept"].values[i]) if "free_fit_intercept" in drag else None,
+                "free_fit_intercept_stderr": (_number(drag["free_fit_intercept_stderr"].values[i])
+                                              if "free_fit_intercept_stderr" in drag else None),
+                "linearity": str(drag["linearity"].values[i]) if "linearity" in drag else "",
                 "note": str(drag["note"].values[i]),
                 "c_replicates": (_numbers(drag["c_replicate"].values[:, i]) if "c_replicate" in drag else []),
             })
@@ -147,20 +169,31 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
         if _number(a.get("c_of_phi_slope")) is not None:
             doc["c_of_phi"] = {k: _number(a.get(f"c_of_phi_{k}")) for k in (
                 "intercept", "slope", "intercept_stderr", "slope_stderr", "covariance",
-                "chi2_reduced", "n_points")}
+                "chi2_reduced", "n_points", "resolvable_slope", "tracers_per_inclination")}
+            interval = a.get("c_of_phi_slope_interval_2sigma")
+            doc["c_of_phi"]["slope_interval_2sigma"] = (None if interval is None else
+                                                         [_number(v) for v in np.ravel(interval)])
+            needed = _number(a.get("c_of_phi_tracers_needed"))
+            doc["c_of_phi"]["tracers_needed"] = None if needed is None or needed < 0 else needed
             for k in ("intercept", "slope"):
                 name = f"c_of_phi_{k}_replicate"
                 doc["c_of_phi"][f"{k}_replicates"] = _numbers(drag[name].values) if name in drag else []
         else:
             doc["c_of_phi"] = None
+        doc["window_checks"] = (_records(drag, "window_check", (
+            "window_check", "window_reference_case", "window_theta_deg", "window_record_time",
+            "window_reference_record_time", "window_eta_v", "window_eta_v_stderr",
+            "window_reference_eta_v", "window_reference_eta_v_stderr", "window_difference",
+            "window_difference_stderr", "window_verdict")) if "window_check" in drag.dims else [])
         doc["max_reynolds_number"] = _number(a.get("max_reynolds_number"))
         doc["c_error_method"] = str(a.get("c_error_method", ""))
         doc["drag_points"] = _records(drag, "tracer_case", (
             "tracer_case", "theta_deg", "mass_ratio", "tracer_height", "mean_height",
             "net_force", "sinking_velocity", "sinking_velocity_stderr", "viscosity",
             "packing_fraction", "viscosity_times_velocity", "viscosity_times_velocity_stderr",
-            "reynolds_number", "used", "reason"))
-        doc["c_source"] = "tracer fit (section 4.1, figs 4-5)"
+            "reynolds_number", "record_time", "used", "reason"))
+        doc["c_source"] = ("tracer fit (section 4.1, figs 4-5)" if drag_from is None else
+                           f"tracer fit of another scene, {drag_from} (section 4.1, figs 4-5)")
         if not any(r["c"] is not None for r in c_rows):
             why = "; ".join(f"theta = {r['theta_deg']:g} deg: {r['note']}" for r in c_rows if r["note"])
             doc["c_source"] = ("no usable tracer fit" + (f" ({why})" if why else "")

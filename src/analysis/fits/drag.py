@@ -21,6 +21,27 @@ with one run, the fit's own error σ_cπ = σ_k / k²).  The packing
 fraction of the inclination is the mean of φ(ȳ) over its cases.  Then c(φ) = c0 + c1 φ is a
 weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 decreasing with φ).
 
+η and φ of a tracer are the base flow's profiles averaged over the heights it crossed while
+recorded (from y_start to y_end, :func:`crossed_mean`: its time average at a steady sinking
+speed), and the φ of an inclination is the mean over the tracers of its used cases.
+
+Linearity (fig 4, issue 21): where an inclination has three or more tracer masses, the free
+line ηv = k (m_H − 1) cosθ + a is fitted too; (3.28) holds when the intercept a lies within
+2σ of zero (``linearity``: "linear" / "not linear"), with σ from the same jackknife.
+
+Window check (§2: 2 (d/g)^½ discarded, 2 recorded): a tracer case of the same (θ, m_H, y0)
+with a longer recording time (a sweep's ``record_time``, named ``_rec<time>``) is compared with
+the case of the shortest one (``window_*`` variables: the two ηv and their difference in
+units of its error); it is shown in fig 4 but is not part of the c fit.
+
+Heights of the c fit: ``drag_fit_heights`` (analysis setting) lists the y0 whose cases enter
+the fit of c; the others are drawn in fig 4 only (the paper drops y = 6 and 18 from c for
+their different slopes).  Null: every height whose mean lies in the bulk.
+
+Trend of c(φ) (fig 5): the slope with its jackknife error, its 2σ interval, its sign verdict,
+and, from the measured scatter, the number of tracers per inclination at which the measured
+slope would be 2σ from zero (errors scale as 1/√n).
+
 Tracer cases are used when their base flow is steady and their mean height lies in the bulk
 of the base flow (:mod:`analysis.fields.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
 for boundary effects).  Every case left out keeps its reason (``reason``: the base flow's
@@ -58,7 +79,15 @@ from analysis.fits.resampling import jackknife_covariance, jackknife_stderr
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
 #: drag_fit_dataset reads, its callees' included: what its rule passes
-ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio", "error_floor")
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio", "error_floor", "drag_fit_heights")
+
+#: heights sampled (midpoint rule) between a tracer's start and end height for its
+#: crossed-mean η and φ
+CROSSED_SAMPLES = 21
+#: σ within which the free fit's intercept must lie for the line to go through the origin
+LINEARITY_SIGMAS = 2.0
+#: fewest distinct tracer masses of an inclination for the linearity test
+LINEARITY_MIN_MASSES = 3
 
 LIGHT_DENSITY = 1.0 / PARTICLE_VOLUME  # ρ_L = m_L / V in m_L / d^3
 
@@ -71,14 +100,32 @@ def _profile(base: xr.Dataset, name: str, heights) -> np.ndarray:
     return np.interp(heights, y[ok], values[ok], left=np.nan, right=np.nan)
 
 
+def crossed_mean(base: xr.Dataset, name: str, start, end) -> np.ndarray:
+    """The base flow's profile ``name`` averaged over the heights each tracer crossed, from
+    ``start`` to ``end`` (the time average of its value at the tracer while it sinks at a
+    steady speed), by the midpoint rule over :data:`CROSSED_SAMPLES` heights.
+
+    >>> import numpy as np, xarray as xr
+    >>> base = xr.Dataset({"packing_fraction": ("y", [0.50, 0.52, 0.54, 0.56])},
+    ...                   coords={"y": [1.0, 2.0, 3.0, 4.0]})
+    >>> crossed_mean(base, "packing_fraction", np.array([3.5, 2.0]), np.array([1.5, 2.0])).round(4)
+    array([0.53, 0.52])
+    """
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    weights = (np.arange(CROSSED_SAMPLES) + 0.5) / CROSSED_SAMPLES  # midpoint rule
+    heights = start[:, None] + (end - start)[:, None] * weights[None, :]
+    return np.nanmean(_profile(base, name, heights), axis=1) if start.size else np.zeros(0)
+
+
 def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisSettings) -> dict:
     """One point of fig 4 for a tracer case: x = ⟨η v⟩ ± error, y = (m_H − 1) cos θ."""
     theta = float(tracers.attrs["theta_deg"])
     mass_ratio = float(tracers.attrs["mass_ratio"])
-    mean_height = 0.5 * (tracers["initial_height"].values + tracers["final_height"].values)
+    start, end = tracers["initial_height"].values, tracers["final_height"].values
+    mean_height = 0.5 * (start + end)
     velocity = tracers["sinking_velocity"].values
-    eta = _profile(base, "viscosity", mean_height)
-    phi = _profile(base, "packing_fraction", mean_height)
+    eta = crossed_mean(base, "viscosity", start, end)
+    phi = crossed_mean(base, "packing_fraction", start, end)
     eta_v = eta * velocity
     runs = tracers["block"].values
     run_ids = np.unique(runs)
@@ -91,8 +138,13 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         return float(np.std(values, ddof=1) / math.sqrt(values.size)) if values.size >= 2 else math.nan
 
     lower, upper = bulk_limits(base, settings.bulk_exclusion, settings.surface_ratio)
-    y_mean = float(np.nanmean(mean_height))
+    y_mean = float(np.nanmean(mean_height)) if mean_height.size else math.nan
+    y0 = float(tracers.attrs.get("tracer_height", np.nan))
+    fit_heights = settings.drag_fit_heights
     reasons = []
+    if fit_heights is not None and not any(abs(y0 - h) < 1e-9 for h in fit_heights):
+        reasons.append(f"y0 = {y0:g} d is not a height of the c fit (drag_fit_heights "
+                       f"{', '.join(f'{h:g}' for h in fit_heights)}): figure 4 only")
     if not is_steady(base):
         reasons.append(f"base flow {base.attrs.get('steady_state_status')}")
     if not lower <= y_mean <= upper:
@@ -106,7 +158,7 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
     v_mean = float(np.nanmean(run_velocity))
     return {
         "case": str(tracers.attrs.get("case")), "theta_deg": theta, "mass_ratio": mass_ratio,
-        "tracer_height": float(tracers.attrs.get("tracer_height", np.nan)),
+        "tracer_height": y0, "record_time": float(tracers.attrs.get("record_time", np.nan)),
         "mean_height": y_mean, "n_tracers": int(velocity.size), "n_runs": n_runs,
         "net_force": (mass_ratio - 1.0) * math.cos(math.radians(theta)),
         "sinking_velocity": v_mean, "sinking_velocity_stderr": stderr(run_velocity),
@@ -152,12 +204,18 @@ def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
     >>> from analysis.fields.finished_cases import AnalysisSettings
     >>> def point(m_H, c=2.5, theta=25.0):
     ...     force = (m_H - 1) * math.cos(math.radians(theta))
-    ...     return {"used": True, "theta_deg": theta, "net_force": force,
-    ...             "viscosity_times_velocity": force / (c * math.pi),
+    ...     return {"used": True, "theta_deg": theta, "net_force": force, "mass_ratio": m_H,
+    ...             "viscosity_times_velocity": force / (c * math.pi), "n_tracers": 16,
     ...             "viscosity_times_velocity_stderr": 0.01, "packing_fraction": 0.56}
     >>> fit = fit_inclination([point(m) for m in (2.0, 5.0, 10.0, 20.0)], AnalysisSettings())
     >>> round(fit["c"], 6), fit["n_cases"], fit["packing_fraction"]
     (2.5, 4, 0.56)
+
+    With four masses the free line ηv = k (m_H − 1) cosθ + a is fitted as well; its
+    intercept is zero here, so the law is linear through the origin:
+
+    >>> abs(fit["free_fit_intercept"]) < 1e-9, fit["n_masses"]
+    (True, 4)
     """
     used = [p for p in points if p["used"]]
     theta = points[0]["theta_deg"]
@@ -170,16 +228,97 @@ def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
         c_pi, c_pi_err = 1.0 / k, k_err / k**2
     else:
         c_pi, c_pi_err = math.nan, math.nan
+    # φ of the inclination: the mean over the tracers of its used cases
+    n_tracers = np.array([p["n_tracers"] for p in used], dtype=float)
     phis = np.array([p["packing_fraction"] for p in used])
+    phi = (float(np.sum(n_tracers * phis) / np.sum(n_tracers)) if phis.size and n_tracers.sum() > 0
+           else math.nan)
+    n_masses = len({p["mass_ratio"] for p in used})
+    intercept = intercept_err = math.nan
+    if n_masses >= LINEARITY_MIN_MASSES:
+        free = fit_line(net, x, x_err, error_floor=settings.error_floor)
+        intercept, intercept_err = free.intercept, free.intercept_stderr
     return {
-        "theta_deg": theta, "n_cases": len(used),
+        "theta_deg": theta, "n_cases": len(used), "n_tracers": int(n_tracers.sum()),
+        "n_masses": n_masses,
         "c_pi": c_pi, "c_pi_stderr": c_pi_err,
         "c": c_pi / math.pi, "c_stderr": c_pi_err / math.pi,
-        "packing_fraction": float(np.mean(phis)) if phis.size else math.nan,
+        "packing_fraction": phi,
         "packing_fraction_spread": float(np.std(phis, ddof=1)) if phis.size > 1 else math.nan,
         "mobility_slope": k, "mobility_slope_stderr": k_err, "chi2_reduced": fit.chi2_reduced,
+        "free_fit_intercept": intercept, "free_fit_intercept_stderr": intercept_err,
         "note": _inclination_note(points, c_pi),
     }
+
+
+def linearity_verdict(intercept: float, intercept_err: float) -> str:
+    """'linear' when the free fit's intercept lies within :data:`LINEARITY_SIGMAS` σ of zero
+    (eq. 3.28 goes through the origin), 'not linear' beyond, '' without a test."""
+    if not (math.isfinite(intercept) and math.isfinite(intercept_err) and intercept_err > 0):
+        return ""
+    return "linear" if abs(intercept) <= LINEARITY_SIGMAS * intercept_err else "not linear"
+
+
+def mark_window_checks(points: list[dict]) -> None:
+    """Among the tracer cases of one (θ, m_H, y0), the one of the shortest recording time is
+    the measurement; each longer one is a window check of it (``window_reference`` names it)
+    and leaves the c fit.  In place."""
+    groups: dict = {}
+    for p in points:
+        p.setdefault("window_reference", "")
+        groups.setdefault((p["theta_deg"], p["mass_ratio"], p["tracer_height"]), []).append(p)
+    for group in groups.values():
+        group = sorted(group, key=lambda p: p["record_time"])
+        for p in group[1:]:
+            if p["record_time"] > group[0]["record_time"]:
+                p["window_reference"] = group[0]["case"]
+                why = (f"window check: recorded {p['record_time']:.3g} (d/g)^0.5 against "
+                       f"{group[0]['record_time']:.3g} of {group[0]['case']}")
+                p["reason"] = why if p["used"] else f"{why}; {p['reason']}"
+                p["used"] = False
+
+
+def window_checks(points: list[dict]) -> list[dict]:
+    """ηv of each window-check case against the case it checks: the difference and its error
+    (the two cases' run scatters combined as independent: their first runs share the same
+    tracers, which makes this error an upper bound), and whether ηv changed beyond 2σ."""
+    by_case = {p["case"]: p for p in points}
+    rows = []
+    for p in points:
+        ref = by_case.get(p.get("window_reference") or "")
+        if ref is None:
+            continue
+        diff = p["viscosity_times_velocity"] - ref["viscosity_times_velocity"]
+        err = math.hypot(p["viscosity_times_velocity_stderr"], ref["viscosity_times_velocity_stderr"])
+        rows.append({
+            "case": p["case"], "reference_case": ref["case"], "theta_deg": p["theta_deg"],
+            "record_time": p["record_time"], "reference_record_time": ref["record_time"],
+            "eta_v": p["viscosity_times_velocity"], "eta_v_stderr": p["viscosity_times_velocity_stderr"],
+            "reference_eta_v": ref["viscosity_times_velocity"],
+            "reference_eta_v_stderr": ref["viscosity_times_velocity_stderr"],
+            "difference": diff, "difference_stderr": err,
+            "verdict": ("" if not (math.isfinite(diff) and math.isfinite(err) and err > 0) else
+                        "unchanged" if abs(diff) <= 2.0 * err else "changed"),
+        })
+    return rows
+
+
+def trend_resolution(slope: float, slope_err: float, tracers_per_inclination: float) -> dict:
+    """The 2σ interval of dc/dφ, the smallest slope resolvable at 2σ with the tracers used
+    (2σ), and the tracers per inclination at which the measured slope would lie 2σ from zero,
+    from the measured scatter (errors scale as 1/√n).
+
+    >>> r = trend_resolution(-10.0, 10.0, 100)
+    >>> r["interval_2sigma"], r["resolvable_slope"], r["tracers_needed"]
+    ((-30.0, 10.0), 20.0, 400)
+    """
+    if not (math.isfinite(slope) and math.isfinite(slope_err) and slope_err > 0):
+        return {"interval_2sigma": (math.nan, math.nan), "resolvable_slope": math.nan,
+                "tracers_needed": None}
+    needed = (int(math.ceil(tracers_per_inclination * (2.0 * slope_err / slope) ** 2))
+              if slope != 0 and math.isfinite(tracers_per_inclination) else None)
+    return {"interval_2sigma": (slope - 2.0 * slope_err, slope + 2.0 * slope_err),
+            "resolvable_slope": 2.0 * slope_err, "tracers_needed": needed}
 
 
 def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: AnalysisSettings) -> LineFit:
@@ -192,6 +331,7 @@ def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: Analysis
 def _fit_inclinations(tracer_cases, settings: AnalysisSettings):
     """Points of every tracer case and the fit of each inclination."""
     points = [tracer_case_point(t, b, settings) for t, b in tracer_cases]
+    mark_window_checks(points)
     by_theta = {}
     for p in points:
         by_theta.setdefault(p["theta_deg"], []).append(p)
@@ -224,6 +364,9 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
             err = jackknife_stderr([rep[i]["c"] for rep in replicates])
             row["c_stderr_fit"], row["c_stderr"] = row["c_stderr"], err
             row["c_pi_stderr"] = math.pi * err
+            if math.isfinite(row["free_fit_intercept"]):
+                row["free_fit_intercept_stderr"] = jackknife_stderr(
+                    [rep[i]["free_fit_intercept"] for rep in replicates])
             missing = sum(not math.isfinite(rep[i]["c"]) for rep in replicates)
             if math.isfinite(row["c"]) and missing:
                 row["note"] = "; ".join(x for x in (
@@ -251,7 +394,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "packing_fraction": "base-flow packing fraction at the tracer heights",
         "viscosity_times_velocity": "mean eta v (x axis of fig 4)",
         "viscosity_times_velocity_stderr": "scatter of the runs",
-        "reynolds_number": None,
+        "reynolds_number": None, "record_time": None,
     }
     ds = xr.Dataset(coords={"tracer_case": ("tracer_case", [p["case"] for p in points])})
     for key, comment in case_columns.items():
@@ -259,13 +402,27 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
                    {"comment": comment} if comment else {})
     ds["used"] = ("tracer_case", np.array([int(p["used"]) for p in points]))
     ds["reason"] = ("tracer_case", np.array([p["reason"] for p in points], dtype=str))
+    ds["window_reference"] = ("tracer_case", np.array([p["window_reference"] for p in points], dtype=str))
     inclination_columns = ("c_pi", "c_pi_stderr", "c", "c_stderr", "packing_fraction",
-                           "packing_fraction_spread", "n_cases", "chi2_reduced")
+                           "packing_fraction_spread", "n_cases", "n_tracers", "n_masses",
+                           "chi2_reduced", "free_fit_intercept", "free_fit_intercept_stderr")
     ds = ds.assign_coords(inclination=("inclination", np.array([r["theta_deg"] for r in inclinations], dtype=float)))
     for key in inclination_columns:
         ds[key + ("_of_inclination" if key in ds else "")] = (
             "inclination", np.array([r[key] for r in inclinations], dtype=float))
     ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str))
+    ds["linearity"] = ("inclination", np.array(
+        [linearity_verdict(r["free_fit_intercept"], r["free_fit_intercept_stderr"]) for r in inclinations], dtype=str))
+    checks = window_checks(points)
+    ds = ds.assign_coords(window_check=("window_check", np.array([w["case"] for w in checks], dtype=str)))
+    for key in ("reference_case", "verdict"):
+        ds[f"window_{key}"] = ("window_check", np.array([w[key] for w in checks], dtype=str))
+    for key in ("theta_deg", "record_time", "reference_record_time", "eta_v", "eta_v_stderr",
+                "reference_eta_v", "reference_eta_v_stderr", "difference", "difference_stderr"):
+        ds[f"window_{key}"] = ("window_check", np.array([w[key] for w in checks], dtype=float))
+    fitted = [r for r in inclinations if math.isfinite(r["c"])]
+    tracers_per_inclination = (float(np.mean([r["n_tracers"] for r in fitted])) if fitted else math.nan)
+    resolution = trend_resolution(line.slope, line_errors["slope_stderr"], tracers_per_inclination)
     ds["c_replicate"] = (("replicate", "inclination"), c_replicates)
     ds["c_of_phi_intercept_replicate"] = ("replicate", line_replicates[:, 0])
     ds["c_of_phi_slope_replicate"] = ("replicate", line_replicates[:, 1])
@@ -278,6 +435,11 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "c_of_phi_slope_stderr": line_errors["slope_stderr"],
         "c_of_phi_covariance": line_errors["covariance"], "c_error_method": method,
         "c_of_phi_chi2_reduced": line.chi2_reduced, "c_of_phi_n_points": line.n_points,
+        "c_of_phi_slope_interval_2sigma": list(resolution["interval_2sigma"]),
+        "c_of_phi_resolvable_slope": resolution["resolvable_slope"],
+        "c_of_phi_tracers_per_inclination": tracers_per_inclination,
+        "c_of_phi_tracers_needed": (-1 if resolution["tracers_needed"] is None
+                                    else resolution["tracers_needed"]),
         "max_reynolds_number": max_re, "paper_max_reynolds_number": paper.MAX_REYNOLDS_NUMBER.value,
         "light_density": LIGHT_DENSITY, "bulk_exclusion": settings.bulk_exclusion,
     })

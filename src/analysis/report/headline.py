@@ -198,6 +198,10 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
     section = "section 4.1, figs 4-5"
     c_ref, re_ref = paper.DRAG_COEFFICIENT, paper.MAX_REYNOLDS_NUMBER
     c_paper = f"≈ {c_ref.value:g} (Newtonian value)"
+    if drag is None and coefficients.get("c_from") and coefficients.get("c"):
+        return [_row("c used by T_E and the predictor", c_paper, coefficients["c_model"], "information",
+                     f"from {coefficients['c_from']}, the tracer study of another scene: its rows (c per θ, "
+                     "the trend, the linearity, Re) are in that scene's headline", section, "c/used")]
     if drag is None:
         return [
             _row("c (Stokes drag coefficient)", c_paper, f"configured c = {coefficients['c_configured']:g}",
@@ -221,13 +225,14 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
                                            [p["c_stderr"] if p["c_stderr"] is not None else np.nan for p in c_points])
         rows.append(_row("c, weighted mean over θ", c_paper, plus_minus(pooled, pooled_err),
                          verdict(pooled, pooled_err, c_ref.value, c_ref.uncertainty), "", section, "c/mean"))
+    rows.extend(linearity_rows(coefficients))
     fit = coefficients.get("c_of_phi")
     if fit:
         rows.append(_row("trend of c with φ: slope dc/dφ", "negative (c decreases with φ)",
-                         plus_minus(fit["slope"], fit["slope_stderr"], 2),
+                         plus_minus(fit["slope"], fit["slope_stderr"], 2) + _interval_text(fit),
                          sign_verdict(fit["slope"], fit["slope_stderr"], int(paper.DRAG_COEFFICIENT_TREND.value)),
-                         f"c(φ) = {fit['intercept']:.3g} + ({fit['slope']:.3g}) φ over {fit['n_points']} inclinations",
-                         section, "c/trend"))
+                         f"c(φ) = {fit['intercept']:.3g} + ({fit['slope']:.3g}) φ over {fit['n_points']} inclinations"
+                         + _resolution_text(fit), section, "c/trend"))
     else:
         rows.append(_row("trend of c with φ: slope dc/dφ", "negative (c decreases with φ)",
                          "not measurable", INSUFFICIENT,
@@ -262,6 +267,65 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
     else:
         rows.append(_row("max Re = ρ_m v/η", f"{re_ref.value:g}", "no usable tracer case",
                          INSUFFICIENT, "", section, "reynolds_number/max"))
+    rows.extend(window_rows(coefficients))
+    return rows
+
+
+def _interval_text(fit: dict) -> str:
+    interval = fit.get("slope_interval_2sigma")
+    if not interval or not all(is_finite_number(v) for v in interval):
+        return ""
+    return f" (2σ interval {interval[0]:.3g} to {interval[1]:.3g})"
+
+
+def _resolution_text(fit: dict) -> str:
+    """What the tracers used can resolve, and how many would resolve the measured slope."""
+    n, resolvable, needed = (fit.get(k) for k in ("tracers_per_inclination", "resolvable_slope", "tracers_needed"))
+    if not (is_finite_number(n) and is_finite_number(resolvable)):
+        return ""
+    text = f"; with {n:.0f} tracers per inclination a slope is resolved at 2σ beyond |dc/dφ| = {resolvable:.3g}"
+    if needed is not None:
+        text += (f"; the measured slope would lie 2σ from zero with about {needed:.0f} tracers per inclination"
+                 " (errors scaled as 1/√n from the measured scatter)")
+    return text
+
+
+def linearity_rows(coefficients: dict) -> list[dict]:
+    """One row per inclination with three or more tracer masses: the intercept of the free
+    fit ηv = k (m_H − 1) cosθ + a, zero within 2σ for the line through the origin of (3.28)."""
+    rows = []
+    for p in coefficients.get("c") or []:
+        verdict_text = p.get("linearity") or ""
+        if not verdict_text:
+            continue
+        a, a_err = p["free_fit_intercept"], p["free_fit_intercept_stderr"]
+        rows.append(_row(f"linearity at θ = {p['theta_deg']:g}°: intercept a of ηv = k (m_H − 1) cosθ + a",
+                         "0 (fig 4: linear through the origin, eq. 3.28)", plus_minus(a, a_err, 4),
+                         AGREE if verdict_text == "linear" else DISAGREE,
+                         f"{verdict_text}: |a| {'within' if verdict_text == 'linear' else 'beyond'} 2σ of zero "
+                         f"({p.get('n_masses') or 0:.0f} masses, {p['n_cases']:.0f} tracer cases; error: "
+                         + coefficients.get("c_error_method", "") + ")",
+                         "section 4.1, fig 4", f"c/linearity/theta{p['theta_deg']:g}"))
+    return rows
+
+
+def window_rows(coefficients: dict) -> list[dict]:
+    """ηv over a doubled recording window against the paper's (§2: 2 (d/g)^½ after 2
+    discarded), one row per window-check case."""
+    rows = []
+    for w in coefficients.get("window_checks") or []:
+        rows.append(_row(
+            f"ηv recorded over {w['window_record_time']:.3g} instead of {w['window_reference_record_time']:.3g} "
+            f"(d/g)^½, θ = {w['window_theta_deg']:g}°",
+            "unchanged (the paper records 2 (d/g)^½, §2)",
+            f"{plus_minus(w['window_eta_v'], w['window_eta_v_stderr'], 4)} against "
+            f"{plus_minus(w['window_reference_eta_v'], w['window_reference_eta_v_stderr'], 4)}",
+            AGREE if w["window_verdict"] == "unchanged" else DISAGREE if w["window_verdict"] == "changed"
+            else INSUFFICIENT,
+            f"{w['window_verdict'] or 'no error'}: difference "
+            f"{plus_minus(w['window_difference'], w['window_difference_stderr'], 4)} "
+            f"({w['window_check']} against {w['window_reference_case']}; the two cases' run scatters "
+            "combined as independent)", "section 2, section 4.1", f"c/window/{w['window_check']}"))
     return rows
 
 

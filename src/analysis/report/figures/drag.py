@@ -34,6 +34,16 @@ def _caption(fig, drag: xr.Dataset) -> None:
         fig.subplots_adjust(bottom=0.12 + 0.04 * text.count("\n"))
 
 
+def _roles(drag: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the window-check cases and of the cases drawn in fig 4 only (their height is
+    not one of the c fit's), from :mod:`analysis.fits.drag`'s ``window_reference`` and reasons."""
+    n = drag.sizes["tracer_case"]
+    window = (np.array([bool(str(r)) for r in drag["window_reference"].values]) if "window_reference" in drag
+              else np.zeros(n, bool))
+    figure_only = np.array(["figure 4 only" in str(r) for r in drag["reason"].values]) & ~window
+    return window, figure_only
+
+
 def plot_drag(drag: xr.Dataset, path) -> str:
     """Fig 4: (m_H − 1) cosθ against η v per inclination, with the fitted slopes cπ."""
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
@@ -43,11 +53,20 @@ def plot_drag(drag: xr.Dataset, path) -> str:
     for theta, colour, c_pi, c_pi_err in zip(thetas, colours, drag["c_pi"].values, drag["c_pi_stderr"].values):
         sel = drag["theta_deg"].values == theta
         used = sel & (drag["used"].values == 1)
-        left = sel & (drag["used"].values == 0)
+        window, figure_only = _roles(drag)
+        window, figure_only = sel & window, sel & figure_only
+        left = sel & (drag["used"].values == 0) & ~window & ~figure_only
         x, xe = drag["viscosity_times_velocity"].values, drag["viscosity_times_velocity_stderr"].values
         y = drag["net_force"].values
         label = rf"$\theta$={theta:g}°: $c\pi$ = {plus_minus(c_pi, c_pi_err, 2)}"
         ax.errorbar(x[used], y[used], xerr=xe[used], fmt="o", color=colour, ms=4, capsize=2, label=label)
+        if figure_only.any():
+            heights = ", ".join(f"{h:g}" for h in sorted(set(drag["tracer_height"].values[figure_only])))
+            ax.errorbar(x[figure_only], y[figure_only], xerr=xe[figure_only], fmt="s", mfc="white",
+                        color=colour, ms=4, capsize=2, label=rf"$\theta$={theta:g}°: y0 = {heights} (not in c)")
+        if window.any():
+            ax.errorbar(x[window], y[window], xerr=xe[window], fmt="^", mfc="white", color=colour, ms=5,
+                        capsize=2, label=rf"$\theta$={theta:g}°: longer window (check)")
         if left.any():
             ax.errorbar(x[left], y[left], xerr=xe[left], fmt="o", mfc="white", color="0.6", ms=4,
                         capsize=2, label=rf"$\theta$={theta:g}°: left out")
@@ -64,7 +83,7 @@ def plot_drag(drag: xr.Dataset, path) -> str:
     ax.set_ylabel(r"$(m_H - 1)\cos\theta$ [$m_L g$]")
     ax.axhline(0, color="k", lw=0.4)
     ax.axvline(0, color="k", lw=0.4)
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper left", fontsize=6 if len(thetas) > 3 else None)
     ax.set_title("Drag on heavy tracers (analogue of fig 4, eq. 3.28)")
     _caption(fig, drag)
     return save_figure(fig, path)
@@ -86,7 +105,12 @@ def plot_drag_coefficient(drag: xr.Dataset, coefficients: dict, path) -> str:
                + 2 * xs * (fit["covariance"] or 0))
         band = np.sqrt(np.maximum(var, 0))
         ax.plot(xs, line, color="C1", label=rf"fit $c$ = {fit['intercept']:.3g} + ({fit['slope']:.3g}) $\phi$")
-        ax.fill_between(xs, line - band, line + band, color="C1", alpha=0.25, lw=0)
+        ax.fill_between(xs, line - band, line + band, color="C1", alpha=0.25, lw=0, label=r"1$\sigma$ band")
+        ax.fill_between(xs, line - 2 * band, line + 2 * band, color="C1", alpha=0.1, lw=0, label=r"2$\sigma$ band")
+        interval = fit.get("slope_interval_2sigma")
+        if interval and all(v is not None for v in interval):
+            ax.text(0.02, 0.03, rf"d$c$/d$\phi$ = {plus_minus(fit['slope'], fit['slope_stderr'], 2)}"
+                    f" (2σ: {interval[0]:.3g} to {interval[1]:.3g})", transform=ax.transAxes, fontsize=7)
     c_paper = paper.DRAG_COEFFICIENT.value
     ax.axhline(c_paper, color="k", ls=":", lw=1, label=f"c = {c_paper:g} (paper, Newtonian)")
     ax.set_xlabel(r"$\phi$ (base flow at the tracer heights)")
