@@ -203,6 +203,7 @@ CATALOGUE: dict[str, Variable] = {
     "n_masses": _number("distinct tracer masses m_H among the used cases of the inclination"),
     "free_fit_intercept": _reduced("m_L g / d", "intercept a of the free fit eta v = k (m_H - 1) cos(theta) + a (zero for eq. 3.28)"),
     "linearity": _label("'linear' if the free fit's intercept is within 2 sigma of zero, 'not linear' beyond, '' without three tracer masses"),
+    "design_note": _label("tracer cases of the inclination kept out of the c fit by the scene's design: heights drawn in fig 4 only, window checks"),
     "window_reference": _label("tracer case of the same theta, m_H, y0 and the shortest recording time that a window-check case is compared with ('' for the others)"),
     "window_check": _label("tracer case recorded over a longer window than the case it checks"),
     "window_reference_case": _label("tracer case of the shortest recording time that the window check is compared with"),

@@ -162,6 +162,7 @@ def coefficients_document(scene_name: str, settings: AnalysisSettings,
                                               if "free_fit_intercept_stderr" in drag else None),
                 "linearity": str(drag["linearity"].values[i]) if "linearity" in drag else "",
                 "note": str(drag["note"].values[i]),
+                "design_note": str(drag["design_note"].values[i]) if "design_note" in drag else "",
                 "c_replicates": (_numbers(drag["c_replicate"].values[:, i]) if "c_replicate" in drag else []),
             })
         doc["c"] = c_rows

@@ -167,6 +167,8 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         "viscosity_times_velocity_stderr": stderr(run_means),
         "reynolds_number": phi_mean * LIGHT_DENSITY * abs(v_mean) / eta_mean if eta_mean > 0 else math.nan,
         "used": not reasons, "reason": "; ".join(reasons) if reasons else "used",
+        # left out only because its height is drawn in fig 4 only
+        "by_design": len(reasons) == 1 and reasons[0].endswith("figure 4 only"),
     }
 
 
@@ -175,7 +177,17 @@ def left_out_text(points: list[dict]) -> str:
     tracers sank: 'case (base flow not_converged; sank at 0.109 ± 0.025, 48 tracers)'."""
     return "; ".join(
         f"{p['case']} ({p['reason']}; sank at {plus_minus(p['sinking_velocity'], p['sinking_velocity_stderr'], 3)}"
-        f" d/(d/g)^0.5, {p['n_tracers']} tracers)" for p in points if not p["used"])
+        f" d/(d/g)^0.5, {p['n_tracers']} tracers)" for p in points
+        if not p["used"] and not p.get("by_design"))
+
+
+def design_text(points: list[dict]) -> str:
+    """The cases kept out of the c fit by the scene's design (a height drawn in fig 4 only,
+    a window check), by name: 'fig 4 only: a, b; window check: c'."""
+    figure = [p["case"] for p in points if p.get("by_design") and not p.get("window_reference")]
+    window = [p["case"] for p in points if p.get("by_design") and p.get("window_reference")]
+    return "; ".join(x for x in (f"fig 4 only: {', '.join(figure)}" if figure else "",
+                                 f"window check: {', '.join(window)}" if window else "") if x)
 
 
 def _inclination_note(points: list[dict], c_pi: float) -> str:
@@ -247,7 +259,7 @@ def fit_inclination(points: list[dict], settings: AnalysisSettings) -> dict:
         "packing_fraction_spread": float(np.std(phis, ddof=1)) if phis.size > 1 else math.nan,
         "mobility_slope": k, "mobility_slope_stderr": k_err, "chi2_reduced": fit.chi2_reduced,
         "free_fit_intercept": intercept, "free_fit_intercept_stderr": intercept_err,
-        "note": _inclination_note(points, c_pi),
+        "note": _inclination_note(points, c_pi), "design_note": design_text(points),
     }
 
 
@@ -274,6 +286,7 @@ def mark_window_checks(points: list[dict]) -> None:
                 p["window_reference"] = group[0]["case"]
                 why = (f"window check: recorded {p['record_time']:.3g} (d/g)^0.5 against "
                        f"{group[0]['record_time']:.3g} of {group[0]['case']}")
+                p["by_design"] = p["used"] or p.get("by_design", False)
                 p["reason"] = why if p["used"] else f"{why}; {p['reason']}"
                 p["used"] = False
 
@@ -411,6 +424,7 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         ds[key + ("_of_inclination" if key in ds else "")] = (
             "inclination", np.array([r[key] for r in inclinations], dtype=float))
     ds["note"] = ("inclination", np.array([r["note"] for r in inclinations], dtype=str))
+    ds["design_note"] = ("inclination", np.array([r["design_note"] for r in inclinations], dtype=str))
     ds["linearity"] = ("inclination", np.array(
         [linearity_verdict(r["free_fit_intercept"], r["free_fit_intercept_stderr"]) for r in inclinations], dtype=str))
     checks = window_checks(points)

@@ -217,7 +217,9 @@ def drag_rows(coefficients: dict, drag: xr.Dataset | None) -> list[dict]:
         rows.append(_row(f"c at θ = {p['theta_deg']:g}° (φ = {p['packing_fraction'] or float('nan'):.3f})",
                          c_paper, plus_minus(p["c"], p["c_stderr"]),
                          verdict(p["c"], p["c_stderr"], c_ref.value, c_ref.uncertainty),
-                         "; ".join(x for x in (p.get("note", ""), f"{p['n_cases']:.0f} tracer case(s); error: "
+                         "; ".join(x for x in (p.get("note", ""), p.get("design_note", ""),
+                                               f"{p['n_cases']:.0f} tracer case(s), "
+                                               f"{p.get('n_tracers') or 0:.0f} tracers; error: "
                                                + coefficients.get("c_error_method", "")) if x), section,
                          f"c/theta{p['theta_deg']:g}"))
     if len(c_points) >= 2:
