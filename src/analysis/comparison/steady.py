@@ -37,6 +37,19 @@ not fixed by the paper.  :func:`fit_velocity_offset` measures it: the shift δ f
 predicted v_x(y − δ) best matches the DEM's v_x over the bulk (weighted least squares, error
 from the curvature of χ², Birge-inflated), stored as ``velocity_offset`` (δ > 0: the model's
 no-slip plane lies above the DEM's y = 0).  The comparison itself is made unshifted.
+
+Heavy-particle centre of mass (issue 20, point 5).  Over the whole layer, with the heavy
+number density n_H ∝ f φ,
+
+    y_H = Σ y f φ / Σ f φ                                                   (per bin)
+
+for the DEM (its f and φ) and for the predictor (its f and φ at the DEM bins, zero above
+its height); the DEM's error from the bins' f errors (independent bins), the predictor's
+from its band taken as fully correlated over the bins (an upper bound).  And the case's own
+b: the proportional fit of the mixture's D = f D_H + (1 − f) D_L against γ̇ over its bulk
+bins (eq. 3.31), to set beside the b the predictor used (:func:`case_diffusivity_slope`);
+with the no-slip offset and c at the DEM's φ these are the numbers a disagreement is
+explained by (:func:`disagreement_reason`).
 """
 
 from __future__ import annotations
@@ -51,6 +64,7 @@ from analysis.continuum import PARTICLE_VOLUME, predict
 from analysis.core.variables import describe, reduced_units
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
 from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
+from analysis.fits.regression import fit_proportional
 from analysis.fits.resampling import jackknife_stderr
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
@@ -195,6 +209,76 @@ def fit_velocity_offset(y, velocity, velocity_stderr, model_y, model_velocity,
     return delta, stderr, chi2_red
 
 
+def heavy_centre_of_mass(y, heavy_fraction, packing_fraction, heavy_fraction_error=None,
+                         correlated: bool = False) -> tuple[float, float]:
+    """y_H = Σ y f φ / Σ f φ over the bins with finite f and φ, and its error from the
+    errors of f: bins independent, or (``correlated``) fully correlated, Σ |∂y_H/∂f_i| σ_i.
+
+    >>> y = [0.5, 1.5, 2.5, 3.5]
+    >>> heavy_centre_of_mass(y, [1.0, 1.0, 0.0, 0.0], [0.6, 0.6, 0.6, 0.6])[0]
+    1.0
+    """
+    y, f, phi = (np.asarray(v, dtype=float) for v in (y, heavy_fraction, packing_fraction))
+    ok = np.isfinite(f) & np.isfinite(phi)
+    weight = f[ok] * phi[ok]
+    total = weight.sum()
+    if total <= 0:
+        return math.nan, math.nan
+    centre = float(np.sum(y[ok] * weight) / total)
+    if heavy_fraction_error is None:
+        return centre, math.nan
+    err = np.nan_to_num(np.asarray(heavy_fraction_error, dtype=float)[ok])
+    gradient = phi[ok] * (y[ok] - centre) / total
+    spread = (float(np.sum(np.abs(gradient) * err)) if correlated
+              else float(np.sqrt(np.sum((gradient * err) ** 2))))
+    return centre, spread
+
+
+def case_diffusivity_slope(dem: xr.Dataset, mask: np.ndarray) -> tuple[float, float]:
+    """The case's own b: D = f D_H + (1 − f) D_L (§4.2) fitted as b γ̇ over the bulk bins
+    ``mask`` (errors of D from the species' errors); NaN without two usable bins."""
+    needed = ("diffusivity_heavy", "diffusivity_light", "shear_rate", "heavy_fraction")
+    if any(name not in dem for name in needed):
+        return math.nan, math.nan
+    f = dem["heavy_fraction"].values
+    d_heavy, d_light = dem["diffusivity_heavy"].values, dem["diffusivity_light"].values
+    e_heavy = dem["diffusivity_heavy_stderr"].values if "diffusivity_heavy_stderr" in dem else np.zeros_like(f)
+    e_light = dem["diffusivity_light_stderr"].values if "diffusivity_light_stderr" in dem else np.zeros_like(f)
+    # a species absent from a bin has no D there; its weight is then zero
+    d = np.nan_to_num(f * d_heavy) + np.nan_to_num((1 - f) * d_light)
+    d = np.where(np.isfinite(d_heavy) | np.isfinite(d_light), d, np.nan)
+    err = np.sqrt(np.nan_to_num(f * e_heavy) ** 2 + np.nan_to_num((1 - f) * e_light) ** 2)
+    rate = dem["shear_rate"].values
+    ok = mask & np.isfinite(d) & np.isfinite(rate) & (err > 0)
+    if ok.sum() < 2:
+        return math.nan, math.nan
+    fit = fit_proportional(rate[ok], d[ok], err[ok])
+    return float(fit.slope), float(fit.slope_stderr)
+
+
+def disagreement_reason(comparison: xr.Dataset) -> str:
+    """The numbers that explain a predictor-against-DEM disagreement: which side the
+    predictor errs on (heavy centre of mass), the b it used against the case's own D/γ̇,
+    c at the DEM's φ, and the no-slip offset."""
+    a = comparison.attrs
+    parts = []
+    dem_y, model_y = (float(comparison[k]) for k in ("dem_heavy_centre_of_mass", "predicted_heavy_centre_of_mass"))
+    if math.isfinite(dem_y) and math.isfinite(model_y):
+        side = "less" if model_y > dem_y else "more"
+        parts.append(f"the predictor is {side} segregated than the DEM (heavy centre of mass "
+                     f"{model_y:.3g} against {dem_y:.3g} d)")
+    b_case, b_err = float(comparison["case_diffusivity_slope"]), float(comparison["case_diffusivity_slope_stderr"])
+    if math.isfinite(b_case):
+        parts.append(f"b used {a['b']:.3g} against the case's own D/γ̇ = {b_case:.3g} ± {b_err:.2g} "
+                     f"(ratio {a['b'] / b_case:.3g}; T_E = cπηD scales with b)")
+    parts.append(f"c used {a['c']:.3g}" + (f" ({a['drag_coefficient_packing_note']})"
+                                          if a.get("drag_coefficient_packing_note") else ""))
+    delta, delta_err = float(comparison["velocity_offset"]), float(comparison["velocity_offset_stderr"])
+    if math.isfinite(delta):
+        parts.append(f"no-slip plane of the model {delta:.2g} ± {delta_err:.2g} d above the DEM's y = 0")
+    return "; ".join(parts)
+
+
 def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
     """Prediction at the DEM bins, differences and bulk metrics (``comparison.nc``)."""
     y = dem["y"].values
@@ -237,6 +321,22 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     delta, delta_err, delta_chi2 = fit_velocity_offset(
         y[mask], dem["velocity_x"].values[mask], dem["velocity_x_stderr"].values[mask],
         y_model, prediction["velocity_x"].values)
+    dem_centre = heavy_centre_of_mass(y, dem["heavy_fraction"].values, dem["packing_fraction"].values,
+                                      dem["heavy_fraction_stderr"].values)
+    model_f, model_phi = out["predicted_heavy_fraction"].values, out["predicted_packing_fraction"].values
+    inside = np.isfinite(model_f) & np.isfinite(model_phi)
+    model_centre = heavy_centre_of_mass(y, np.where(inside, model_f, 0.0), np.where(inside, model_phi, 0.0),
+                                        np.where(inside, out["predicted_heavy_fraction_stderr"].values, 0.0),
+                                        correlated=True)
+    out["dem_heavy_centre_of_mass"] = ((), dem_centre[0])
+    out["dem_heavy_centre_of_mass_stderr"] = ((), dem_centre[1])
+    out["predicted_heavy_centre_of_mass"] = ((), model_centre[0])
+    out["predicted_heavy_centre_of_mass_stderr"] = ((), model_centre[1], {
+        "comment": "model band taken as fully correlated over the bins (an upper bound)"})
+    out["difference_heavy_centre_of_mass"] = ((), model_centre[0] - dem_centre[0])
+    b_case = case_diffusivity_slope(dem, mask)
+    out["case_diffusivity_slope"] = ((), b_case[0])
+    out["case_diffusivity_slope_stderr"] = ((), b_case[1])
     out["velocity_offset"] = ((), delta)
     out["velocity_offset_stderr"] = ((), delta_err)
     out["velocity_offset_chi2_reduced"] = ((), delta_chi2)

@@ -245,6 +245,8 @@ CATALOGUE: dict[str, Variable] = {
     "rms_normalised_difference": _number("RMS of (predicted minus DEM) / combined standard error over the bulk; combined error sqrt(DEM stderr^2 + model band^2)"),
     "rms_normalised_difference_dem_only": _number("RMS of (predicted minus DEM) / DEM standard error over the bulk (model band left out)"),
     "model_band": _number("jackknife standard error of the prediction from the errors of the fitted b and c, RMS over the bulk bins (in the reduced units of the variable, variable_units)"),
+    "heavy_centre_of_mass": _reduced(LENGTH, "centre of mass height of the heavy particles, sum of y f phi over sum of f phi"),
+    "case_diffusivity_slope": _number("b of the case itself: D = f D_H + (1 - f) D_L fitted as b shear rate over its bulk bins"),
     "velocity_offset": _reduced(LENGTH, "offset delta of the predictor's no-slip plane above the DEM's y = 0: predicted v_x(y - delta) fitted to the DEM v_x over the bulk"),
     "velocity_offset_chi2_reduced": _number("reduced chi-square of the fit of the velocity offset"),
     # time-dependent continuum model

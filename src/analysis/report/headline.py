@@ -59,6 +59,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from analysis.comparison.steady import disagreement_reason
 from analysis.continuum import TABLE2, predict
 from analysis.core import paper
 from analysis.core.formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
@@ -505,14 +506,70 @@ def comparison_rows(comparisons) -> list[dict]:
             offset = (f"; no-slip plane of the model at δ = "
                       f"{plus_minus(float(comp['velocity_offset']), float(comp['velocity_offset_stderr']), 2)} d "
                       "above the DEM's y = 0 (best v_x(y − δ) over the bulk)")
+        reason = (f"disagree because: {disagreement_reason(comp)}; " if v == DISAGREE
+                  and "dem_heavy_centre_of_mass" in comp else "")
         rows.append(_row(f"predictor vs DEM f(y), {comp.attrs['case']}", "matches well (no number given)",
                          f"RMS {rms:.3g}, max {comp['max_abs_difference'].values[i]:.3g}, RMS/σ = {norm:.3g}",
-                         v, certified
+                         v, certified + reason
                          + "agree = within 2σ on average (RMS/σ ≤ 2), σ² = σ_DEM² + σ_model²; "
                          + comp.attrs.get("band_note", "no model band") + "; "
                          + comp.attrs.get("drag_coefficient_packing_note", "") + offset
                          + f"; other RMS: {others}", section, f"prediction/{comp.attrs['case']}"))
+        rows += _profile_rows(comp, status, section)
+        rows += _centre_of_mass_rows(comp, status, section)
     return rows
+
+
+def _certified(verdict_text: str, status: str) -> tuple[str, str]:
+    """A verdict of a mixture row and the note's prefix, by the case's certification."""
+    if verdict_text == INSUFFICIENT or status == "steady":
+        return verdict_text, ""
+    if status == ONE_SIDED:
+        return NOT_CERTIFIED, one_sided_note(verdict_text) + "; "
+    return INSUFFICIENT, f"case {status}; "
+
+
+#: the flow profiles compared beside f(y) in the headline (figs 15-17 show them)
+PROFILE_ROWS = {"velocity_x": "v_x(y)", "shear_rate": "γ̇(y)", "packing_fraction": "φ(y)"}
+
+
+def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
+    """v_x, γ̇ and φ of the predictor against the DEM: RMS/σ over the bulk, agree ≤ 2."""
+    rows = []
+    variables = list(comp["variable"].values)
+    for name, label in PROFILE_ROWS.items():
+        if name not in variables:
+            continue
+        j = variables.index(name)
+        rms, norm = float(comp["rms_difference"].values[j]), float(comp["rms_normalised_difference"].values[j])
+        v = INSUFFICIENT if not is_finite_number(norm) else AGREE if norm <= 2.0 else DISAGREE
+        v, prefix = _certified(v, status)
+        units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
+        rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
+                         f"RMS {rms:.3g} {units}, RMS/σ = {norm:.3g}".replace("  ", " "), v,
+                         prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²", section,
+                         f"prediction/{name}/{comp.attrs['case']}"))
+    return rows
+
+
+def _centre_of_mass_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
+    """The heavy particles' centre of mass of the predictor against the DEM's."""
+    if "dem_heavy_centre_of_mass" not in comp:
+        return []
+    dem_y, dem_err = float(comp["dem_heavy_centre_of_mass"]), float(comp["dem_heavy_centre_of_mass_stderr"])
+    model_y, model_err = (float(comp["predicted_heavy_centre_of_mass"]),
+                          float(comp["predicted_heavy_centre_of_mass_stderr"]))
+    diff, err = model_y - dem_y, math.hypot(dem_err, np.nan_to_num(model_err))
+    v = (INSUFFICIENT if not (is_finite_number(diff) and is_finite_number(err) and err > 0)
+         else AGREE if abs(diff) <= 2.0 * err else DISAGREE)
+    v, prefix = _certified(v, status)
+    reason = f"disagree because: {disagreement_reason(comp)}; " if v == DISAGREE else ""
+    return [_row(f"heavy-particle centre of mass, predictor against DEM, {comp.attrs['case']}",
+                 "matches (figs 15-17)",
+                 f"{plus_minus(model_y, model_err, 3)} against {plus_minus(dem_y, dem_err, 3)} d "
+                 f"(difference {plus_minus(diff, err, 3)})", v,
+                 prefix + reason + "agree = within 2σ; the predictor's error is its band taken as fully "
+                 "correlated over the bins", section, f"prediction/heavy_centre_of_mass/{comp.attrs['case']}")]
 
 
 def error_against_run_time_rows(error_against_run_time: xr.Dataset | None) -> list[dict]:
