@@ -123,7 +123,8 @@ scenes:
       the steady state by construction (heavy particles lowest in the spun-up flowing layer;
       the prediction shifted 1 d up, more than its measured miss of 0.9 d); c(phi) from the
       reference scene's tracer study. About 4 h of both cores per mixture: run across
-      sessions with `python -m analysis.campaign pack` / `unpack` (packs/README.md).
+      sessions with `python -m analysis.campaign pack` / `unpack` (packs/README.md), and
+      published mixture by mixture into reference_mixtures/.
     box: {length_x: 8.0, length_z: 8.0}
     bin_width: 1.0
     seed: 2013
@@ -151,11 +152,12 @@ scenes:
         height: 25.0
         certification: bracket
         bracket: {starts: [heavy_on_bottom_flowing, predicted_above], shift: 1.0, shift_above: 1.0}
+        # one mixture at a time (each about 4 h of both cores, across sessions with the
+        # scene's pack, packs/README.md): the list grows by one once the last is published,
+        # in this order: 25/3/0.5 (canonical), then theta 28 (m_H 3, f_T 0.5), m_H 2 (25,
+        # 0.5), f_T 0.25 (25, 3).  Adding a mixture reruns no finished one.
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
     drag_from: reference/fits/drag.nc
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}

@@ -1,7 +1,8 @@
 """Ordering of a mixture layer against box size: one H = 25 mixture case, one process,
 with the ordering measures recorded after every equilibration segment (issue 20, point 1).
 
-The case is the reference scene's mixture (25°, m_H 3, f_T 0.5, H = 25) run as a single
+The case is the mixture scene's canonical mixture (scene reference_mixtures: 25°, m_H 3, f_T 0.5,
+H = 25; the same case as the reference scene's mixture before the split) run as a single
 start (``--start``: ``predicted_flowing`` is the unshifted flowing prediction,
 ``predicted_below`` / ``predicted_above`` the bracket's shifted starts) in an
 ``--box`` d × ``--box`` d box with its own rough base (``--seed`` seeds both).  After every
@@ -43,7 +44,7 @@ LOG = logging.getLogger("ordering_box")
 
 def case_config(box: float, start: str, seed: int) -> dict:
     config = campaign.load_config("config.yaml")
-    _, scene = campaign.get_scene(config, "reference")
+    _, scene = campaign.get_scene(config, "reference_mixtures")
     spec = campaign.scene_cases(scene)["mixture"][0]
     case = campaign.case_config(scene, spec)
     bracket = case.pop("bracket")

@@ -16,6 +16,7 @@ from analysis.report.headline import (
     beside_reference,
     diffusivity_rows,
     read_reference,
+    read_references,
     reference_only,
 )
 from analysis.report.html import headline_html
@@ -168,3 +169,25 @@ def test_publish_from_the_command_line_names_the_problem(tmp_path):
 def test_readme_table_escapes_pipes():
     table = readme_table({"rows": [_row("a|b", "1 | 2", AGREE)]})
     assert "a\\|b" in table and "1 \\| 2" in table
+
+
+def test_the_two_reference_scenes_are_read_as_one(tmp_path):
+    """reference (base flows, tracers) and reference_mixtures: their rows side by side, the
+    first file's row where both have a key, each scene's commit, and the files named."""
+    for folder, scene, rows in (("reference", "reference", [_row("c/theta25", "2.9 ± 0.3", AGREE)]),
+                                ("reference_mixtures", "reference_mixtures",
+                                 [_row("b/paper_subset", "0.040 ± 0.002", AGREE),
+                                  _row("c/theta25", "3.5 ± 0.3", AGREE)])):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "headline.json").write_text(json.dumps(
+            {"scene": scene, "rows": rows, "provenance": {"commit": f"{scene}-commit"}}))
+    paths = [tmp_path / "reference" / "headline.json", tmp_path / "reference_mixtures" / "headline.json",
+             tmp_path / "missing" / "headline.json"]
+    doc = read_references(paths)
+    assert doc["scene"] == "reference + reference_mixtures"
+    by_key = {r["key"]: r["measured"] for r in doc["rows"]}
+    assert by_key == {"c/theta25": "2.9 ± 0.3", "b/paper_subset": "0.040 ± 0.002"}
+    assert doc["provenance"] == {"reference": "reference-commit", "reference_mixtures": "reference_mixtures-commit"}
+    assert doc["files"] == ["reference/headline.json", "reference_mixtures/headline.json"]
+    assert read_references(paths[2:]) is None and read_references([]) is None
+    assert read_references(paths[0])["provenance"] == {"commit": "reference-commit"}

@@ -14,7 +14,7 @@ from analysis.fits import effective_temperature as _effective_temperature
 from analysis.fits import error_against_run_time as _error_against_run_time
 from analysis.fits import segregation_check as _segregation_check
 from analysis.report import headline as _headline
-from analysis.report.headline import REFERENCE_HEADLINE, read_reference
+from analysis.report.headline import REFERENCE_HEADLINES, read_reference
 
 _ANALYSIS = AnalysisSettings.from_scene(SCENE)
 #: each analysis rule's params: only the analysis settings it reads (its module's
@@ -37,10 +37,9 @@ FITS = f"{RESULTS}/fits"
 FIGURES = f"{RESULTS}/figures"
 HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
 #: the committed results of the reference scene (beside every other scene's headline), if any
-REFERENCE = _os.path.join(workflow.basedir, REFERENCE_HEADLINE)
-_REFERENCE_DOC = read_reference(REFERENCE)
-if _REFERENCE_DOC is None or _REFERENCE_DOC.get("scene") == SCENE_NAME:
-    REFERENCE = None
+#: the committed reference scenes' headlines other than this scene's own (a list, maybe empty)
+REFERENCE = [path for path in (_os.path.join(workflow.basedir, name) for name in REFERENCE_HEADLINES)
+             if (read_reference(path) or {}).get("scene") not in (None, SCENE_NAME)]
 
 
 def fields_files(*studies):

@@ -11,7 +11,7 @@ from analysis.report.headline import (
     beside_reference,
     headline_rows,
     not_measured_line,
-    read_reference,
+    read_references,
     split_measured,
 )
 from analysis.report.html import case_status_html, headline_html
@@ -29,7 +29,7 @@ rows = headline_rows(coefficients, AnalysisSettings.restricted(p.analysis), fiel
                      segregation=optional["segregation"],
                      comparisons=open_cases(inp.get("comparisons") or []),
                      error_against_run_time=optional["error_against_run_time"])
-reference = read_reference(inp.get("reference"))
+reference = read_references(list(inp.get("reference") or []))
 rows = beside_reference(rows, reference)
 shown, left_out = split_measured(rows)
 for row in shown:

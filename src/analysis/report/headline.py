@@ -641,6 +641,9 @@ def not_measured_line(left_out) -> str:
 # ----------------------------------------------------------------------------- the reference scene
 #: where the committed results of the reference scene live, relative to the workflow's directory
 REFERENCE_HEADLINE = "reference/headline.json"
+#: the committed reference scenes' headlines, shown beside every other scene's: the base
+#: flows and tracers (``reference``) and the mixtures (``reference_mixtures``)
+REFERENCE_HEADLINES = (REFERENCE_HEADLINE, "reference_mixtures/headline.json")
 
 
 def read_reference(path) -> dict | None:
@@ -652,6 +655,34 @@ def read_reference(path) -> dict | None:
     if "rows" not in doc:
         raise ValueError(f"{path}: not a headline document (no 'rows')")
     return doc
+
+
+def read_references(paths) -> dict | None:
+    """The published headlines of ``paths`` (a path or a list; missing files skipped) as
+    one document: the scenes' names joined, their rows (the first file's row where two share
+    a key), the provenance of each scene, and the files; None where none exists."""
+    if paths is None:
+        return None
+    paths = [paths] if isinstance(paths, (str, Path)) else list(paths)
+    found = [(path, read_reference(path)) for path in paths]
+    docs = [(path, doc) for path, doc in found if doc is not None]
+    if not docs:
+        return None
+    rows, seen = [], set()
+    for _, doc in docs:
+        for row in doc["rows"]:
+            key = row.get("key", row["quantity"])
+            if key not in seen:
+                seen.add(key)
+                rows.append(row)
+    merged = {"scene": " + ".join(doc["scene"] for _, doc in docs), "rows": rows,
+              "files": [str(Path(path).relative_to(Path(path).parents[1])) for path, _ in docs]}
+    if len(docs) == 1:
+        merged["provenance"] = docs[0][1].get("provenance", {})
+    else:
+        merged["provenance"] = {doc["scene"]: doc.get("provenance", {}).get("commit", "")
+                                for _, doc in docs}
+    return merged
 
 
 def beside_reference(rows, reference: dict | None) -> list[dict]:

@@ -179,7 +179,8 @@ def reference_html(rows, reference: dict) -> str:
     provenance = reference.get("provenance", {})
     origin = ", ".join(f"{k}: {html.escape(str(v))}" for k, v in provenance.items())
     text = (f"<h3 id='reference'>Reference scene</h3><p>The column 'reference scene' holds the values of "
-            f"the committed run of scene {html.escape(reference['scene'])} (reference/headline.json"
+            f"the committed run of scene {html.escape(reference['scene'])} ("
+            + html.escape(", ".join(reference.get("files") or ["reference/headline.json"]))
             + (f"; {origin}" if origin else "") + ") for the same quantity; — where it has none.</p>")
     extra = reference_only(rows, reference)
     if not extra:
