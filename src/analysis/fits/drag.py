@@ -7,9 +7,9 @@ Stokes drag cπηv (3.27):
     (m_H − 1) cos θ = c π η v                                                     (3.28)
 
 Per tracer case (θ, m_H, y0) the sinking velocity of each tracer is v_i = −Δy_i / t_record
-(``tracers.nc``), its mean height during the recording ȳ_i = (y_start + y_end)/2, and η(ȳ_i),
-φ(ȳ_i) are interpolated from the steady base flow at the same θ (``viscosity``,
-``packing_fraction`` of the base case's fields).  The point of the case is x = ⟨η v⟩, its
+(``tracers.nc``), its mean height during the recording ȳ_i = (y_start + y_end)/2 (for the
+bulk test), and η_i, φ_i are the steady base flow's profiles at the same θ (``viscosity``,
+``packing_fraction`` of the base case's fields) averaged over the heights it crossed.  The point of the case is x = ⟨η v⟩, its
 error the scatter of the run means (one run = one independent tracer selection) over
 √(number of runs).
 
@@ -18,12 +18,12 @@ the origin of slope cπ (fig 4).  The error is in x, so x = k (m_H − 1) cosθ 
 (:func:`analysis.fits.regression.fit_proportional`) and cπ = 1/k.  The error of c (and of the
 c(φ) fit below) is the delete-one-run jackknife of the whole fit (:mod:`analysis.fits.resampling`;
 with one run, the fit's own error σ_cπ = σ_k / k²).  The packing
-fraction of the inclination is the mean of φ(ȳ) over its cases.  Then c(φ) = c0 + c1 φ is a
+fraction of the inclination is the mean of φ_i over the tracers of its used cases.  Then
+c(φ) = c0 + c1 φ is a
 weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 decreasing with φ).
 
-η and φ of a tracer are the base flow's profiles averaged over the heights it crossed while
-recorded (from y_start to y_end, :func:`crossed_mean`: its time average at a steady sinking
-speed), and the φ of an inclination is the mean over the tracers of its used cases.
+The crossed-height average (:func:`crossed_mean`, from y_start to y_end) is the time average
+of η or φ at the tracer while it sinks at a steady speed.
 
 Linearity (fig 4, issue 21): where an inclination has three or more tracer masses, the free
 line ηv = k (m_H − 1) cosθ + a is fitted too; (3.28) holds when the intercept a lies within
