@@ -351,8 +351,6 @@ scenes:
         separation_time: 0.5
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0]}
-          # a window check (the doubled recording time of the reference scene)
-          - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0], record_time: 1.0}
     continuum: {b: 0.041, c: 3.0}
     # 6-8 d layers: 1 d of bulk exclusion
     analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}

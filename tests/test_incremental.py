@@ -19,7 +19,15 @@ import pytest
 import yaml
 from conftest import PROJECT
 
-from analysis.campaign.config import RUN_ONLY_KEYS, CaseSpec, case_config, case_configs, load_config
+from analysis.campaign.config import (
+    RUN_ONLY_KEYS,
+    CaseSpec,
+    case_config,
+    case_configs,
+    get_scene,
+    load_config,
+    scene_cases,
+)
 
 DEM_RULES = ("simulate_base", "simulate_mixture", "simulate_tracer")
 SCENE = load_config(PROJECT / "config.yaml")["scenes"]["test"]
@@ -292,7 +300,8 @@ def test_estimate_counts_the_steps_the_driver_ran(test_scene_workdir, monkeypatc
     monkeypatch.chdir(test_scene_workdir)
     config = load_config(test_scene_workdir / "config.yaml")
     result = estimate(config, "test", 2, calib=CALIBRATION, everything=True)
-    assert len(result["jobs"]) == 3
+    _, scene = get_scene(config, "test")
+    assert len(result["jobs"]) == sum(len(cases) for cases in scene_cases(scene).values())
     for job in result["jobs"]:
         with xr.open_dataset(Path("results/test") / job.study / job.case / "fields.nc") as ds:
             assert job.steps_expected == int(ds.attrs["steps"]), job
