@@ -63,12 +63,14 @@ scenes:
   # ---------------------------------------------------------------------------------
   reference:
     description: >
-      The paper's first half in under 2 hours on 2 cores: base flows at 22, 24, 25, 26 and
+      The paper's first half in about 2 hours on 2 cores: base flows at 22, 24, 25, 26 and
       28 degrees (H = 20; phi(theta), F_b/cos(theta)) and the tracer study of figs 4-5 at the
       paper's dilution: m_H = 20 at y0 = 10 and 14 at every inclination (c, its trend with
-      phi, Re), the mass sweep m_H = 2, 10, 20 at 25 and 28 degrees (linearity of eq. 3.28),
-      y0 = 6 and 18 at 24-28 degrees (fig 4 only) and a doubled recording window at 22 and
-      28 degrees (the protocol check). The mixtures are the scene reference_mixtures.
+      phi, Re), recorded 4 (d/g)^0.5 at 22 and 24 degrees and 2 elsewhere (the protocol
+      change of issue 21); the mass sweep m_H = 2, 10, 20 at 25 and 28 degrees and a neutral
+      control m_H = 1 at 28 (linearity of eq. 3.28), y0 = 6 and 18 at 24-28 degrees (fig 4
+      only) and a doubled recording window at 22 (8 against 4) and 28 degrees (4 against 2).
+      The mixtures are the scene reference_mixtures.
     box: {length_x: 6.0, length_z: 6.0}
     bin_width: 1.0
     seed: 2013
@@ -99,14 +101,23 @@ scenes:
       tracer:
         runs: 48
         sweeps:
-          # c at every inclination: the paper's m_H = 20 at the two heights it keeps at all θ
-          - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0, 14.0]}
+          # c at every inclination: the paper's m_H = 20 at the two heights it keeps at all θ.
+          # At 22 and 24 deg the tracers sink less than 0.3 d in the paper's 2 (d/g)^0.5, within
+          # the reach of cage rattling, and at 22 deg doubling the window changed eta v by
+          # +0.88 +- 0.40 (2.2 sigma, reference of 6bad585): there they are recorded 4 (d/g)^0.5
+          - {theta_deg: [22.0, 24.0], mass_ratio: [20.0], tracer_height: [10.0, 14.0], record_time: 4.0}
+          - {theta_deg: [25.0, 26.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0, 14.0]}
           # linearity of eta v in (m_H - 1) cos(theta): three masses at a middle and a fast θ
           - {theta_deg: [25.0, 28.0], mass_ratio: [2.0, 10.0], tracer_height: [10.0]}
+          # a neutral control at the fast θ, where the free fit's intercept was 5 sigma from zero
+          # (6bad585): zero net force, so its eta v is the drift the selection and the flow alone give
+          - {theta_deg: [28.0], mass_ratio: [1.0], tracer_height: [10.0]}
           # near the base and the surface (fig 4 only: the paper drops them from c)
           - {theta_deg: [24.0, 25.0, 26.0, 28.0], mass_ratio: [20.0], tracer_height: [6.0, 18.0], runs: 16}
-          # the protocol check: 4 (d/g)^0.5 recorded instead of 2, at the slowest and a fast θ
-          - {theta_deg: [22.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0], record_time: 4.0}
+          # the protocol check: the window doubled at the slowest θ (8 against its 4) and at a
+          # fast one (4 against 2)
+          - {theta_deg: [22.0], mass_ratio: [20.0], tracer_height: [10.0], record_time: 8.0, runs: 32}
+          - {theta_deg: [28.0], mass_ratio: [20.0], tracer_height: [10.0], record_time: 4.0}
     continuum: {b: 0.041, c: 3.0}
     # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
     # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
