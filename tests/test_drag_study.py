@@ -227,3 +227,45 @@ def test_drag_from_is_checked_before_any_job():
     text = SCENE.replace("    studies:\n", "    drag_from: reference/fits/no_such_fit.nc\n    studies:\n")
     with pytest.raises(SceneError, match="drag_from"):
         _config(text)
+
+
+def test_eta_while_recorded_corrects_a_flow_that_ran_slower_than_its_base():
+    """A tracer case whose flow sheared 20 % slower than the base flow's production (a slow
+    flow wandering, as at 22°): the same shear stress over a smaller shear rate, so η while
+    recorded is 1.25 η_base and the tracers sink by Stokes (3.28) with that η.  With the
+    case's own fields, the fit gives c back; with the base flow's η alone it is 25 % high."""
+    rng = np.random.default_rng(24)
+    base = base_flow(25.0, 0.56)
+    base["shear_rate"] = ("y", np.full(base.sizes["y"], 0.4))
+    flow = base.assign(shear_rate=("y", np.full(base.sizes["y"], 0.32)))
+    slow = flow.assign(viscosity=base["viscosity"] * 1.25)  # the η the tracers feel
+    cases = [(tracer_case(25.0, m, h, 3.0, slow, rng, runs=8), base, flow)
+             for m in (2.0, 10.0, 20.0) for h in (8.0, 12.0)]
+    recorded = drag_fit_dataset(cases, SETTINGS)
+    c, err = float(recorded["c"].values[0]), float(recorded["c_stderr"].values[0])
+    assert abs(c - 3.0) < 4 * err and err < 0.1
+    np.testing.assert_allclose(recorded["viscosity_recorded_over_base"].values, 1.25, rtol=1e-9)
+    assert recorded["viscosity_recorded_over_base"].attrs["units"] == "1"
+    base_only = drag_fit_dataset([case[:2] for case in cases], SETTINGS)
+    c_base, err_base = float(base_only["c"].values[0]), float(base_only["c_stderr"].values[0])
+    assert abs(c_base - 3.0 * 1.25) < 4 * err_base and (c_base - 3.0) > 8 * err_base
+
+
+def test_the_jackknife_deletes_every_run_when_cases_have_different_run_counts():
+    """The c cases have 16 runs, a fig-4-only case 4: the delete-one-run jackknife must
+    delete each of the 16 (grouped by run index across cases), so its error matches the
+    scatter of c over repeated draws; deleting only the runs all cases share (4) would
+    understate it by about √(4/16) = 0.5."""
+    rng = np.random.default_rng(25)
+    settings = AnalysisSettings(bulk_exclusion=3.0, drag_fit_heights=[8.0, 12.0])
+    base = base_flow(25.0, 0.56)
+    values, errors = [], []
+    for _ in range(30):
+        cases = [(tracer_case(25.0, m, h, 3.0, base, rng, runs=16, per_run=1, noise=0.4), base)
+                 for m in (10.0, 20.0) for h in (8.0, 12.0)]
+        cases.append((tracer_case(25.0, 20.0, 16.0, 3.0, base, rng, runs=4, per_run=1), base))
+        drag = drag_fit_dataset(cases, settings)
+        values.append(float(drag["c"].values[0]))
+        errors.append(float(drag["c_stderr"].values[0]))
+    ratio = float(np.mean(errors)) / float(np.std(values, ddof=1))
+    assert 0.7 < ratio < 1.45, ratio

@@ -29,6 +29,7 @@ rule fit_drag:
     input:
         tracers=tracer_files("tracers"),
         base_fields=tracer_files("base"),
+        tracer_fields=tracer_files("fields"),
     output:
         fit=f"{FITS}/drag.nc",
     log:

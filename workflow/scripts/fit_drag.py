@@ -10,8 +10,8 @@ sys.stderr = open(snakemake.log[0], "w")  # `snakemake` is injected by Snakemake
 logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 inp = snakemake.input
 settings = AnalysisSettings.restricted(snakemake.params.analysis)
-pairs = list(zip(open_cases(inp.tracers), open_cases(inp.base_fields)))
-fit = drag_fit_dataset(pairs, settings)
+cases = list(zip(open_cases(inp.tracers), open_cases(inp.base_fields), open_cases(inp.tracer_fields)))
+fit = drag_fit_dataset(cases, settings)
 for theta, c, err in zip(fit["inclination"].values, fit["c"].values, fit["c_stderr"].values):
     logging.info("theta %g: c = %.4g +- %.2g", theta, c, err)
 for case, reason in zip(fit["tracer_case"].values, fit["reason"].values):

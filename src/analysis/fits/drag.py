@@ -8,8 +8,8 @@ Stokes drag cπηv (3.27):
 
 Per tracer case (θ, m_H, y0) the sinking velocity of each tracer is v_i = −Δy_i / t_record
 (``tracers.nc``), its mean height during the recording ȳ_i = (y_start + y_end)/2 (for the
-bulk test), and η_i, φ_i are the steady base flow's profiles at the same θ (``viscosity``,
-``packing_fraction`` of the base case's fields) averaged over the heights it crossed.  The point of the case is x = ⟨η v⟩, its
+bulk test), and η_i, φ_i are the profiles of the flow while the tracers were recorded
+(:func:`recorded_flow`), averaged over the heights it crossed.  The point of the case is x = ⟨η v⟩, its
 error the scatter of the run means (one run = one independent tracer selection) over
 √(number of runs).
 
@@ -24,6 +24,20 @@ weighted straight-line fit over inclinations (fig 5; the paper finds c ≈ 3 dec
 
 The crossed-height average (:func:`crossed_mean`, from y_start to y_end) is the time average
 of η or φ at the tracer while it sinks at a steady speed.
+
+The viscosity while recorded (issue 21, point 4): a tracer case continues its base flow from
+the base flow's steady restart for its runs (tens to hundreds of (d/g)^½), and a slow flow
+wanders on that time scale: at 22° the bulk velocity of one tracer case goes from 1.2 to
+1.9 (g d)^½ from run to run, and its mean shear rate lay 10–15 % below the base flow's
+production.  η = τ_xy / γ̇ of the base flow's production is then not the η the tracers
+sank through.  The shear stress is fixed by the momentum balance (τ_xy(y) = sinθ × the
+weight above y, whatever the speed), so η while recorded is the base flow's τ_xy over the
+shear rate of the tracer case's own fields (``fields.nc``, averaged over its runs):
+η_rec(y) = τ_base(y) / γ̇_case(y) = η_base(y) γ̇_base(y) / γ̇_case(y), and φ is the case's own.
+(Its own τ_xy would carry the heavy tracer's weight and its contacts in the bins it crosses.)
+Without the case's fields (``flow`` None) the base flow's profiles are used, which assumes
+a flow that stays as the base flow's production measured it; each point keeps the ratio
+of the two crossed-mean η (``viscosity_recorded_over_base``).
 
 Linearity (fig 4, issue 21): where an inclination has three or more tracer masses, the free
 line ηv = k (m_H − 1) cosθ + a is fitted too; (3.28) holds when the intercept a lies within
@@ -117,15 +131,45 @@ def crossed_mean(base: xr.Dataset, name: str, start, end) -> np.ndarray:
     return np.nanmean(_profile(base, name, heights), axis=1) if start.size else np.zeros(0)
 
 
-def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisSettings) -> dict:
-    """One point of fig 4 for a tracer case: x = ⟨η v⟩ ± error, y = (m_H − 1) cos θ."""
+def recorded_flow(base: xr.Dataset, flow: xr.Dataset) -> xr.Dataset:
+    """The profiles of the flow while a tracer case recorded: ``viscosity`` η_rec(y) =
+    τ_base(y) / γ̇_flow(y) (the base flow's shear stress, fixed by the momentum balance, over
+    the shear rate of the tracer case's own fields ``flow``) and ``packing_fraction`` of
+    ``flow``, on the heights both share.  A bin where ``flow`` does not shear forward has no
+    viscosity (NaN).
+
+    >>> import xarray as xr
+    >>> base = xr.Dataset({"viscosity": ("y", [20.0, 10.0]), "shear_rate": ("y", [0.2, 0.4]),
+    ...                    "packing_fraction": ("y", [0.58, 0.56])}, coords={"y": [9.5, 10.5]})
+    >>> flow = base.assign(shear_rate=("y", [0.16, 0.0]), packing_fraction=("y", [0.581, 0.561]))
+    >>> rec = recorded_flow(base, flow)
+    >>> [round(float(x), 3) for x in rec["viscosity"].values[:1]], bool(rec["viscosity"].isnull()[1])
+    ([25.0], True)
+    """
+    y = np.intersect1d(base["y"].values, flow["y"].values)
+    b, f = base.sel(y=y), flow.sel(y=y)
+    rate = f["shear_rate"].values
+    stress_over_rate = b["viscosity"].values * b["shear_rate"].values  # τ in η's sign convention
+    with np.errstate(divide="ignore", invalid="ignore"):
+        viscosity = np.where(rate > 0, stress_over_rate / rate, np.nan)
+    return xr.Dataset({"viscosity": ("y", viscosity),
+                       "packing_fraction": ("y", f["packing_fraction"].values)}, coords={"y": y})
+
+
+def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisSettings,
+                      flow: xr.Dataset | None = None) -> dict:
+    """One point of fig 4 for a tracer case: x = ⟨η v⟩ ± error, y = (m_H − 1) cos θ, with η
+    and φ of the flow while recorded (:func:`recorded_flow` of ``flow``, the tracer case's
+    own fields; the base flow's profiles where ``flow`` is None)."""
     theta = float(tracers.attrs["theta_deg"])
     mass_ratio = float(tracers.attrs["mass_ratio"])
     start, end = tracers["initial_height"].values, tracers["final_height"].values
     mean_height = 0.5 * (start + end)
     velocity = tracers["sinking_velocity"].values
-    eta = crossed_mean(base, "viscosity", start, end)
-    phi = crossed_mean(base, "packing_fraction", start, end)
+    profiles = base if flow is None else recorded_flow(base, flow)
+    eta = crossed_mean(profiles, "viscosity", start, end)
+    phi = crossed_mean(profiles, "packing_fraction", start, end)
+    eta_base = crossed_mean(base, "viscosity", start, end)
     eta_v = eta * velocity
     runs = tracers["block"].values
     run_ids = np.unique(runs)
@@ -163,6 +207,8 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         "net_force": (mass_ratio - 1.0) * math.cos(math.radians(theta)),
         "sinking_velocity": v_mean, "sinking_velocity_stderr": stderr(run_velocity),
         "viscosity": eta_mean, "packing_fraction": phi_mean,
+        "viscosity_recorded_over_base": (eta_mean / float(np.nanmean(eta_base))
+                                         if np.isfinite(eta_base).any() else math.nan),
         "viscosity_times_velocity": float(np.nanmean(run_means)),
         "viscosity_times_velocity_stderr": stderr(run_means),
         "reynolds_number": phi_mean * LIGHT_DENSITY * abs(v_mean) / eta_mean if eta_mean > 0 else math.nan,
@@ -343,7 +389,8 @@ def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: Analysis
 
 def _fit_inclinations(tracer_cases, settings: AnalysisSettings):
     """Points of every tracer case and the fit of each inclination."""
-    points = [tracer_case_point(t, b, settings) for t, b in tracer_cases]
+    points = [tracer_case_point(case[0], case[1], settings, case[2] if len(case) > 2 else None)
+              for case in tracer_cases]
     mark_window_checks(points)
     by_theta = {}
     for p in points:
@@ -352,7 +399,9 @@ def _fit_inclinations(tracer_cases, settings: AnalysisSettings):
 
 
 def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
-    """Fit of c per inclination and of c(φ) from ``(tracers, base_fields)`` pairs.
+    """Fit of c per inclination and of c(φ) from ``(tracers, base_fields, case_fields)``
+    triples (the tracer case's own fields give η and φ while recorded, :func:`recorded_flow`;
+    a ``(tracers, base_fields)`` pair uses the base flow's).
 
     Returns the Dataset of ``fits/drag.nc``: per tracer case (dim ``tracer_case``), per
     inclination (dim ``inclination``), c(φ) fit in the attributes.
@@ -361,8 +410,11 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     line = fit_drag_coefficient_of_packing(inclinations, settings)
     line_errors = {"intercept_stderr": line.intercept_stderr, "slope_stderr": line.slope_stderr,
                    "covariance": line.covariance}
-    run_sets = [set(np.unique(t["block"].values).tolist()) for t, _ in tracer_cases]
-    runs = sorted(set.intersection(*run_sets)) if run_sets else []
+    run_sets = [set(np.unique(case[0]["block"].values).tolist()) for case in tracer_cases]
+    # every run of every case is deleted once (runs of one index across cases are independent,
+    # so grouping them by index is a valid delete-one-group jackknife; the intersection would
+    # leave the runs beyond the shortest case's never deleted)
+    runs = sorted(set.union(*run_sets)) if run_sets else []
     method = "weighted fit, Birge-inflated (fewer than two runs)"
     c_replicates = np.zeros((0, len(inclinations)))
     line_replicates = np.zeros((0, 2))
@@ -370,8 +422,8 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         # delete-one-run jackknife of the whole fit (point errors recomputed in each replicate)
         replicates = []
         for run in runs:
-            subset = [(t.isel(tracer=np.flatnonzero(t["block"].values != run)), b)
-                      for t, b in tracer_cases]
+            subset = [(case[0].isel(tracer=np.flatnonzero(case[0]["block"].values != run)), *case[1:])
+                      for case in tracer_cases]
             replicates.append(_fit_inclinations(subset, settings)[1])
         for i, row in enumerate(inclinations):
             err = jackknife_stderr([rep[i]["c"] for rep in replicates])
@@ -403,8 +455,9 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "n_tracers": None, "n_runs": None, "net_force": None,
         "sinking_velocity": "mean over the tracers of the case",
         "sinking_velocity_stderr": "scatter of the runs",
-        "viscosity": "base-flow viscosity at the tracer heights",
-        "packing_fraction": "base-flow packing fraction at the tracer heights",
+        "viscosity": "viscosity while recorded at the tracer heights (base-flow shear stress over the case's shear rate)",
+        "viscosity_recorded_over_base": "crossed-mean viscosity while recorded over the base flow's",
+        "packing_fraction": "packing fraction while recorded at the tracer heights",
         "viscosity_times_velocity": "mean eta v (x axis of fig 4)",
         "viscosity_times_velocity_stderr": "scatter of the runs",
         "reynolds_number": None, "record_time": None,

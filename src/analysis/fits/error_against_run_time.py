@@ -173,8 +173,9 @@ def error_against_run_time_dataset(fields_datasets, tracer_cases, comparisons, s
     if tracer_cases:
         n_runs = min(int(np.max(t["block"].values)) + 1 for t, _, _ in tracer_cases)
         for r in range(1, n_runs + 1):
-            subset = [(t.isel(tracer=np.flatnonzero(t["block"].values < r)), base)
-                      for t, _, base in tracer_cases]
+            # η while recorded from the case's fields over all its runs (as fits/drag.nc)
+            subset = [(t.isel(tracer=np.flatnonzero(t["block"].values < r)), base, flow)
+                      for t, flow, base in tracer_cases]
             drag = drag_fit_dataset(subset, settings)
             c, e = drag["c"].values, drag["c_stderr"].values
             ok = np.isfinite(c) & np.isfinite(e)
