@@ -113,7 +113,7 @@ def plot_drag_coefficient(drag: xr.Dataset, coefficients: dict, path) -> str:
                     f" (2σ: {interval[0]:.3g} to {interval[1]:.3g})", transform=ax.transAxes, fontsize=7)
     c_paper = paper.DRAG_COEFFICIENT.value
     ax.axhline(c_paper, color="k", ls=":", lw=1, label=f"c = {c_paper:g} (paper, Newtonian)")
-    ax.set_xlabel(r"$\phi$ (base flow at the tracer heights)")
+    ax.set_xlabel(r"$\phi$ (at the tracer heights while recorded)")
     ax.set_ylabel(r"$c$")
     if not ok.any():
         ax.text(0.5, 0.7, "no inclination gave a c (reasons below)",
