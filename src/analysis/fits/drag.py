@@ -157,16 +157,16 @@ def recorded_flow(base: xr.Dataset, flow: xr.Dataset) -> xr.Dataset:
 
 
 def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisSettings,
-                      flow: xr.Dataset | None = None) -> dict:
+                      recorded: xr.Dataset | None = None) -> dict:
     """One point of fig 4 for a tracer case: x = ⟨η v⟩ ± error, y = (m_H − 1) cos θ, with η
-    and φ of the flow while recorded (:func:`recorded_flow` of ``flow``, the tracer case's
-    own fields; the base flow's profiles where ``flow`` is None)."""
+    and φ of the flow while recorded (``recorded``, the :func:`recorded_flow` of the tracer
+    case's own fields; the base flow's profiles where it is None)."""
     theta = float(tracers.attrs["theta_deg"])
     mass_ratio = float(tracers.attrs["mass_ratio"])
     start, end = tracers["initial_height"].values, tracers["final_height"].values
     mean_height = 0.5 * (start + end)
     velocity = tracers["sinking_velocity"].values
-    profiles = base if flow is None else recorded_flow(base, flow)
+    profiles = base if recorded is None else recorded
     eta = crossed_mean(profiles, "viscosity", start, end)
     phi = crossed_mean(profiles, "packing_fraction", start, end)
     eta_base = crossed_mean(base, "viscosity", start, end)
@@ -388,9 +388,9 @@ def fit_drag_coefficient_of_packing(inclinations: list[dict], settings: Analysis
 
 
 def _fit_inclinations(tracer_cases, settings: AnalysisSettings):
-    """Points of every tracer case and the fit of each inclination."""
-    points = [tracer_case_point(case[0], case[1], settings, case[2] if len(case) > 2 else None)
-              for case in tracer_cases]
+    """Points of every tracer case and the fit of each inclination, from ``(tracers,
+    base_fields, recorded profiles or None)`` triples."""
+    points = [tracer_case_point(t, b, settings, recorded) for t, b, recorded in tracer_cases]
     mark_window_checks(points)
     by_theta = {}
     for p in points:
@@ -406,6 +406,9 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     Returns the Dataset of ``fits/drag.nc``: per tracer case (dim ``tracer_case``), per
     inclination (dim ``inclination``), c(φ) fit in the attributes.
     """
+    # the profiles while recorded once per case, not once per jackknife replicate
+    tracer_cases = [(case[0], case[1], recorded_flow(case[1], case[2]) if len(case) > 2 else None)
+                    for case in tracer_cases]
     points, inclinations = _fit_inclinations(tracer_cases, settings)
     line = fit_drag_coefficient_of_packing(inclinations, settings)
     line_errors = {"intercept_stderr": line.intercept_stderr, "slope_stderr": line.slope_stderr,
