@@ -1,4 +1,4 @@
-"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack``.
+"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack|forecast``.
 
 The cost of a scene before launch (:mod:`analysis.campaign.cost_estimate`), the
 configuration of one case as its simulate job receives it (:mod:`analysis.campaign.config`),
@@ -16,6 +16,7 @@ from pathlib import Path
 from analysis.campaign.config import STUDIES, SceneError, case_configs, get_scene, load_config
 from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
 from analysis.campaign.pack import PackError, pack, unpack
+from analysis.campaign.progress import format_forecasts, scene_forecasts
 from analysis.campaign.publish import PublishError, publish
 
 
@@ -54,6 +55,10 @@ def main(argv: list[str] | None = None) -> int:
                                        "snakemake command there")
     un.add_argument("archive", type=Path)
     un.add_argument("--workdir", type=Path, default=Path("."), help="the campaign's folder")
+    fc = sub.add_parser("forecast", help="how far the two starts of each running or packed "
+                                         "bracket are from agreeing, and the time they need")
+    fc.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    fc.add_argument("--results", default="results", help="results folder (default results)")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -87,6 +92,15 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(pack(args.workdir, name, args.to), indent=1))
         except (PackError, OSError) as error:
             parser.exit(2, f"{error}\n")
+        return 0
+    if args.command == "forecast":
+        try:
+            forecasts = scene_forecasts(scene, Path(args.results) / name)
+        except (OSError, ValueError, KeyError) as error:
+            parser.exit(2, f"{error}\n")
+        budget = {case: config["protocol"]["max_equilibration_time"]
+                  for case, config in case_configs(scene).get("mixture", {}).items()}
+        print(format_forecasts(forecasts, budget))
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

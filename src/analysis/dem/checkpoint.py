@@ -58,6 +58,8 @@ STATE_CLASSES = {cls.__name__: cls for cls in (
 HASH_BLOCK_BYTES = 1 << 20
 #: the driver state of checkpoints written before this format: a pickle, never loaded
 LEGACY_PICKLE = "state.pkl"
+#: the commit point of a checkpoint folder
+STATE_FILE = "state.json"
 
 
 class CheckpointError(ValueError):
@@ -73,6 +75,19 @@ def case_fingerprint(case) -> str:
     the very same case."""
     text = json.dumps(case.attributes(), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def read_committed_state(directory) -> dict | None:
+    """The state last committed in a checkpoint folder, read only (its ``state.json`` and the
+    arrays of its generation), None when it holds none.  For a reader beside a running case
+    (:mod:`analysis.campaign.progress`): unlike :meth:`Checkpointer.load` it checks nothing
+    and never removes the folder."""
+    state_file = Path(directory) / STATE_FILE
+    if not state_file.exists():
+        return None
+    document = json.loads(state_file.read_text())
+    with np.load(Path(directory) / f"state-{document['generation']}.npz") as npz:
+        return decode_state(document["state"], {name: npz[name] for name in npz.files})
 
 
 def file_sha256(path) -> str:
@@ -161,7 +176,7 @@ class Checkpointer:
 
     @property
     def state_file(self) -> Path:
-        return self.directory / "state.json"
+        return self.directory / STATE_FILE
 
     def restart_path(self, generation: int) -> Path:
         return self.directory / f"state-{generation}.restart"

@@ -16,6 +16,7 @@ from pathlib import Path
 import xarray as xr
 
 from analysis.core import paper
+from analysis.fields.bracket_forecast import dataset_forecast
 from analysis.fields.bulk_region import LAYERING_LIMIT, packing_fraction_variation
 from analysis.fields.ordering import ORDERED
 from analysis.fields.profiles import with_msd_strain_window
@@ -160,7 +161,9 @@ def case_table(datasets) -> list[dict]:
     layering diagnostic of the 1 d bins (``bulk_packing_variation``, ``layered``:
     :func:`analysis.fields.bulk_region.packing_fraction_variation` above ``LAYERING_LIMIT``)
     and the bin-independent ordering (``ordering_status``, its onset time and the largest
-    layering amplitude, :mod:`analysis.fields.ordering`)."""
+    layering amplitude, :mod:`analysis.fields.ordering`); for a bracketed mixture, how far
+    its two starts ended from agreeing and the time they would need
+    (``bracket_outlook``, ``bracket_forecast``: :mod:`analysis.fields.bracket_forecast`)."""
     rows = []
     for ds in datasets:
         a = ds.attrs
@@ -183,4 +186,7 @@ def case_table(datasets) -> list[dict]:
         rows[-1]["ordering_status"] = str(a.get("ordering_status", "not_measured"))
         rows[-1]["ordering_onset_time"] = float(a.get("ordering_onset_time", float("nan")))
         rows[-1]["layering_amplitude_max"] = float(a.get("layering_amplitude_max", float("nan")))
+        forecast = dataset_forecast(ds)
+        rows[-1]["bracket_outlook"] = forecast.outlook if forecast else ""
+        rows[-1]["bracket_forecast"] = forecast.summary() if forecast else ""
     return rows

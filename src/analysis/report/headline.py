@@ -63,9 +63,10 @@ from analysis.comparison.steady import disagreement_reason
 from analysis.continuum import TABLE2, predict
 from analysis.core import paper
 from analysis.core.formatting import NO_ERROR_ESTIMATE, is_finite_number, plus_minus
+from analysis.fields.bracket_forecast import dataset_forecast
 from analysis.fields.bulk_region import bulk_mean_packing_fraction
-from analysis.fields.finished_cases import AnalysisSettings, is_steady
-from analysis.fields.steady_state import ONE_SIDED
+from analysis.fields.finished_cases import AnalysisSettings, is_steady, steady_state_status
+from analysis.fields.steady_state import ONE_SIDED, STEADY
 from analysis.fits.regression import weighted_mean
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
@@ -77,6 +78,9 @@ AGREE, DISAGREE, INSUFFICIENT, INCONCLUSIVE = "agree", "disagree", "insufficient
 #: starts did not agree by the longest equilibration): shown, with the verdict it would have
 #: against the paper in its note, but not counted as agreement or disagreement
 NOT_CERTIFIED = "not certified"
+#: verdict of a bracketed mixture's steady state once its two starts agreed (its row in
+#: :func:`certification_rows`); the other rows' verdicts compare with the paper
+CERTIFIED = "certified"
 NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the scene never ran
 #: T_K as computed (eq. 4.1; see the module docstring), for the notes
 GRANULAR_TEMPERATURE_DEFINITION = ("T_K = ½[f m_H u_H² + (1 − f) u_L²] (eq. 4.1) with u² the mean square of "
@@ -591,10 +595,48 @@ def error_against_run_time_rows(error_against_run_time: xr.Dataset | None) -> li
     return rows
 
 
+def certification_rows(fields) -> list[dict]:
+    """One row per bracketed mixture: certified (its two starts agreed), or not certified
+    with how far apart its starts ended, their noise floor and the simulated time they would
+    need (:mod:`analysis.fields.bracket_forecast`)."""
+    rows = []
+    for ds in fields:
+        result = dataset_forecast(ds)
+        if result is None:
+            continue
+        case, status = str(ds.attrs.get("case", "")), steady_state_status(ds)
+        quantity = f"{case}: steady state, bracket of {ds.attrs.get('bracket_starts', 'two starts')}"
+        measured = (f"Δy {plus_minus(*_bracket_pair(ds, 0), 3)} / {plus_minus(*_bracket_pair(ds, 1), 3)} d "
+                    f"after {result.time:.0f} (d/g)^½")
+        if not ds.attrs.get("bracket_bracketed", True):
+            note_tail = ("; the two starts do not lie on opposite sides of their common Δy: "
+                         "not a bracket")
+        else:
+            note_tail = ""
+        if status == STEADY:
+            verdict_text = CERTIFIED
+            note = f"the two starts agreed: {result.summary()}"
+        else:
+            verdict_text = NOT_CERTIFIED
+            note = (f"{status}: {result.summary()}; longest equilibration "
+                    f"{float(ds.attrs.get('protocol_max_equilibration_time', float('nan'))):.0f} (d/g)^½")
+        note += note_tail
+        rows.append(_row(quantity, "-", measured, verdict_text, note, "§2 (protocol), §4.2",
+                         key=f"certification/{case}"))
+    return rows
+
+
+def _bracket_pair(ds, index: int) -> tuple[float, float]:
+    """(Δy, its window error) of start ``index`` at the bracket's last verdict."""
+    return (float(np.atleast_1d(ds.attrs["bracket_separation"])[index]),
+            float(np.atleast_1d(ds.attrs["bracket_separation_error"])[index]))
+
+
 def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diffusivity=None,
                   temperatures=None, segregation=None, comparisons=(), error_against_run_time=None) -> list[dict]:
     rows = []
     rows += buoyancy_rows(buoyancy)
+    rows += certification_rows(fields)
     rows += drag_rows(coefficients, drag)
     rows += diffusivity_rows(diffusivity)
     rows += packing_rows(fields, settings)

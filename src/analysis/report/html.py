@@ -207,14 +207,15 @@ def ordering_cell(row: dict) -> str:
 def case_status_html(fields) -> str:
     """Every DEM case with its parameters, steady-state status and run times, as an HTML page."""
     header = ["study", "case", "θ", "μp", "m_H", "f_T", "steady-state status", "in fits",
-              "simulated time", "production time", "wall s", "bulk φ variation", "ordering"]
+              "simulated time", "production time", "wall s", "bulk φ variation", "ordering",
+              "bracket"]
     body = [table_row([r["study"], r["case"], f"{r['theta_deg']:g}", f"{r['friction']:g}",
                        f"{r['mass_ratio']:g}", f"{r['heavy_fraction_total']:g}",
                        r["steady_state_status"], "yes" if r["used_in_fits"] else "no (flagged)",
                        f"{r['simulated_time']:.4g}", f"{r['production_time']:.4g}",
                        f"{r['wall_seconds']:.4g}",
                        f"{100 * r['bulk_packing_variation']:.1f} %" + (" (layered?)" if r["layered"] else ""),
-                       ordering_cell(r)],
+                       ordering_cell(r), r["bracket_forecast"] or "-"],
                       css_class=None if r["used_in_fits"] else "disagree")
             for r in case_table(fields)]
     return html_page("DEM cases and their steady-state status",

@@ -1,0 +1,69 @@
+"""Where a scene's bracketed mixtures stand while they run or lie packed: the forecast of
+each (:mod:`analysis.fields.bracket_forecast`) from its two starts' checkpoints.
+
+A bracket runs for hours and across sessions (:mod:`analysis.campaign.pack`); whether it
+will certify within its budget (``protocol.max_equilibration_time``) is read off the Δy
+histories its starts commit with every checkpoint
+(``results/<scene>/checkpoints/mixture/<case>/<start>/``), read only, with the case's own
+``bracket.separation_precision`` and ``protocol.segment_time``:
+``python -m analysis.campaign forecast --scene <scene>``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from analysis.campaign.config import case_configs
+from analysis.dem.checkpoint import read_committed_state
+from analysis.fields.bracket_forecast import BracketForecast, forecast
+
+
+def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
+    """The forecast of the bracketed mixture ``config`` (:func:`case_config`) from the
+    checkpoints in ``case_directory``; None until both starts have committed enough
+    segments."""
+    states = [read_committed_state(Path(case_directory) / start)
+              for start in config["bracket"]["starts"]]
+    if any(s is None for s in states):
+        return None
+    histories = [s["equilibration"] for s in states]
+    series = [np.asarray(h["separations"], dtype=float) for h in histories]
+    n = min(len(s) for s in series)  # one start may have committed a segment more
+    window = int((histories[0].get("bracket") or {}).get("bracket_window",
+                                                         config["protocol"]["steady_window"]))
+    if n < max(window, 4):
+        return None
+    times = config["protocol"]["segment_time"] * np.arange(1, n + 1)
+    return forecast(times, series[0][:n], series[1][:n], window,
+                    float(config["bracket"]["separation_precision"]))
+
+
+def scene_forecasts(scene: dict, results: Path) -> dict[str, BracketForecast | None]:
+    """{case: forecast} of every bracketed mixture of the scene with checkpoints under
+    ``results`` (the scene's results folder); None for one not far enough yet."""
+    out = {}
+    for name, config in case_configs(scene).get("mixture", {}).items():
+        directory = Path(results) / "checkpoints" / "mixture" / name
+        if config.get("certification") == "bracket" and directory.is_dir():
+            out[name] = checkpoint_forecast(directory, config)
+    return out
+
+
+def format_forecasts(forecasts: dict, budget: dict[str, float]) -> str:
+    """One paragraph per case: its forecast and whether it falls within ``budget``
+    ({case: longest equilibration})."""
+    if not forecasts:
+        return "no bracketed mixture of this scene has checkpoints"
+    lines = []
+    for name, result in forecasts.items():
+        if result is None:
+            lines.append(f"{name}: too few segments committed for a forecast")
+            continue
+        limit = budget[name]
+        end = result.total_time_to_agree()
+        within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
+        lines.append(f"{name} ({result.outlook}): {result.summary()}; "
+                     f"agreement on that relaxation {within}")
+    return "\n".join(lines)

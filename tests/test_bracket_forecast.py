@@ -1,0 +1,186 @@
+"""The forecast of a bracket (analysis.fields.bracket_forecast): how far its two starts are
+from agreeing and the time they would need, from synthetic relaxations with correlated
+noise whose answer is known, from committed checkpoints and in the report's rows."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis.campaign.progress import checkpoint_forecast
+from analysis.dem.checkpoint import encode_state
+from analysis.fields import bracket_forecast as bf
+from analysis.fields.correlation import pooled_inefficiency
+from analysis.fields.steady_state import ONE_SIDED, STEADY, certify_bracket
+from analysis.report.headline import CERTIFIED, NOT_CERTIFIED, certification_rows
+
+SEGMENT = 10.0
+
+
+def ar1(rng, n, a, sd):
+    """AR(1) noise of coefficient ``a`` and stationary standard deviation ``sd``."""
+    x = np.empty(n)
+    x[0] = rng.normal(0, sd)
+    innovation = sd * math.sqrt(1 - a * a)
+    for i in range(1, n):
+        x[i] = a * x[i - 1] + rng.normal(0, innovation)
+    return x
+
+
+def relaxing_pair(rng, n=150, final=(12.0, 12.0), amplitude=(0.4, -2.0), tau=800.0,
+                  a=0.8, sd=0.03):
+    """Two starts' Δy relaxing as final + amplitude e^{−t/τ} with AR(1) segment noise."""
+    t = SEGMENT * np.arange(1, n + 1)
+    series = [f + A * np.exp(-(t - t[0]) / tau) + ar1(rng, n, a, sd)
+              for f, A in zip(final, amplitude)]
+    return t, series
+
+
+def test_time_to_agreement_of_a_common_relaxation():
+    """Gap 2.4 e^{−t/800}: the forecast time to the threshold is τ ln(2.4/G*), the present
+    rate's time shorter (a line undershoots a decelerating approach)."""
+    errors, at_rate, to_agree = [], [], []
+    for seed in range(20):
+        t, (high, low) = relaxing_pair(np.random.default_rng(seed))
+        result = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+        assert result.outlook == bf.CLOSING and result.upper == 0
+        true_end = 800.0 * math.log(2.4 / result.threshold)
+        errors.append(result.total_time_to_agree() / (t[0] + true_end) - 1)
+        at_rate.append(result.time_at_present_rate)
+        to_agree.append(result.time_to_agree)
+        assert abs(result.relaxation_time - 800) < 3 * result.relaxation_time_error + 1e-9
+    assert abs(np.median(errors)) < 0.1, errors
+    # the line through the last segments undershoots a decelerating approach (up to its noise)
+    assert np.median(at_rate) < np.median(to_agree)
+
+
+def test_starts_that_level_off_apart_are_not_forecast_to_agree():
+    """Two states 0.8 d apart, reached with τ = 200 over 1500: the gap levels off."""
+    t, (high, low) = relaxing_pair(np.random.default_rng(1), final=(12.5, 11.7), tau=200.0)
+    result = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+    assert result.outlook == bf.LEVELLING_OFF
+    assert abs(result.free_asymptote - 0.8) < 3 * result.free_asymptote_error
+    assert "levels off" in result.summary()
+
+
+def test_a_truly_closing_gap_is_rarely_called_levelling_off():
+    """G_∞ = 0, the gap still open after 1000 (d/g)^½ (τ = 800) with AR(1) noise a = 0.9:
+    the correlated errors keep the false 'levelling_off' rare (2.5 % expected at 2σ; 2 of
+    these 100 draws); with the least-squares errors alone (independent residuals assumed)
+    13 of them would be flagged."""
+    outlooks = []
+    for seed in range(100):
+        t, (high, low) = relaxing_pair(np.random.default_rng(100 + seed), n=100, a=0.9, sd=0.05)
+        outlooks.append(bf.forecast(t, high, low, window=6, separation_precision=0.05).outlook)
+    assert set(outlooks) <= {bf.CLOSING, bf.LEVELLING_OFF}
+    assert outlooks.count(bf.LEVELLING_OFF) <= 6
+
+
+def test_agreed_and_not_closing():
+    rng = np.random.default_rng(7)
+    t, (high, low) = relaxing_pair(rng, amplitude=(0.0, 0.0))
+    agreed = bf.forecast(t, high + 0.01, low, window=6, separation_precision=0.05)
+    assert agreed.outlook == bf.AGREED and agreed.time_to_agree == 0.0
+    t, (high, low) = relaxing_pair(rng, amplitude=(0.0, 0.0))
+    apart = bf.forecast(t, high + 1.0 + 0.001 * t, low, window=6, separation_precision=0.05)
+    assert apart.outlook == bf.NOT_CLOSING and math.isinf(apart.time_to_agree)
+    with pytest.raises(ValueError, match="differ in length"):
+        bf.forecast(t, high[:-1], low, window=6, separation_precision=0.05)
+
+
+def test_noise_floor_and_threshold_are_those_of_certify_bracket():
+    """The forecast's window errors are certify_bracket's (same window, same pooled
+    inefficiency), the order of the starts by their first Δy."""
+    t, (high, low) = relaxing_pair(np.random.default_rng(3), amplitude=(0.3, -0.3), tau=100.0)
+    profiles = np.full((len(t), 5), 0.5)
+    verdict = certify_bracket(profiles, low, profiles, high, window=12,
+                              inefficiency=pooled_inefficiency([low, high]))
+    result = bf.forecast(t, low, high, window=12, separation_precision=0.05)
+    assert result.upper == 1
+    assert result.noise_floor == pytest.approx(verdict.separation_error[::-1])
+    assert result.threshold == pytest.approx(max(0.05, 3.0 * math.hypot(*verdict.separation_error)))
+    assert (result.outlook == bf.AGREED) == (verdict.separation_z <= 3.0
+                                             or abs(result.gap) <= 0.05)
+
+
+def write_committed(directory, separations, generation=3):
+    """A checkpoint folder as analysis.dem.checkpoint commits it (state.json + npz)."""
+    directory.mkdir(parents=True)
+    arrays = {}
+    state = encode_state({"phase": "equilibration", "equilibration": {
+        "separations": list(separations), "profiles": np.zeros((len(separations), 3)),
+        "bracket": {"bracket_window": 6}}}, arrays)
+    np.savez(directory / f"state-{generation}.npz", **arrays)
+    (directory / "state.json").write_text(json.dumps(
+        {"format": "analysis.dem.checkpoint", "version": 1, "generation": generation,
+         "state": state}))
+
+
+def test_forecast_from_a_running_bracket_s_checkpoints(tmp_path):
+    t, (high, low) = relaxing_pair(np.random.default_rng(5))
+    config = {"bracket": {"starts": ["heavy_on_bottom_flowing", "predicted_above"],
+                          "separation_precision": 0.05},
+              "protocol": {"segment_time": SEGMENT, "steady_window": 6}}
+    write_committed(tmp_path / "heavy_on_bottom_flowing", high)
+    assert checkpoint_forecast(tmp_path, config) is None  # one start has not committed yet
+    write_committed(tmp_path / "predicted_above", np.append(low, 11.0))  # one segment ahead
+    from_files = checkpoint_forecast(tmp_path, config)
+    direct = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+    assert from_files == direct
+
+
+def bracket_fields(high, low, t, status):
+    """The bracket part of a mixture's fields file (analysis.dem.bracket.bracket_dataset),
+    the second start one segment shorter (NaN padded)."""
+    low = np.append(low[:-1], np.nan)
+    ds = xr.Dataset({"bracket_separation": (("start", "bracket_segment"), np.vstack([high, low]))},
+                    coords={"bracket_segment_time": ("bracket_segment", t)})
+    ds.attrs.update(case="theta25_mH3_fT0.5", certification="bracket", steady_state_status=status,
+                    bracket_starts="heavy_on_bottom_flowing, predicted_above",
+                    bracket_separation_precision=0.05, bracket_window=6,
+                    bracket_separation=np.array([high[-1], low[-2]]),
+                    bracket_separation_error=np.array([0.01, 0.01]),
+                    bracket_bracketed=1, protocol_max_equilibration_time=float(t[-1]))
+    return ds
+
+
+def test_the_headline_says_certified_or_how_far_from_it():
+    rng = np.random.default_rng(11)
+    t, (high, low) = relaxing_pair(rng)
+    apart = bracket_fields(high, low, t, ONE_SIDED)
+    t, (high, low) = relaxing_pair(rng, amplitude=(0.0, 0.0))
+    together = bracket_fields(high, low, t, STEADY)
+    plain = xr.Dataset(attrs={"case": "theta25_mH3_fT0.5", "certification": "single"})
+    rows = certification_rows([apart, together, plain])
+    assert [r["verdict"] for r in rows] == [NOT_CERTIFIED, CERTIFIED]
+    expected = bf.forecast(t[:-1], *apart["bracket_separation"].values[:, :-1], window=6,
+                           separation_precision=0.05)
+    assert f"{expected.time_to_agree:.0f} more" in rows[0]["note"]
+    assert rows[0]["key"] == "certification/theta25_mH3_fT0.5"
+
+
+def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
+    """``python -m analysis.campaign forecast``: the canonical mixture of the reference
+    mixture scene, from checkpoints laid out as its DEM job writes them."""
+    from pathlib import Path
+
+    from analysis.campaign.cli import main
+    from analysis.campaign.config import case_configs, get_scene, load_config
+
+    config_file = Path(__file__).resolve().parents[1] / "config.yaml"
+    _, scene = get_scene(load_config(config_file), "reference_mixtures")
+    name, case = next(iter(case_configs(scene)["mixture"].items()))
+    args = ["--config", str(config_file), "forecast", "--scene", "reference_mixtures",
+            "--results", str(tmp_path)]
+    assert main(args) == 0
+    assert "no bracketed mixture" in capsys.readouterr().out
+    t, series = relaxing_pair(np.random.default_rng(2))
+    for start, values in zip(case["bracket"]["starts"], series):
+        write_committed(tmp_path / "reference_mixtures" / "checkpoints" / "mixture" / name / start,
+                        values)
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{name} (closing): gap")
+    assert f"within its {case['protocol']['max_equilibration_time']:.0f} (d/g)^½" in out
