@@ -11,7 +11,10 @@ The paper's numbers and their places are in :mod:`analysis.core.paper`; the rows
 * T_E/T_K of one to two orders of magnitude (§4.2, figs 9, 11);
 * the slope of [f(1−f)]⁻¹ df/dy against 1/T_E over −(m_H − 1)cosθ, equal to 1 (eq. 3.29,
   figs 13–14);
-* the predictor against the DEM f(y) (figs 15–17; the paper gives no number).
+* the predictor against the DEM f(y) (figs 15–17; the paper gives no number);
+* per bracketed mixture, its steady state: "certified" once its two starts agreed, else
+  "not certified" with how far apart they ended, their noise floor and the time they would
+  need (:func:`certification_rows`, :mod:`analysis.fields.bracket_forecast`).
 
 Verdicts.  "agree" when |measured − paper| ≤ 2 sqrt(σ_measured² + σ_paper²), "disagree"
 otherwise, "insufficient data" when the scene cannot measure the number (not simulated, no

@@ -21,6 +21,7 @@ from analysis.fields.ordering import LAYERING_THRESHOLD
 from analysis.fits.buoyancy import PARTS, reference_friction, reference_inclination
 from analysis.report.headline import (
     AGREE,
+    CERTIFIED,
     DISAGREE,
     INCONCLUSIVE,
     INSUFFICIENT,
@@ -37,7 +38,7 @@ STYLE = ("body{font-family:sans-serif;font-size:13px;margin:1em}"
          ".insufficient{background:#f3f3c8}.inconclusive{background:#f3e3c8}.uncertified{background:#e3e3f3}")
 #: CSS class of a headline row by its verdict
 VERDICT_CLASS = {AGREE: "agree", DISAGREE: "disagree", INSUFFICIENT: "insufficient",
-                 INCONCLUSIVE: "inconclusive", NOT_CERTIFIED: "uncertified"}
+                 INCONCLUSIVE: "inconclusive", NOT_CERTIFIED: "uncertified", CERTIFIED: "agree"}
 
 
 def html_page(title: str, body: str) -> str:
@@ -161,7 +162,9 @@ def headline_html(scene_name: str, rows, coefficients: dict, fields, reference: 
     legend = ("<p>agree: |measured − paper| ≤ 2σ (σ combines the measured standard error and the "
               "paper's ± or half its last digit); inconclusive: sign test within 2σ of zero; not "
               "certified: measured on a mixture whose bracket starts did not agree by its longest "
-              "equilibration (steady_one_sided), the verdict it would have is in the note.</p>")
+              "equilibration (steady_one_sided), the verdict it would have is in the note; a mixture's "
+              "own steady state is certified once its bracket's two starts agreed, else the note "
+              "says how far apart they ended and the time they would need.</p>")
     header = (["quantity", "paper", "measured", "verdict"]
               + ([f"reference scene ({html.escape(reference['scene'])})"] if with_reference else [])
               + ["where", "note"])
