@@ -98,9 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             forecasts = scene_forecasts(scene, Path(args.results) / name)
         except (OSError, ValueError, KeyError) as error:
             parser.exit(2, f"{error}\n")
-        budget = {case: config["protocol"]["max_equilibration_time"]
-                  for case, config in case_configs(scene).get("mixture", {}).items()}
-        print(format_forecasts(forecasts, budget))
+        print(format_forecasts(forecasts))
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

@@ -40,28 +40,29 @@ def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
                     float(config["bracket"]["separation_precision"]))
 
 
-def scene_forecasts(scene: dict, results: Path) -> dict[str, BracketForecast | None]:
-    """{case: forecast} of every bracketed mixture of the scene with checkpoints under
-    ``results`` (the scene's results folder); None for one not far enough yet."""
+def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple[BracketForecast | None, float]]:
+    """{case: (forecast, its longest equilibration)} of every bracketed mixture of the scene
+    with checkpoints under ``results`` (the scene's results folder); the forecast None for
+    one not far enough yet."""
     out = {}
     for name, config in case_configs(scene).get("mixture", {}).items():
         directory = Path(results) / "checkpoints" / "mixture" / name
         if config.get("certification") == "bracket" and directory.is_dir():
-            out[name] = checkpoint_forecast(directory, config)
+            out[name] = (checkpoint_forecast(directory, config),
+                         float(config["protocol"]["max_equilibration_time"]))
     return out
 
 
-def format_forecasts(forecasts: dict, budget: dict[str, float]) -> str:
-    """One paragraph per case: its forecast and whether it falls within ``budget``
-    ({case: longest equilibration})."""
+def format_forecasts(forecasts: dict) -> str:
+    """One paragraph per case of :func:`scene_forecasts`: its forecast and whether it falls
+    within its longest equilibration."""
     if not forecasts:
         return "no bracketed mixture of this scene has checkpoints"
     lines = []
-    for name, result in forecasts.items():
+    for name, (result, limit) in forecasts.items():
         if result is None:
             lines.append(f"{name}: too few segments committed for a forecast")
             continue
-        limit = budget[name]
         end = result.total_time_to_agree()
         within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
         lines.append(f"{name} ({result.outlook}): {result.summary()}; "

@@ -77,6 +77,11 @@ def case_fingerprint(case) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def arrays_file(directory, generation: int) -> Path:
+    """The npz file of the arrays of checkpoint ``generation`` in ``directory``."""
+    return Path(directory) / f"state-{generation}.npz"
+
+
 def read_committed_state(directory) -> dict | None:
     """The state last committed in a checkpoint folder, read only (its ``state.json`` and the
     arrays of its generation), None when it holds none.  For a reader beside a running case
@@ -86,7 +91,7 @@ def read_committed_state(directory) -> dict | None:
     if not state_file.exists():
         return None
     document = json.loads(state_file.read_text())
-    with np.load(Path(directory) / f"state-{document['generation']}.npz") as npz:
+    with np.load(arrays_file(directory, document["generation"])) as npz:
         return decode_state(document["state"], {name: npz[name] for name in npz.files})
 
 
@@ -182,7 +187,7 @@ class Checkpointer:
         return self.directory / f"state-{generation}.restart"
 
     def arrays_path(self, generation: int) -> Path:
-        return self.directory / f"state-{generation}.npz"
+        return arrays_file(self.directory, generation)
 
     # ----------------------------------------------------------------- reading
     def load(self) -> dict | None:
