@@ -94,7 +94,9 @@ def test_a_stopped_case_continues_in_a_fresh_checkout(stopped, test_scene_workdi
     fresh = tmp_path / "second"
     fresh.mkdir()
     shutil.copy(PROJECT / "config.yaml", fresh / "config.yaml")
-    unpack(archive, fresh)
+    result = subprocess.run([sys.executable, "-m", "analysis.campaign", "unpack", str(archive),
+                             "--workdir", str(fresh)], capture_output=True, text=True, cwd=fresh)
+    assert result.returncode == 0, result.stderr
     jobs = dry_run(fresh)
     assert jobs.get("simulate_mixture") == 1
     assert not DEM_RULES & set(jobs), jobs  # finished DEM jobs stay finished

@@ -66,6 +66,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "estimate" and args.cores < 1:
         parser.error(f"--cores must be at least 1, got {args.cores}")
+    if args.command == "unpack":  # needs no scene: the pack names its own folders
+        try:
+            members = unpack(args.archive, args.workdir)
+        except (PackError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(f"{len(members)} files unpacked into {args.workdir}; run the same snakemake "
+              "command to continue")
+        return 0
     try:
         config = load_config(args.config)
         name, scene = get_scene(config, args.scene)
@@ -78,14 +86,6 @@ def main(argv: list[str] | None = None) -> int:
         except (PublishError, OSError) as error:
             parser.exit(2, f"{error}\n")
         print(json.dumps(provenance, indent=1))
-        return 0
-    if args.command == "unpack":
-        try:
-            members = unpack(args.archive, args.workdir)
-        except (PackError, OSError) as error:
-            parser.exit(2, f"{error}\n")
-        print(f"{len(members)} files unpacked into {args.workdir}; run the same snakemake "
-              "command to continue")
         return 0
     if args.command == "pack":
         try:

@@ -7,7 +7,7 @@ checkpoint in ``results/<scene>/checkpoints/<study>/<case>/`` (:mod:`analysis.de
 
 * every checkpoint folder of the scene (what the stopped cases resume from),
 * every finished output of the scene (``results/<scene>/``, logs and benchmarks included)
-  and the rough bases of ``resources/base/``, with their modification times,
+  and the rough bases of ``resources/base/``, in the order of their modification times,
 * Snakemake's record of each of those outputs (``.snakemake/metadata/``: the params, code
   and input of the job that wrote it), so that in the new checkout the finished jobs count as
   finished: ``snakemake -n`` schedules only the stopped cases and the rules below them.
@@ -23,11 +23,15 @@ A resumed case is statistically, not bitwise, the case run without a stop
 from __future__ import annotations
 
 import base64
+import os
 import tarfile
+import time
 from pathlib import Path
 
 #: Snakemake's per-output records, named by the urlsafe base64 of the output's path
 METADATA = Path(".snakemake") / "metadata"
+#: seconds between consecutive modification times of unpacked files (:func:`unpack`)
+MTIME_STEP = 1e-3
 #: what a pack holds besides the scene's results
 RESOURCES = Path("resources") / "base"
 
@@ -73,8 +77,13 @@ def pack(workdir, scene: str, archive) -> dict:
 
 
 def unpack(archive, workdir) -> list[str]:
-    """Extract ``archive`` into ``workdir`` (times kept); refuses a member that would leave
-    the folder or overwrite an existing file.  Returns the members' names."""
+    """Extract ``archive`` into ``workdir``; refuses a member that would leave the folder or
+    overwrite an existing file.  Returns the members' names.
+
+    The members' modification times keep their order (a job's output stays newer than its
+    input) but are all set from now on, a millisecond apart per distinct time of the pack:
+    Snakemake reruns a job whose output is older than its script, and in a fresh clone every
+    script was written at checkout time, after the packed outputs."""
     archive, workdir = Path(archive), Path(workdir)
     with tarfile.open(archive, "r:gz") as tar:
         members = tar.getmembers()
@@ -87,4 +96,9 @@ def unpack(archive, workdir) -> list[str]:
                 raise PackError(f"{target} exists: unpack into a fresh checkout (a pack never "
                                 "overwrites a campaign)")
         tar.extractall(workdir, members=members, filter="data")
+    now = time.time()
+    rank = {mtime: i for i, mtime in enumerate(sorted({m.mtime for m in members}))}
+    for member in members:
+        stamp = now + MTIME_STEP * rank[member.mtime]
+        os.utime(workdir / member.name, (stamp, stamp))
     return [m.name for m in members]
