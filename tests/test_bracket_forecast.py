@@ -4,6 +4,7 @@ noise whose answer is known, from committed checkpoints and in the report's rows
 
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -105,13 +106,20 @@ def test_noise_floor_and_threshold_are_those_of_certify_bracket():
                                              or abs(result.gap) <= 0.05)
 
 
-def write_committed(directory, separations, generation=3):
-    """A checkpoint folder as analysis.dem.checkpoint commits it (state.json + npz)."""
+def write_committed(directory, separations, generation=3, phase="equilibration"):
+    """A checkpoint folder as analysis.dem.checkpoint commits it (state.json + npz): while
+    the start equilibrates (its running record) or once it is in production (the
+    equilibration's result, as analysis.dem.equilibration returns it)."""
     directory.mkdir(parents=True)
     arrays = {}
-    state = encode_state({"phase": "equilibration", "equilibration": {
-        "separations": list(separations), "profiles": np.zeros((len(separations), 3)),
-        "bracket": {"bracket_window": 6}}}, arrays)
+    if phase == "equilibration":
+        equilibration = {"separations": list(separations),
+                         "profiles": np.zeros((len(separations), 3)),
+                         "bracket": {"bracket_window": 6}}
+    else:
+        equilibration = {"status": "steady", "equilibration_separation": np.asarray(separations),
+                         "bracket_window": 6, "bracket_agree": True}
+    state = encode_state({"phase": phase, "equilibration": equilibration}, arrays)
     np.savez(directory / f"state-{generation}.npz", **arrays)
     (directory / "state.json").write_text(json.dumps(
         {"format": "analysis.dem.checkpoint", "version": 1, "generation": generation,
@@ -129,6 +137,10 @@ def test_forecast_from_a_running_bracket_s_checkpoints(tmp_path):
     from_files = checkpoint_forecast(tmp_path, config)
     direct = bf.forecast(t, high, low, window=6, separation_precision=0.05)
     assert from_files == direct
+    for start, values in (("heavy_on_bottom_flowing", high), ("predicted_above", low)):
+        shutil.rmtree(tmp_path / start)  # both starts ended their equilibration: production
+        write_committed(tmp_path / start, values, generation=4, phase="production")
+    assert checkpoint_forecast(tmp_path, config) == direct
 
 
 def bracket_fields(high, low, t, status):

@@ -20,6 +20,17 @@ from analysis.dem.checkpoint import read_committed_state
 from analysis.fields.bracket_forecast import BracketForecast, forecast
 
 
+def separation_history(equilibration: dict) -> tuple[list, int | None]:
+    """Δy per segment and the bracket's window (None before its first verdict) of a start's
+    committed equilibration: the running record (``separations``, ``bracket``) while it runs,
+    its result (``equilibration_separation``, ``bracket_window``) once it has ended and the
+    start is in production."""
+    if "separations" in equilibration:
+        return equilibration["separations"], (equilibration.get("bracket") or {}).get(
+            "bracket_window")
+    return equilibration["equilibration_separation"], equilibration.get("bracket_window")
+
+
 def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
     """The forecast of the bracketed mixture ``config`` (:func:`case_config`) from the
     checkpoints in ``case_directory``; None until both starts have committed enough
@@ -28,11 +39,10 @@ def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
               for start in config["bracket"]["starts"]]
     if any(s is None for s in states):
         return None
-    histories = [s["equilibration"] for s in states]
-    series = [np.asarray(h["separations"], dtype=float) for h in histories]
+    histories = [separation_history(s["equilibration"]) for s in states]
+    series = [np.asarray(separations, dtype=float) for separations, _ in histories]
     n = min(len(s) for s in series)  # one start may have committed a segment more
-    window = int((histories[0].get("bracket") or {}).get("bracket_window",
-                                                         config["protocol"]["steady_window"]))
+    window = int(histories[0][1] or config["protocol"]["steady_window"])
     if n < max(window, 4):
         return None
     times = config["protocol"]["segment_time"] * np.arange(1, n + 1)
