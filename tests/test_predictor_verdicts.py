@@ -61,6 +61,9 @@ def test_the_model_itself_agrees_and_a_shifted_dem_disagrees_with_its_reason():
     assert rows["heavy_centre_of_mass"]["verdict"] == "agree"
     for name in ("velocity_x", "shear_rate", "packing_fraction"):
         assert rows[name]["verdict"] == "agree", name
+    # units as the reader writes them; a dimensionless φ has none (not CF's "1")
+    assert rows["velocity_x"]["measured"].split(",")[0].endswith("(g d)^0.5")
+    assert rows["packing_fraction"]["measured"].split(",")[0].split()[-1] != "1"
     # the DEM's heavy particles 2 d lower than predicted, with b = 0.02 of its own: the
     # predictor is less segregated, and the note says so with both b
     lower = compare(_dem(prediction, shift=-2.0, b=0.02), prediction, SETTINGS)

@@ -552,6 +552,7 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
         v = INSUFFICIENT if not is_finite_number(norm) else AGREE if norm <= 2.0 else DISAGREE
         v, prefix = _certified(v, status)
         units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
+        units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
                          f"RMS {rms:.3g} {units}, RMS/σ = {norm:.3g}".replace("  ", " "), v,
                          prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²", section,
