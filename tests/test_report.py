@@ -14,6 +14,8 @@ import xarray as xr
 import yaml
 from conftest import PROJECT, run_snakemake
 
+from analysis.report.headline import REFERENCE_HEADLINES
+
 FIGURES = [
     "headline.html", "case_status.html", "fig03_base_flow.png", "tables3_4_buoyancy.png",
     "tables3_4_buoyancy.html", "fig04_drag.png", "fig05_drag_coefficient.png",
@@ -202,11 +204,19 @@ def test_other_scenes_results_join_the_scene_comparison(test_scene_workdir, tmp_
 def test_headline_shows_the_committed_reference_scene_beside_its_own(report, test_scene_workdir):
     _, results = report
     headline = _decode(results["headline.html"]).decode()
-    reference = json.loads((PROJECT / "reference" / "headline.json").read_text())
+    # every committed reference (base flows and tracers; the mixtures once published), the
+    # first one's row where two share a key
+    published = [json.loads((PROJECT / name).read_text()) for name in REFERENCE_HEADLINES
+                 if (PROJECT / name).is_file()]
+    assert published[0]["scene"] == "reference"
+    scenes = " + ".join(p["scene"] for p in published)
     doc = json.loads((test_scene_workdir / "results/test/fits/headline.json").read_text())
-    assert doc["reference_scene"] == reference["scene"] == "reference"
-    assert f"reference scene ({reference['scene']})" in headline.split("id='headline-table'")[1].split("</table>")[0]
-    by_key = {r["key"]: r for r in reference["rows"]}
+    assert doc["reference_scene"] == scenes
+    assert f"reference scene ({scenes})" in headline.split("id='headline-table'")[1].split("</table>")[0]
+    by_key = {}
+    for reference in published:
+        for r in reference["rows"]:
+            by_key.setdefault(r["key"], r)
     matched = [r for r in doc["rows"] if r["reference"] is not None]
     assert matched, "no row of the test scene found in the reference (keys changed?)"
     for row in matched:
