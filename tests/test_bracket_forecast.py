@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.campaign.progress import checkpoint_forecast
+from analysis.campaign.progress import checkpoint_forecast, checkpoint_ordering, format_ordering
 from analysis.dem.checkpoint import encode_state
 from analysis.fields import bracket_forecast as bf
 from analysis.fields.correlation import pooled_inefficiency
+from analysis.fields.ordering import PERSISTENCE
 from analysis.fields.steady_state import ONE_SIDED, STEADY, certify_bracket
 from analysis.report.headline import CERTIFIED, NOT_CERTIFIED, certification_rows
 
@@ -106,19 +107,25 @@ def test_noise_floor_and_threshold_are_those_of_certify_bracket():
                                              or abs(result.gap) <= 0.05)
 
 
-def write_committed(directory, separations, generation=3, phase="equilibration"):
+def write_committed(directory, separations, generation=3, phase="equilibration", layering=None):
     """A checkpoint folder as analysis.dem.checkpoint commits it (state.json + npz): while
     the start equilibrates (its running record) or once it is in production (the
-    equilibration's result, as analysis.dem.equilibration returns it)."""
+    equilibration's result, as analysis.dem.equilibration returns it); ``layering``: ψ_y
+    per segment (none recorded if None)."""
     directory.mkdir(parents=True)
     arrays = {}
     if phase == "equilibration":
         equilibration = {"separations": list(separations),
                          "profiles": np.zeros((len(separations), 3)),
                          "bracket": {"bracket_window": 6}}
+        if layering is not None:
+            equilibration["ordering"] = [{"layering_amplitude": float(a), "bond_order": 0.15}
+                                         for a in layering]
     else:
         equilibration = {"status": "steady", "equilibration_separation": np.asarray(separations),
                          "bracket_window": 6, "bracket_agree": True}
+        if layering is not None:
+            equilibration["equilibration_layering_amplitude"] = np.asarray(layering, dtype=float)
     state = encode_state({"phase": phase, "equilibration": equilibration}, arrays)
     np.savez(directory / f"state-{generation}.npz", **arrays)
     (directory / "state.json").write_text(json.dumps(
@@ -141,6 +148,41 @@ def test_forecast_from_a_running_bracket_s_checkpoints(tmp_path):
         shutil.rmtree(tmp_path / start)  # both starts ended their equilibration: production
         write_committed(tmp_path / start, values, generation=4, phase="production")
     assert checkpoint_forecast(tmp_path, config) == direct
+
+
+def test_the_checkpoints_say_whether_each_start_has_ordered(tmp_path):
+    """A start whose ψ_y climbs from the disordered 0.2 to the planes' 0.6 at segment 40 is
+    ``ordered`` from that segment's time on; one that stays near 0.2 is ``disordered``;
+    a checkpoint without ψ_y records is ``not_measured``; the same from a start in
+    production (its equilibration's result)."""
+    rng = np.random.default_rng(3)
+    t, (high, low) = relaxing_pair(rng)
+    disordered = 0.2 + 0.02 * rng.standard_normal(t.size)
+    ordering = disordered.copy()
+    ordering[39:] = 0.6 + 0.02 * rng.standard_normal(t.size - 39)
+    config = {"bracket": {"starts": ["heavy_on_bottom_flowing", "predicted_above"]},
+              "protocol": {"segment_time": SEGMENT}}
+    write_committed(tmp_path / "heavy_on_bottom_flowing", high, layering=disordered)
+    write_committed(tmp_path / "predicted_above", low, layering=ordering)
+    result = checkpoint_ordering(tmp_path, config)
+    assert result["heavy_on_bottom_flowing"][0] == "disordered"
+    assert result["heavy_on_bottom_flowing"][2] == pytest.approx(disordered.max())
+    status, onset, largest = result["predicted_above"]
+    # the onset is the first record of the first run of PERSISTENCE whose median is above
+    # the threshold: at most half a run before the true one
+    assert status == "ordered"
+    assert 40 * SEGMENT - (PERSISTENCE // 2) * SEGMENT <= onset <= 40 * SEGMENT
+    assert largest == pytest.approx(ordering.max())
+    text = format_ordering(result)
+    assert "predicted_above ordered since t = " in text and "threshold 0.35" in text
+    shutil.rmtree(tmp_path / "predicted_above")
+    write_committed(tmp_path / "predicted_above", low, phase="production", layering=ordering)
+    assert checkpoint_ordering(tmp_path, config)["predicted_above"][:2] == (status, onset)
+    shutil.rmtree(tmp_path / "heavy_on_bottom_flowing")
+    write_committed(tmp_path / "heavy_on_bottom_flowing", high)
+    assert checkpoint_ordering(tmp_path, config)["heavy_on_bottom_flowing"][0] == "not_measured"
+    assert "heavy_on_bottom_flowing not measured" in format_ordering(
+        checkpoint_ordering(tmp_path, config))
 
 
 def bracket_fields(high, low, t, status):
@@ -191,8 +233,9 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     t, series = relaxing_pair(np.random.default_rng(2))
     for start, values in zip(case["bracket"]["starts"], series):
         write_committed(tmp_path / "reference_mixtures" / "checkpoints" / "mixture" / name / start,
-                        values)
+                        values, layering=np.full(values.size, 0.2))
     assert main(args) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"{name} (closing): gap")
+    assert "ordering (threshold 0.35): heavy_on_bottom_flowing disordered (ψ_y ≤ 0.20)" in out
     assert f"within its {case['protocol']['max_equilibration_time']:.0f} (d/g)^½" in out

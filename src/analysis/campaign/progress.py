@@ -6,7 +6,10 @@ will certify within its budget (``protocol.max_equilibration_time``) is read off
 histories its starts commit with every checkpoint
 (``results/<scene>/checkpoints/mixture/<case>/<start>/``), read only, with the case's own
 ``bracket.separation_precision`` and ``protocol.segment_time``:
-``python -m analysis.campaign forecast --scene <scene>``.
+``python -m analysis.campaign forecast --scene <scene>``.  The same checkpoints say
+whether each start's layer has ordered so far (:func:`analysis.fields.ordering.ordering_status`
+of its ψ_y per segment): an ordered start is never certified, so a run that orders is
+better stopped than continued.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import numpy as np
 from analysis.campaign.config import case_configs
 from analysis.dem.checkpoint import read_committed_state
 from analysis.fields.bracket_forecast import BracketForecast, forecast
+from analysis.fields.ordering import LAYERING_THRESHOLD, NOT_MEASURED, ordering_status
 
 
 def separation_history(equilibration: dict) -> tuple[list, int | None]:
@@ -29,6 +33,32 @@ def separation_history(equilibration: dict) -> tuple[list, int | None]:
         return equilibration["separations"], (equilibration.get("bracket") or {}).get(
             "bracket_window")
     return equilibration["equilibration_separation"], equilibration.get("bracket_window")
+
+
+def layering_history(equilibration: dict) -> list:
+    """ψ_y per segment of a start's committed equilibration (running record or result);
+    empty for a checkpoint written without the ordering measure."""
+    if "separations" in equilibration:
+        return [record["layering_amplitude"] for record in equilibration.get("ordering", [])]
+    return list(equilibration.get("equilibration_layering_amplitude", []))
+
+
+def checkpoint_ordering(case_directory, config: dict) -> dict[str, tuple[str, float, float]]:
+    """{start: (status, onset, largest ψ_y)} of each start of the bracket ``config`` with a
+    committed checkpoint in ``case_directory``: ``ordered`` / ``disordered`` as
+    :func:`ordering_status` decides it over the segments so far (onset in (d/g)^½ of
+    equilibration), ``not_measured`` without ψ_y records."""
+    out = {}
+    for start in config["bracket"]["starts"]:
+        state = read_committed_state(Path(case_directory) / start)
+        if state is None:
+            continue
+        amplitudes = np.asarray(layering_history(state["equilibration"]), dtype=float)
+        times = config["protocol"]["segment_time"] * np.arange(1, amplitudes.size + 1)
+        status, onset = ordering_status(amplitudes, times)
+        largest = float(np.nanmax(amplitudes)) if np.isfinite(amplitudes).any() else np.nan
+        out[start] = (status, onset, largest)
+    return out
 
 
 def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
@@ -50,17 +80,30 @@ def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
                     float(config["bracket"]["separation_precision"]))
 
 
-def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple[BracketForecast | None, float]]:
-    """{case: (forecast, its longest equilibration)} of every bracketed mixture of the scene
-    with checkpoints under ``results`` (the scene's results folder); the forecast None for
-    one not far enough yet."""
+def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple[BracketForecast | None, float, dict]]:
+    """{case: (forecast, its longest equilibration, ordering of each start)} of every
+    bracketed mixture of the scene with checkpoints under ``results`` (the scene's results
+    folder); the forecast None for one not far enough yet."""
     out = {}
     for name, config in case_configs(scene).get("mixture", {}).items():
         directory = Path(results) / "checkpoints" / "mixture" / name
         if config.get("certification") == "bracket" and directory.is_dir():
             out[name] = (checkpoint_forecast(directory, config),
-                         float(config["protocol"]["max_equilibration_time"]))
+                         float(config["protocol"]["max_equilibration_time"]),
+                         checkpoint_ordering(directory, config))
     return out
+
+
+def format_ordering(ordering: dict) -> str:
+    """'ordering: <start> disordered (ψ_y ≤ 0.21), …' of :func:`checkpoint_ordering`."""
+    parts = []
+    for start, (status, onset, largest) in ordering.items():
+        if status == NOT_MEASURED:
+            parts.append(f"{start} not measured")
+        else:
+            onset_text = f" since t = {onset:.0f}" if np.isfinite(onset) else ""
+            parts.append(f"{start} {status}{onset_text} (ψ_y ≤ {largest:.2f})")
+    return f"ordering (threshold {LAYERING_THRESHOLD:g}): " + ", ".join(parts)
 
 
 def format_forecasts(forecasts: dict) -> str:
@@ -69,12 +112,14 @@ def format_forecasts(forecasts: dict) -> str:
     if not forecasts:
         return "no bracketed mixture of this scene has checkpoints"
     lines = []
-    for name, (result, limit) in forecasts.items():
+    for name, (result, limit, ordering) in forecasts.items():
         if result is None:
             lines.append(f"{name}: too few segments committed for a forecast")
-            continue
-        end = result.total_time_to_agree()
-        within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
-        lines.append(f"{name} ({result.outlook}): {result.summary()}; "
-                     f"agreement on that relaxation {within}")
+        else:
+            end = result.total_time_to_agree()
+            within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
+            lines.append(f"{name} ({result.outlook}): {result.summary()}; "
+                         f"agreement on that relaxation {within}")
+        if ordering:
+            lines.append(f"  {format_ordering(ordering)}")
     return "\n".join(lines)
