@@ -59,14 +59,39 @@ def run_snakemake(workdir: Path, *extra, check=True):
     return subprocess.run(command, capture_output=True, text=True, check=check)
 
 
-@pytest.fixture(scope="session")
-def test_scene_workdir(tmp_path_factory) -> Path:
-    """A working directory in which the tiny `test` scene has run end to end (once per
-    session; every test that needs DEM outputs shares it)."""
-    workdir = tmp_path_factory.mktemp("campaign")
+def _run_test_scene(workdir: Path) -> None:
+    workdir.mkdir(parents=True, exist_ok=True)
     shutil.copy(PROJECT / "config.yaml", workdir / "config.yaml")
     result = run_snakemake(workdir, "--config", "scene=test", check=False)
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
+
+
+@pytest.fixture(scope="session")
+def test_scene_workdir(tmp_path_factory) -> Path:
+    """A working directory in which the tiny `test` scene has run end to end (once per
+    session; every test that needs DEM outputs shares it).
+
+    Under pytest-xdist the scene runs once for all workers (the first to ask runs it, on
+    both cores, while the others wait on a lock) and each worker gets its own copy,
+    modification times and Snakemake's records kept, so that no worker sees another's
+    edits."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is None:
+        workdir = tmp_path_factory.mktemp("campaign")
+        _run_test_scene(workdir)
+        return workdir
+    import fcntl
+
+    root = tmp_path_factory.getbasetemp().parent  # shared by the workers of this session
+    shared, done = root / "test_scene_campaign", root / "test_scene_campaign.done"
+    with open(root / "test_scene_campaign.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            shutil.rmtree(shared, ignore_errors=True)  # a failed run of another worker
+            _run_test_scene(shared)
+            done.touch()
+    workdir = tmp_path_factory.mktemp("campaign")
+    shutil.copytree(shared, workdir, symlinks=True, dirs_exist_ok=True)
     return workdir
 
 
