@@ -9,7 +9,12 @@ import pytest
 import xarray as xr
 from test_analysis_observables import _dem_like
 
-from analysis.comparison.steady import case_diffusivity_slope, compare, heavy_centre_of_mass
+from analysis.comparison.steady import (
+    case_diffusivity_slope,
+    compare,
+    heavy_centre_of_mass,
+    weight_fraction_above,
+)
 from analysis.continuum import predict
 from analysis.fields.finished_cases import AnalysisSettings
 from analysis.report.headline import comparison_rows
@@ -75,6 +80,42 @@ def test_the_model_itself_agrees_and_a_shifted_dem_disagrees_with_its_reason():
     assert f_row["verdict"] == "disagree" and "disagree because" in f_row["note"]
 
 
+def test_a_looser_layer_disagrees_at_equal_heights_and_agrees_at_its_own_weight_above():
+    """The predicted f depends on M/M(0) only (4.2 with τ_xy = −sinθ M): a DEM layer that is
+    the model's, 10 % looser (φ × 0.9, every height × 1/0.9: the same weight per area),
+    disagrees at equal y and agrees at its own weight above each bin."""
+    prediction = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
+    stretch, width = 1.0 / 0.9, 0.25
+    y_bins = np.arange(0.5 * width, 20.0 * stretch, width)
+    dem = _dem_like(prediction, y_bins / stretch).assign_coords(y=y_bins)
+    dem["packing_fraction"] = dem["packing_fraction"] * 0.9
+    dem.attrs["bin_width"] = width
+    comp = compare(dem, prediction, SETTINGS)
+    i = list(comp["variable"].values).index("heavy_fraction")
+    assert comp["rms_normalised_difference"].values[i] > 3.0
+    assert float(comp["rms_normalised_difference_on_dem_weight"]) < 0.5
+    # the weight fraction above runs from ~1 at the base to ~0 at the surface, monotone
+    u = comp["dem_weight_fraction_above"].values
+    assert u[0] == pytest.approx(1.0, abs=0.01) and u[-1] == pytest.approx(0.0, abs=0.01)
+    assert np.all(np.diff(u) < 0)
+    # the heavy centre of mass: off by ~(1/0.9 − 1) of itself at equal y, not on the weight
+    dem_y = float(comp["dem_heavy_centre_of_mass"])
+    assert abs(float(comp["predicted_heavy_centre_of_mass"]) - dem_y) > 0.5
+    assert float(comp["predicted_heavy_centre_of_mass_on_dem_weight"]) == pytest.approx(dem_y, abs=0.05)
+    rows = {r["key"]: r for r in comparison_rows([comp])}
+    assert rows["prediction/theta25_mH3_fT0.5"]["verdict"] == "disagree"
+    assert "weight above" in rows["prediction/theta25_mH3_fT0.5"]["note"]
+    assert rows["prediction/on_dem_weight/theta25_mH3_fT0.5"]["verdict"] == "agree"
+
+
+def test_the_weight_fraction_above_counts_a_heavy_particle_m_h_times():
+    # three equal bins, heavy (m_H = 4) in the lowest: weights 4, 1, 1 of 6
+    u = weight_fraction_above([0.5, 0.5, 0.5], [1.0, 0.0, 0.0], 4.0, 1.0)
+    assert u.tolist() == pytest.approx([(2 + 2) / 6, (1 + 0.5) / 6, 0.5 / 6])
+    # an empty bin above the surface weighs nothing and has no u
+    assert np.isnan(weight_fraction_above([0.5, 0.0], [0.0, np.nan], 3.0, 1.0)[1])
+
+
 def test_the_rows_of_a_one_sided_mixture_are_not_certified():
     prediction = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
     dem = _dem(prediction)
@@ -87,6 +128,9 @@ def test_every_new_comparison_variable_is_described():
     prediction = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
     comp = compare(_dem(prediction), prediction, SETTINGS)
     for name in ("dem_heavy_centre_of_mass", "predicted_heavy_centre_of_mass_stderr",
-                 "difference_heavy_centre_of_mass", "case_diffusivity_slope"):
+                 "difference_heavy_centre_of_mass", "case_diffusivity_slope",
+                 "dem_weight_fraction_above", "predicted_heavy_fraction_on_dem_weight_stderr",
+                 "rms_normalised_difference_on_dem_weight",
+                 "predicted_heavy_centre_of_mass_on_dem_weight"):
         assert comp[name].attrs.get("long_name"), name
     assert isinstance(comp, xr.Dataset)

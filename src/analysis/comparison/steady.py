@@ -50,6 +50,19 @@ b: the proportional fit of the mixture's D = f D_H + (1 − f) D_L against γ̇ 
 bins (eq. 3.31), to set beside the b the predictor used (:func:`case_diffusivity_slope`);
 with the no-slip offset and c at the DEM's φ these are the numbers a disagreement is
 explained by (:func:`disagreement_reason`).
+
+f on the DEM's own weight coordinate.  With τ_xy = −sinθ M (3.32), k = κ/M in (4.2): the
+predicted f is a function of the weight fraction above, u = M(y)/M(0), only, and φ(y) enters
+only through the map from u to y.  The model's φ is uniform; the DEM's is not (looser near the
+base and the surface).  :func:`predicted_on_dem_weight` evaluates the prediction at the DEM's
+own u of each bin,
+
+    u_i = [½ w_i + Σ_{j>i} w_j] / Σ_j w_j,   w_j = φ_j [1 + (m_H − 1) f_j] Δy      (3.35)
+
+so that f_model(u_i) − f_DEM,i measures the segregation model (4.2, with its b and c) without
+the rheology's φ(y); the difference from the comparison at equal y is the part the DEM's φ(y)
+makes.  Its RMS, RMS/σ and heavy centre of mass (with the DEM's φ) are stored beside the
+others (``*_on_dem_weight``).
 """
 
 from __future__ import annotations
@@ -234,6 +247,69 @@ def heavy_centre_of_mass(y, heavy_fraction, packing_fraction, heavy_fraction_err
     return centre, spread
 
 
+def weight_fraction_above(packing_fraction, heavy_fraction, mass_ratio: float, bin_width: float) -> np.ndarray:
+    """u_i = M(y_i)/M(0) at the bin centres: half the bin's own weight plus the weight of
+    every bin above, over the whole layer's, with the weight per bin φ [1 + (m_H − 1) f] Δy
+    (ρ_mix of 3.35 times V).  Bins without particles (φ = 0 or NaN) weigh nothing; u is NaN
+    there.
+
+    >>> weight_fraction_above([0.6, 0.6], [0.0, 0.0], 3.0, 1.0).tolist()
+    [0.75, 0.25]
+    >>> weight_fraction_above([0.6, 0.6], [1.0, 0.0], 3.0, 1.0).tolist()
+    [0.625, 0.125]
+    """
+    phi = np.nan_to_num(np.asarray(packing_fraction, dtype=float))
+    f = np.nan_to_num(np.asarray(heavy_fraction, dtype=float))
+    weight = phi * (1.0 + (float(mass_ratio) - 1.0) * f) * float(bin_width)
+    total = weight.sum()
+    if not total > 0:
+        return np.full(weight.size, np.nan)
+    above = np.cumsum(weight[::-1])[::-1] - 0.5 * weight
+    return np.where(weight > 0, above / total, np.nan)
+
+
+def predicted_on_dem_weight(dem: xr.Dataset, prediction: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The predicted f and its band at the DEM's weight fraction above each bin (module
+    docstring): (u_DEM, f_model(u_DEM), band(u_DEM)).  The model's u is its M(y)/M(0)
+    (``mass_above``)."""
+    u_dem = weight_fraction_above(dem["packing_fraction"].values, dem["heavy_fraction"].values,
+                                  float(dem.attrs.get("mass_ratio", 1.0)), float(dem.attrs["bin_width"]))
+    mass = prediction["mass_above"].values
+    ok = np.isfinite(mass)
+    u_model = mass[ok] / np.max(mass[ok])
+    order = np.argsort(u_model)
+
+    def at_dem(values):
+        return np.interp(u_dem, u_model[order], np.asarray(values, dtype=float)[ok][order],
+                         left=np.nan, right=np.nan)
+
+    band = (at_dem(prediction["heavy_fraction_stderr"].values) if "heavy_fraction_stderr" in prediction
+            else np.zeros(u_dem.size))
+    return u_dem, at_dem(prediction["heavy_fraction"].values), band
+
+
+def bulk_metrics(difference, dem_stderr, band, mask) -> dict:
+    """RMS, max |·|, RMS/σ (σ² = σ_DEM² + band²) and RMS/σ_DEM of a predicted-minus-DEM
+    profile over the bins of ``mask`` where it is finite (bins with σ_DEM = 0 or NaN are
+    left out of the normalised ones), and the band's RMS and the bin count."""
+    diff, err = np.asarray(difference, dtype=float), np.asarray(dem_stderr, dtype=float)
+    band = np.nan_to_num(np.asarray(band, dtype=float))
+    ok = np.asarray(mask, dtype=bool) & np.isfinite(diff)
+    n = int(ok.sum())
+    ok_err = ok & np.isfinite(err) & (err > 0)
+    combined = np.sqrt(err**2 + band**2)
+    return {
+        "rms": float(np.sqrt(np.mean(diff[ok] ** 2))) if n else math.nan,
+        "max_abs": float(np.max(np.abs(diff[ok]))) if n else math.nan,
+        "band_rms": float(np.sqrt(np.mean(band[ok] ** 2))) if n else math.nan,
+        "rms_normalised": (float(np.sqrt(np.mean((diff[ok_err] / combined[ok_err]) ** 2)))
+                           if ok_err.any() else math.nan),
+        "rms_normalised_dem_only": (float(np.sqrt(np.mean((diff[ok_err] / err[ok_err]) ** 2)))
+                                    if ok_err.any() else math.nan),
+        "n": n,
+    }
+
+
 def case_diffusivity_slope(dem: xr.Dataset, mask: np.ndarray) -> tuple[float, float]:
     """The case's own b: D = f D_H + (1 − f) D_L (§4.2) fitted as b γ̇ over the bulk bins
     ``mask`` (errors of D from the species' errors); NaN without two usable bins."""
@@ -276,6 +352,13 @@ def disagreement_reason(comparison: xr.Dataset) -> str:
     delta, delta_err = float(comparison["velocity_offset"]), float(comparison["velocity_offset_stderr"])
     if math.isfinite(delta):
         parts.append(f"no-slip plane of the model {delta:.2g} ± {delta_err:.2g} d above the DEM's y = 0")
+    if "rms_normalised_difference_on_dem_weight" in comparison:
+        on_weight_y = float(comparison["predicted_heavy_centre_of_mass_on_dem_weight"])
+        parts.append(
+            "at the DEM's own weight above each bin (f depends on M/M(0) only; this takes the DEM's "
+            f"φ(y) out): RMS {float(comparison['rms_difference_on_dem_weight']):.3g}, RMS/σ = "
+            f"{float(comparison['rms_normalised_difference_on_dem_weight']):.3g}, heavy centre of mass "
+            f"{on_weight_y:.3g} against {dem_y:.3g} d")
     return "; ".join(parts)
 
 
@@ -287,7 +370,7 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     out = xr.Dataset(coords={
         "y": ("y", y, {"comment": "DEM bin centres"}), "variable": ("variable", list(COMPARED))})
     out["in_bulk"] = ("y", mask.astype(int))
-    rms, max_abs, rms_norm, rms_norm_dem, band_rms, n_bins = [], [], [], [], [], []
+    metrics = []
     for name in COMPARED:
         if name == "inertial_number":
             value, err = dem_inertial_number(dem)
@@ -303,21 +386,12 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         out[f"predicted_{name}"] = ("y", model)
         out[f"predicted_{name}_stderr"] = ("y", band, {"comment": "model band from the errors of b and c"})
         out[f"difference_{name}"] = ("y", diff)
-        ok = mask & np.isfinite(diff)
-        n = int(ok.sum())
-        n_bins.append(n)
-        rms.append(float(np.sqrt(np.mean(diff[ok] ** 2))) if n else math.nan)
-        max_abs.append(float(np.max(np.abs(diff[ok]))) if n else math.nan)
-        band_rms.append(float(np.sqrt(np.nanmean(band[ok] ** 2))) if n else math.nan)
-        ok_err = ok & np.isfinite(err) & (err > 0)
-        combined = np.sqrt(err**2 + np.nan_to_num(band) ** 2)
-        rms_norm.append(float(np.sqrt(np.mean((diff[ok_err] / combined[ok_err]) ** 2))) if ok_err.any() else math.nan)
-        rms_norm_dem.append(float(np.sqrt(np.mean((diff[ok_err] / err[ok_err]) ** 2))) if ok_err.any() else math.nan)
-    out["rms_difference"] = ("variable", rms)
-    out["max_abs_difference"] = ("variable", max_abs)
-    out["rms_normalised_difference"] = ("variable", rms_norm)
-    out["rms_normalised_difference_dem_only"] = ("variable", rms_norm_dem)
-    out["model_band"] = ("variable", band_rms)
+        metrics.append(bulk_metrics(diff, err, band, mask))
+    out["rms_difference"] = ("variable", [m["rms"] for m in metrics])
+    out["max_abs_difference"] = ("variable", [m["max_abs"] for m in metrics])
+    out["rms_normalised_difference"] = ("variable", [m["rms_normalised"] for m in metrics])
+    out["rms_normalised_difference_dem_only"] = ("variable", [m["rms_normalised_dem_only"] for m in metrics])
+    out["model_band"] = ("variable", [m["band_rms"] for m in metrics])
     delta, delta_err, delta_chi2 = fit_velocity_offset(
         y[mask], dem["velocity_x"].values[mask], dem["velocity_x_stderr"].values[mask],
         y_model, prediction["velocity_x"].values)
@@ -334,13 +408,29 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     out["predicted_heavy_centre_of_mass_stderr"] = ((), model_centre[1], {
         "comment": "model band taken as fully correlated over the bins (an upper bound)"})
     out["difference_heavy_centre_of_mass"] = ((), model_centre[0] - dem_centre[0])
+    u_dem, on_weight, on_weight_band = predicted_on_dem_weight(dem, prediction)
+    on_weight_metrics = bulk_metrics(on_weight - dem["heavy_fraction"].values,
+                                     dem["heavy_fraction_stderr"].values, on_weight_band, mask)
+    out["dem_weight_fraction_above"] = ("y", u_dem)
+    out["predicted_heavy_fraction_on_dem_weight"] = ("y", on_weight)
+    out["predicted_heavy_fraction_on_dem_weight_stderr"] = ("y", on_weight_band, {
+        "comment": "model band from the errors of b and c"})
+    out["rms_difference_on_dem_weight"] = ((), on_weight_metrics["rms"])
+    out["rms_normalised_difference_on_dem_weight"] = ((), on_weight_metrics["rms_normalised"])
+    inside = np.isfinite(on_weight)
+    on_weight_centre = heavy_centre_of_mass(
+        y, np.where(inside, on_weight, 0.0), np.nan_to_num(dem["packing_fraction"].values),
+        np.where(inside, on_weight_band, 0.0), correlated=True)
+    out["predicted_heavy_centre_of_mass_on_dem_weight"] = ((), on_weight_centre[0])
+    out["predicted_heavy_centre_of_mass_on_dem_weight_stderr"] = ((), on_weight_centre[1], {
+        "comment": "model band taken as fully correlated over the bins (an upper bound)"})
     b_case = case_diffusivity_slope(dem, mask)
     out["case_diffusivity_slope"] = ((), b_case[0])
     out["case_diffusivity_slope_stderr"] = ((), b_case[1])
     out["velocity_offset"] = ((), delta)
     out["velocity_offset_stderr"] = ((), delta_err)
     out["velocity_offset_chi2_reduced"] = ((), delta_chi2)
-    out["n_bulk_bins"] = ("variable", n_bins)
+    out["n_bulk_bins"] = ("variable", [m["n"] for m in metrics])
     out["variable_units"] = ("variable", [reduced_units(n) for n in COMPARED])
     out.attrs.update({
         "title": "Continuum prediction against DEM (section 4.3, figs 15-17)",

@@ -250,6 +250,11 @@ CATALOGUE: dict[str, Variable] = {
     "case_diffusivity_slope": _number("b of the case itself: D = f D_H + (1 - f) D_L fitted as b shear rate over its bulk bins"),
     "velocity_offset": _reduced(LENGTH, "offset delta of the predictor's no-slip plane above the DEM's y = 0: predicted v_x(y - delta) fitted to the DEM v_x over the bulk"),
     "velocity_offset_chi2_reduced": _number("reduced chi-square of the fit of the velocity offset"),
+    "weight_fraction_above": _number("weight above the height over the layer's whole weight, M(y)/M(0), M = int_y^H phi rho_mix dy"),
+    "heavy_fraction_on_dem_weight": _number("heavy number fraction of the predictor at the DEM's weight fraction above each bin, M/M(0) (the predicted f depends on M/M(0) only, eq. 4.2 with tau_xy = -sin(theta) M)"),
+    "rms_difference_on_dem_weight": _number("RMS over the bulk bins of the predicted f at the DEM's weight fraction above minus the DEM f"),
+    "rms_normalised_difference_on_dem_weight": _number("RMS over the bulk of (predicted f at the DEM's weight fraction above minus DEM f) / combined standard error"),
+    "heavy_centre_of_mass_on_dem_weight": _reduced(LENGTH, "centre of mass height of the heavy particles with the predicted f at the DEM's weight fraction above and the DEM phi"),
     # time-dependent continuum model
     "steady_heavy_fraction": _number("steady heavy fraction from predict() at the cell centres"),
     "distance_to_steady": _number("distance to the steady state E(t) = (1/H) int |f - f_steady| dy"),

@@ -522,9 +522,33 @@ def comparison_rows(comparisons) -> list[dict]:
                          + comp.attrs.get("band_note", "no model band") + "; "
                          + comp.attrs.get("drag_coefficient_packing_note", "") + offset
                          + f"; other RMS: {others}", section, f"prediction/{comp.attrs['case']}"))
+        rows += _weight_coordinate_rows(comp, status, section)
         rows += _profile_rows(comp, status, section)
         rows += _centre_of_mass_rows(comp, status, section)
     return rows
+
+
+def _weight_coordinate_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
+    """f of the predictor at the DEM's own weight fraction above each bin, M/M(0)
+    (:func:`analysis.comparison.steady.predicted_on_dem_weight`): the DEM's φ(y) taken out."""
+    if "rms_normalised_difference_on_dem_weight" not in comp:
+        return []
+    rms, norm = (float(comp[k]) for k in ("rms_difference_on_dem_weight", "rms_normalised_difference_on_dem_weight"))
+    v = INSUFFICIENT if not is_finite_number(norm) else AGREE if norm <= 2.0 else DISAGREE
+    v, prefix = _certified(v, status)
+    model_y, model_err = (float(comp["predicted_heavy_centre_of_mass_on_dem_weight"]),
+                          float(comp["predicted_heavy_centre_of_mass_on_dem_weight_stderr"]))
+    dem_y, dem_err = float(comp["dem_heavy_centre_of_mass"]), float(comp["dem_heavy_centre_of_mass_stderr"])
+    diff, err = model_y - dem_y, math.hypot(np.nan_to_num(dem_err), np.nan_to_num(model_err))
+    return [_row(f"predictor vs DEM f at the DEM's weight above (its φ(y) taken out), {comp.attrs['case']}",
+                 "— (not in the paper)",
+                 f"RMS {rms:.3g}, RMS/σ = {norm:.3g}; heavy centre of mass {plus_minus(model_y, model_err, 3)} "
+                 f"against {plus_minus(dem_y, dem_err, 3)} d (difference {plus_minus(diff, err, 3)})", v,
+                 prefix + "the predicted f depends on the weight above only (eq. 4.2 with τ_xy = −sinθ M): "
+                 "at the DEM's own M/M(0) of each bin, the DEM's φ(y) (looser near the base and the surface "
+                 "than the model's uniform φ) no longer enters, and what differs is the segregation model "
+                 "with its b and c; agree = RMS/σ ≤ 2, σ² = σ_DEM² + σ_model²", section,
+                 f"prediction/on_dem_weight/{comp.attrs['case']}")]
 
 
 def _certified(verdict_text: str, status: str) -> tuple[str, str]:
@@ -554,7 +578,7 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
         units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
         units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
-                         f"RMS {rms:.3g} {units}, RMS/σ = {norm:.3g}".replace("  ", " "), v,
+                         f"RMS {rms:.3g}{' ' + units if units else ''}, RMS/σ = {norm:.3g}", v,
                          prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²", section,
                          f"prediction/{name}/{comp.attrs['case']}"))
     return rows

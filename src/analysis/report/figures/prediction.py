@@ -23,7 +23,9 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
                     surface_ratio: float) -> str:
     """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines),
     with the model band (± the jackknife error from b and c, ``<name>_stderr`` of the
-    prediction; :func:`analysis.comparison.steady.predict_with_band`) shaded."""
+    prediction; :func:`analysis.comparison.steady.predict_with_band`) shaded, and in the f
+    panel the model's f at the DEM's own weight above each bin (crosses;
+    :func:`analysis.comparison.steady.predicted_on_dem_weight`)."""
     names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
     fig, axes = panels(len(names))
     for ds, colour in zip(cases, case_colours(len(cases))):
@@ -38,6 +40,10 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
                 ax.errorbar(comp[f"dem_{var}"].values[keep], y, xerr=comp[f"dem_{var}_stderr"].values[keep],
                             fmt="o", ms=3.2, color=style["color"], mfc=style["color"] if is_steady(ds) else "white",
                             elinewidth=0.6, capsize=1, linestyle="none", label=f"DEM {label}")
+                on_weight = comp.get(f"predicted_{var}_on_dem_weight")
+                if on_weight is not None:
+                    ax.plot(on_weight.values[keep], y, "x", ms=3.5, mew=0.8, color=style["color"],
+                            label=f"model at the DEM's M/M(0) {label}")
             if pred is not None:
                 ax.plot(pred[var].values, pred["y"].values, color=style["color"], lw=1.2,
                         ls=style["linestyle"], label=f"model {label}")
@@ -53,6 +59,8 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
     first = next(iter(comparisons.values()), None)
     coeff = (f"b = {first.attrs['b']:.4g}, c = {first.attrs['c']:.3g} ({first.attrs.get('drag_coefficient_model', '')})"
              f"\nshaded: {first.attrs.get('band_note', 'no model band')}"
+             + ("; ×: the model's f at the DEM's own weight above each bin, M/M(0) (its φ(y) taken out)"
+                if "predicted_heavy_fraction_on_dem_weight" in first else "")
              if first is not None else "")
     fig.suptitle(f"Predictor (lines) against DEM (symbols), analogue of fig {figure}; {coeff}", fontsize=8)
     return save_figure(fig, path)
