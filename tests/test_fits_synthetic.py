@@ -151,6 +151,12 @@ def test_b_fit_from_fields_recovers_b_and_excludes_flagged_and_boundary_bins():
     assert fit["y"].min() >= 3.0 and fit["y"].max() <= 20.0 - 3.0 + 0.5
     # the two species diffuse alike: D_H = k D_L with k = 1
     assert abs(fit.attrs["species_ratio"] - 1.0) < 3 * fit.attrs["species_ratio_stderr"]
+    # which mixture supplies the bins holding both species: the three steady cases alike,
+    # the jammed one none, and the counts add up to the fit's
+    per_case = dict(part.split(": ") for part in fit.attrs["species_ratio_bins_per_case"].split(", "))
+    assert sorted(per_case) == ["case0", "case1", "case2"]
+    assert sum(int(n) for n in per_case.values()) == fit.attrs["species_ratio_n_points"]
+    assert len(set(per_case.values())) == 1
 
 
 def test_b_fit_fails_when_boundary_bins_are_kept():
@@ -477,3 +483,38 @@ def test_predictor_and_segregation_rows_of_a_one_sided_mixture_are_not_certified
     first, second = segregation_rows(check)
     assert first["verdict"] == NOT_CERTIFIED and "would be 'agree'" in first["note"]
     assert second["verdict"] == INSUFFICIENT and "case accelerating" in second["note"]
+
+
+def _temperature_fields(case, ratio, status="steady", height=20.0):
+    """Fields whose T_E = c π η D over T_K is ``ratio`` in every bin (c = 3, η = 2, D = 0.01)."""
+    y = np.arange(0.5, height, 1.0)
+    t_e = 3.0 * np.pi * 2.0 * 0.01
+    ones = np.ones(y.size)
+    ds = xr.Dataset({
+        "packing_fraction": ("y", 0.56 * ones), "packing_fraction_stderr": ("y", 0.002 * ones),
+        "heavy_fraction": ("y", 0.5 * ones), "heavy_fraction_stderr": ("y", 0.01 * ones),
+        "viscosity": ("y", 2.0 * ones), "viscosity_stderr": ("y", 0.02 * ones),
+        "diffusivity_heavy": ("y", 0.01 * ones), "diffusivity_heavy_stderr": ("y", 1e-4 * ones),
+        "diffusivity_light": ("y", 0.01 * ones), "diffusivity_light_stderr": ("y", 1e-4 * ones),
+        "granular_temperature": ("y", t_e / ratio * ones), "granular_temperature_stderr": ("y", 1e-4 * ones),
+    }, coords={"y": y})
+    ds.attrs.update(case=case, study="mixture", theta_deg=25.0, mass_ratio=3.0,
+                    heavy_fraction_total=0.5, steady_state_status=status, bin_width=1.0)
+    return ds
+
+
+def test_the_temperature_ratio_is_reported_per_steady_case():
+    from analysis.fits.effective_temperature import temperature_dataset
+
+    def drag(phi):
+        return 3.0 + 0.0 * np.asarray(phi, dtype=float)
+    drag.description = "c = 3"
+    cases = [_temperature_fields("a", 10.0), _temperature_fields("b", 5.0),
+             _temperature_fields("c", 100.0, status="not_converged")]
+    out = temperature_dataset(cases, drag, AnalysisSettings(bulk_exclusion=3.0))
+    per_case = dict(part.rsplit(" (", 1)[0].split(": ") for part in
+                    out.attrs["bulk_temperature_ratio_per_case"].split(", "))
+    assert {k: float(v) for k, v in per_case.items()} == {"a": pytest.approx(10.0), "b": pytest.approx(5.0)}
+    # the pooled median lies between the two steady cases; the unconverged one is left out
+    assert 5.0 <= out.attrs["bulk_temperature_ratio_median"] <= 10.0
+    assert out.attrs["bulk_temperature_ratio_max"] == pytest.approx(10.0)

@@ -206,7 +206,7 @@ def jackknife_diffusivity_slope(replicates, settings: AnalysisSettings):
 def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
     """Fit D_H = k D_L over the bins where both species have a diffusivity (k = 1 expected).
 
-    Returns the fit and the paired (D_L, D_L_err, D_H, D_H_err) arrays.
+    Returns the fit and the paired (D_L, D_L_err, D_H, D_H_err, case) arrays.
     """
     key = lambda i: (str(points["case"].values[i]), float(points["y"].values[i]))  # noqa: E731
     light = {key(i): i for i in np.flatnonzero(points["species"].values == "light")}
@@ -216,7 +216,18 @@ def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
     hi = np.array([p[1] for p in pairs], dtype=int)
     d, e = points["diffusivity"].values, points["diffusivity_stderr"].values
     fit = fit_proportional(d[li], d[hi], e[hi], x_err=e[li], error_floor=settings.error_floor)
-    return fit, (d[li], e[li], d[hi], e[hi])
+    return fit, (d[li], e[li], d[hi], e[hi], points["case"].values[hi])
+
+
+def bins_per_case(cases) -> str:
+    """"case: n, case: n" of the paired bins' cases (which mixture supplies how many bins
+    holding both species), in order of the cases' names; "none" without a pair.
+
+    >>> bins_per_case(["b", "a", "b"])
+    'a: 1, b: 2'
+    """
+    names, counts = np.unique(np.asarray(cases, dtype=str), return_counts=True)
+    return ", ".join(f"{n}: {c}" for n, c in zip(names, counts)) or "none"
 
 
 def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=None) -> xr.Dataset:
@@ -229,7 +240,7 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
     fit = fit_diffusivity_slope(points, settings)
     subset_points = paper_subset(points)
     subset_fit = fit_diffusivity_slope(subset_points, settings)
-    ratio, (dl, dl_err, dh, dh_err) = species_comparison(points, settings)
+    ratio, (dl, dl_err, dh, dh_err, pair_cases) = species_comparison(points, settings)
     if replicates:
         jack = jackknife_diffusivity_slope(replicates, settings)
         b_err, k_err, subset_err = jack["b_stderr"], jack["species_ratio_stderr"], jack["b_subset_stderr"]
@@ -269,6 +280,7 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
         "species_ratio": ratio.slope, "species_ratio_stderr": k_err,
         "species_ratio_chi2_reduced": ratio.chi2_reduced, "species_ratio_n_points": ratio.n_points,
         "species_ratio_description": "k of D_H = k D_L over bins with both species (paper: 1)",
+        "species_ratio_bins_per_case": bins_per_case(pair_cases),
         "error_floor": settings.error_floor,
         **one_sided,
     })

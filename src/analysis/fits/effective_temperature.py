@@ -103,7 +103,13 @@ def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.
     steady = stacked["steady_state_status"] == "steady"
     ratio = stacked["temperature_ratio"].where(in_bulk & steady & (stacked["temperature_ratio"] > 0))
     values = ratio.values[np.isfinite(ratio.values)]
+    per_case = []
+    for name, row in zip(stacked["case"].values, ratio.values):
+        finite = row[np.isfinite(row)]
+        if finite.size:
+            per_case.append(f"{name}: {np.median(finite):.3g} ({finite.size} bins)")
     stacked.attrs.update({
+        "bulk_temperature_ratio_per_case": ", ".join(per_case) or "none",
         "title": "Effective temperature T_E = c pi eta D and kinetic temperature T_K (figs 9, 11)",
         "drag_coefficient_model": drag_model.description,
         "bulk_temperature_ratio_median": float(np.median(values)) if values.size else math.nan,

@@ -380,7 +380,9 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                      f"{ratio_ref.value:g} (equal, except at the steepest θ)",
                      plus_minus(a["species_ratio"], a["species_ratio_stderr"]),
                      verdict(a["species_ratio"], a["species_ratio_stderr"], ratio_ref.value, ratio_ref.uncertainty),
-                     f"{a['species_ratio_n_points']} bins holding both species", section,
+                     f"{a['species_ratio_n_points']} bins holding both species"
+                     + (f" ({a['species_ratio_bins_per_case']})" if a.get("species_ratio_bins_per_case") else ""),
+                     section,
                      "diffusivity_species_ratio"))
     return rows
 
@@ -464,7 +466,9 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
     return [_row("T_E / T_K (median over bulk bins)", f"{lo:g}-{hi:g} (one to two orders of magnitude)",
                  f"{med:.3g} (range {a['bulk_temperature_ratio_min']:.3g}-{a['bulk_temperature_ratio_max']:.3g}, {n} bins)",
                  AGREE if lo <= med <= hi else DISAGREE,
-                 f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section,
+                 (f"median per steady case: {a['bulk_temperature_ratio_per_case']}; "
+                  if a.get("bulk_temperature_ratio_per_case") else "")
+                 + f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section,
                  "temperature_ratio")]
 
 

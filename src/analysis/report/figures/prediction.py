@@ -57,7 +57,10 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
     axes[0].set_ylabel(LABEL["y"])
     axes[2].legend(fontsize=6, loc="best")
     first = next(iter(comparisons.values()), None)
-    coeff = (f"b = {first.attrs['b']:.4g}, c = {first.attrs['c']:.3g} ({first.attrs.get('drag_coefficient_model', '')})"
+    shown = [comparisons[str(ds.attrs["case"])] for ds in cases if str(ds.attrs["case"]) in comparisons]
+    c_values = ", ".join(f"{comp.attrs['c']:.3g}" for comp in shown) or "-"
+    coeff = (f"b = {first.attrs['b']:.4g}, c = {c_values} at each case's bulk φ"
+             f"\n(c: {first.attrs.get('drag_coefficient_model', '')})"
              f"\nshaded: {first.attrs.get('band_note', 'no model band')}"
              + ("; ×: the model's f at the DEM's own weight above each bin, M/M(0) (its φ(y) taken out)"
                 if "predicted_heavy_fraction_on_dem_weight" in first else "")
