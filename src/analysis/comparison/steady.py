@@ -247,6 +247,16 @@ def heavy_centre_of_mass(y, heavy_fraction, packing_fraction, heavy_fraction_err
     return centre, spread
 
 
+def predicted_centre_of_mass(y, heavy_fraction, packing_fraction, band) -> tuple[float, float]:
+    """:func:`heavy_centre_of_mass` of a predicted profile: bins where it is not defined (NaN
+    f or φ, above the model's height) hold no heavy particle, and its error is the band taken
+    as fully correlated over the bins (an upper bound)."""
+    f, phi = np.asarray(heavy_fraction, dtype=float), np.asarray(packing_fraction, dtype=float)
+    inside = np.isfinite(f) & np.isfinite(phi)
+    return heavy_centre_of_mass(y, np.where(inside, f, 0.0), np.where(inside, phi, 0.0),
+                                np.where(inside, band, 0.0), correlated=True)
+
+
 def weight_fraction_above(packing_fraction, heavy_fraction, mass_ratio: float, bin_width: float) -> np.ndarray:
     """u_i = M(y_i)/M(0) at the bin centres: half the bin's own weight plus the weight of
     every bin above, over the whole layer's, with the weight per bin φ [1 + (m_H − 1) f] Δy
@@ -397,11 +407,9 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         y_model, prediction["velocity_x"].values)
     dem_centre = heavy_centre_of_mass(y, dem["heavy_fraction"].values, dem["packing_fraction"].values,
                                       dem["heavy_fraction_stderr"].values)
-    model_f, model_phi = out["predicted_heavy_fraction"].values, out["predicted_packing_fraction"].values
-    inside = np.isfinite(model_f) & np.isfinite(model_phi)
-    model_centre = heavy_centre_of_mass(y, np.where(inside, model_f, 0.0), np.where(inside, model_phi, 0.0),
-                                        np.where(inside, out["predicted_heavy_fraction_stderr"].values, 0.0),
-                                        correlated=True)
+    model_centre = predicted_centre_of_mass(y, out["predicted_heavy_fraction"].values,
+                                            out["predicted_packing_fraction"].values,
+                                            out["predicted_heavy_fraction_stderr"].values)
     out["dem_heavy_centre_of_mass"] = ((), dem_centre[0])
     out["dem_heavy_centre_of_mass_stderr"] = ((), dem_centre[1])
     out["predicted_heavy_centre_of_mass"] = ((), model_centre[0])
@@ -417,10 +425,8 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         "comment": "model band from the errors of b and c"})
     out["rms_difference_on_dem_weight"] = ((), on_weight_metrics["rms"])
     out["rms_normalised_difference_on_dem_weight"] = ((), on_weight_metrics["rms_normalised"])
-    inside = np.isfinite(on_weight)
-    on_weight_centre = heavy_centre_of_mass(
-        y, np.where(inside, on_weight, 0.0), np.nan_to_num(dem["packing_fraction"].values),
-        np.where(inside, on_weight_band, 0.0), correlated=True)
+    on_weight_centre = predicted_centre_of_mass(y, on_weight, np.nan_to_num(dem["packing_fraction"].values),
+                                                on_weight_band)
     out["predicted_heavy_centre_of_mass_on_dem_weight"] = ((), on_weight_centre[0])
     out["predicted_heavy_centre_of_mass_on_dem_weight_stderr"] = ((), on_weight_centre[1], {
         "comment": "model band taken as fully correlated over the bins (an upper bound)"})

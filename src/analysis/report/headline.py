@@ -538,8 +538,7 @@ def _weight_coordinate_rows(comp: xr.Dataset, status: str, section: str) -> list
     if "rms_normalised_difference_on_dem_weight" not in comp:
         return []
     rms, norm = (float(comp[k]) for k in ("rms_difference_on_dem_weight", "rms_normalised_difference_on_dem_weight"))
-    v = INSUFFICIENT if not is_finite_number(norm) else AGREE if norm <= 2.0 else DISAGREE
-    v, prefix = _certified(v, status)
+    v, prefix = _certified(_rms_verdict(norm), status)
     model_y, model_err = (float(comp["predicted_heavy_centre_of_mass_on_dem_weight"]),
                           float(comp["predicted_heavy_centre_of_mass_on_dem_weight_stderr"]))
     dem_y, dem_err = float(comp["dem_heavy_centre_of_mass"]), float(comp["dem_heavy_centre_of_mass_stderr"])
@@ -553,6 +552,14 @@ def _weight_coordinate_rows(comp: xr.Dataset, status: str, section: str) -> list
                  "than the model's uniform φ) no longer enters, and what differs is the segregation model "
                  "with its b and c; agree = RMS/σ ≤ 2, σ² = σ_DEM² + σ_model²", section,
                  f"prediction/on_dem_weight/{comp.attrs['case']}")]
+
+
+def _rms_verdict(normalised_rms: float) -> str:
+    """agree where a profile's RMS/σ over the bulk is ≤ 2, disagree above, insufficient
+    without a number."""
+    if not is_finite_number(normalised_rms):
+        return INSUFFICIENT
+    return AGREE if normalised_rms <= 2.0 else DISAGREE
 
 
 def _certified(verdict_text: str, status: str) -> tuple[str, str]:
@@ -577,8 +584,7 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
             continue
         j = variables.index(name)
         rms, norm = float(comp["rms_difference"].values[j]), float(comp["rms_normalised_difference"].values[j])
-        v = INSUFFICIENT if not is_finite_number(norm) else AGREE if norm <= 2.0 else DISAGREE
-        v, prefix = _certified(v, status)
+        v, prefix = _certified(_rms_verdict(norm), status)
         units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
         units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
