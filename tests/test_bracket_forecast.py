@@ -110,11 +110,14 @@ def test_noise_floor_and_threshold_are_those_of_certify_bracket():
 def write_committed(directory, separations, generation=3, phase="equilibration", layering=None):
     """A checkpoint folder as analysis.dem.checkpoint commits it (state.json + npz): while
     the start equilibrates (its running record) or once it is in production (the
-    equilibration's result, as analysis.dem.equilibration returns it); ``layering``: ψ_y
-    per segment (none recorded if None)."""
+    equilibration's result, as analysis.dem.equilibration returns it), or ``spinup``: one
+    written before the first segment of equilibration is recorded (its equilibration None);
+    ``layering``: ψ_y per segment (none recorded if None)."""
     directory.mkdir(parents=True)
     arrays = {}
-    if phase == "equilibration":
+    if phase == "spinup":  # a checkpoint before the first segment's record
+        phase, equilibration = "equilibration", None
+    elif phase == "equilibration":
         equilibration = {"separations": list(separations),
                          "profiles": np.zeros((len(separations), 3)),
                          "bracket": {"bracket_window": 6}}
@@ -140,6 +143,9 @@ def test_forecast_from_a_running_bracket_s_checkpoints(tmp_path):
               "protocol": {"segment_time": SEGMENT, "steady_window": 6}}
     write_committed(tmp_path / "heavy_on_bottom_flowing", high)
     assert checkpoint_forecast(tmp_path, config) is None  # one start has not committed yet
+    write_committed(tmp_path / "predicted_above", [], phase="spinup")
+    assert checkpoint_forecast(tmp_path, config) is None  # one has no segment recorded yet
+    shutil.rmtree(tmp_path / "predicted_above")
     write_committed(tmp_path / "predicted_above", np.append(low, 11.0))  # one segment ahead
     from_files = checkpoint_forecast(tmp_path, config)
     direct = bf.forecast(t, high, low, window=6, separation_precision=0.05)
@@ -183,6 +189,9 @@ def test_the_checkpoints_say_whether_each_start_has_ordered(tmp_path):
     assert checkpoint_ordering(tmp_path, config)["heavy_on_bottom_flowing"][0] == "not_measured"
     assert "heavy_on_bottom_flowing not measured" in format_ordering(
         checkpoint_ordering(tmp_path, config))
+    shutil.rmtree(tmp_path / "heavy_on_bottom_flowing")
+    write_committed(tmp_path / "heavy_on_bottom_flowing", [], phase="spinup")
+    assert checkpoint_ordering(tmp_path, config)["heavy_on_bottom_flowing"][0] == "not_measured"
 
 
 def bracket_fields(high, low, t, status):

@@ -28,7 +28,10 @@ def separation_history(equilibration: dict) -> tuple[list, int | None]:
     """Δy per segment and the bracket's window (None before its first verdict) of a start's
     committed equilibration: the running record (``separations``, ``bracket``) while it runs,
     its result (``equilibration_separation``, ``bracket_window``) once it has ended and the
-    start is in production."""
+    start is in production; none yet (None: a checkpoint written before the first segment
+    of equilibration has been recorded)."""
+    if equilibration is None:
+        return [], None
     if "separations" in equilibration:
         return equilibration["separations"], (equilibration.get("bracket") or {}).get(
             "bracket_window")
@@ -37,7 +40,10 @@ def separation_history(equilibration: dict) -> tuple[list, int | None]:
 
 def layering_history(equilibration: dict) -> list:
     """ψ_y per segment of a start's committed equilibration (running record or result);
-    empty for a checkpoint written without the ordering measure."""
+    empty for a checkpoint written without the ordering measure or before the first
+    segment (``equilibration`` None)."""
+    if equilibration is None:
+        return []
     if "separations" in equilibration:
         return [record["layering_amplitude"] for record in equilibration.get("ordering", [])]
     return list(equilibration.get("equilibration_layering_amplitude", []))
