@@ -100,6 +100,32 @@ def test_segregation_check_recovers_the_theory_slope_for_an_exact_profile():
     assert float(case_check(flat, AnalysisSettings())["fitted_slope"]) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_the_slope_error_from_c_is_the_spread_of_the_replicates_c():
+    """The slope of [f(1−f)]⁻¹df/dy against 1/T_E is proportional to c (T_E = cπηD): with
+    jackknife replicates c_j = c (1 + ε_j) in every bin the refitted slopes are s (1 + ε_j),
+    so the error from c is s times the jackknife error of ε; the fit's own error is unchanged
+    and the two add in quadrature.  Replicates equal to c give no error from c."""
+    profile, _ = _segregated_profile()
+    plain = case_check(profile, AnalysisSettings())
+    assert "slope_ratio_drag_stderr" not in plain  # no replicates: statistical error only
+    rng = np.random.default_rng(11)
+    eps = 0.05 * rng.standard_normal(12)
+    c = np.full(profile["y"].size, 3.0)
+    with_c = profile.assign(drag_coefficient=("y", c),
+                            drag_coefficient_replicate=(("drag_replicate", "y"), c * (1 + eps[:, None])))
+    check = case_check(with_c, AnalysisSettings())
+    ratio = float(check["slope_ratio"])
+    n = eps.size
+    expected = ratio * np.sqrt((n - 1) / n * np.sum((eps - eps.mean()) ** 2))
+    assert float(check["slope_ratio_drag_stderr"]) == pytest.approx(expected, rel=1e-6)
+    assert float(check["slope_ratio_stderr"]) == pytest.approx(float(plain["slope_ratio_stderr"]))
+    assert float(check["slope_ratio_total_stderr"]) == pytest.approx(
+        np.hypot(float(plain["slope_ratio_stderr"]), expected))
+    same = profile.assign(drag_coefficient=("y", c),
+                          drag_coefficient_replicate=(("drag_replicate", "y"), np.tile(c, (5, 1))))
+    assert float(case_check(same, AnalysisSettings())["slope_ratio_drag_stderr"]) == pytest.approx(0.0, abs=1e-12)
+
+
 def _dem_like(prediction, y_bins, offset_f=0.0):
     """A fields-like Dataset sampled from a prediction (plus an offset of f)."""
     data = {}

@@ -485,6 +485,21 @@ def test_predictor_and_segregation_rows_of_a_one_sided_mixture_are_not_certified
     assert second["verdict"] == INSUFFICIENT and "case accelerating" in second["note"]
 
 
+def test_the_segregation_verdict_counts_the_error_of_c():
+    """A slope 3σ from 1 by its fit's error alone but within 2σ once c's error (a common
+    factor of every bin) is added is 'agree'; the row states both parts."""
+    from analysis.report.headline import segregation_rows
+    check = xr.Dataset({"slope_ratio": ("case", [1.15, 1.15]), "slope_ratio_stderr": ("case", [0.05, 0.05]),
+                        "slope_ratio_drag_stderr": ("case", [0.06, np.nan]),
+                        "slope_ratio_total_stderr": ("case", [np.hypot(0.05, 0.06), np.nan]),
+                        "n_points": ("case", [8, 8]), "steady_state_status": ("case", ["steady", "steady"])},
+                       coords={"case": ["with_c", "without"]})
+    with_c, without = segregation_rows(check)
+    assert with_c["verdict"] == "agree" and with_c["measured"] == "1.150 ± 0.078"
+    assert "0.050 statistical and 0.060 from c" in with_c["note"]
+    assert without["verdict"] == "disagree" and without["measured"] == "1.150 ± 0.050"
+
+
 def _temperature_fields(case, ratio, status="steady", height=20.0):
     """Fields whose T_E = c π η D over T_K is ``ratio`` in every bin (c = 3, η = 2, D = 0.01)."""
     y = np.arange(0.5, height, 1.0)
@@ -518,3 +533,26 @@ def test_the_temperature_ratio_is_reported_per_steady_case():
     # the pooled median lies between the two steady cases; the unconverged one is left out
     assert 5.0 <= out.attrs["bulk_temperature_ratio_median"] <= 10.0
     assert out.attrs["bulk_temperature_ratio_max"] == pytest.approx(10.0)
+    assert "drag_coefficient_replicate" not in out  # no replicates given
+
+
+def test_the_temperature_file_carries_c_of_each_tracer_replicate():
+    """With the jackknife replicates of the tracer fit, c of each replicate per bin and their
+    jackknife error; T_E itself is that of the full fit."""
+    from analysis.fits.effective_temperature import temperature_dataset
+
+    def constant(value):
+        def drag(phi):
+            return value + 0.0 * np.asarray(phi, dtype=float)
+        drag.description = f"c = {value}"
+        return drag
+    values = [2.9, 3.0, 3.2, 3.1]
+    out = temperature_dataset([_temperature_fields("a", 10.0)], constant(3.0),
+                              AnalysisSettings(bulk_exclusion=3.0), [constant(v) for v in values])
+    replicates = out["drag_coefficient_replicate"].sel(case="a").values
+    assert replicates.shape == (4, out["y"].size) and np.allclose(replicates[:, 0], values)
+    n, mean = len(values), np.mean(values)
+    expected = np.sqrt((n - 1) / n * np.sum((np.array(values) - mean) ** 2))
+    assert np.allclose(out["drag_coefficient_stderr"].sel(case="a").values, expected)
+    assert np.allclose(out["effective_temperature"].sel(case="a").values, 3.0 * np.pi * 2.0 * 0.01)
+    assert out["drag_coefficient_replicate"].attrs["long_name"].startswith("c of the bin")

@@ -199,6 +199,7 @@ CATALOGUE: dict[str, Variable] = {
     "n_cases": _number("cases used"),
     "chi2_reduced": _number("reduced chi-square of the fit"),
     "drag_coefficient": _number("Stokes drag coefficient c used"),
+    "drag_coefficient_replicate": _number("c of the bin from the tracer fit refitted with one tracer run left out (jackknife replicate)"),
     "record_time": _reduced(TIME, "recording time of each tracer run"),
     "n_tracers_of_inclination": _number("tracers of the used cases of the inclination"),
     "n_masses": _number("distinct tracer masses m_H among the used cases of the inclination"),
@@ -233,6 +234,8 @@ CATALOGUE: dict[str, Variable] = {
     "theory_slope": _reduced(FORCE, "theory slope -(m_H - 1) cos(theta), eq. 3.29"),
     "fitted_slope": _reduced(FORCE, "fitted slope through the origin"),
     "slope_ratio": _number("fitted slope / theory slope (1 expected)"),
+    "slope_ratio_drag_stderr": _number("part of the standard error of the slope ratio from the uncertainty of c (slope refitted with each jackknife replicate of the tracer fit)"),
+    "slope_ratio_total_stderr": _number("standard error of the slope ratio, statistical and from c in quadrature"),
     "fit_chi2_reduced": _number("reduced chi-square of the slope fit"),
     "n_points": _number("bins in the slope fit"),
     # buoyancy (tables 3-4)

@@ -15,7 +15,13 @@ diffusivity is undefined and D is the other's.  Kinetic granular temperature (4.
 fluctuation velocity of species s (see :mod:`analysis.fields.profiles`; the paper does not say total or
 per component, and a per-component u² would make T_E/T_K three times larger).  The paper finds T_E/T_K ≈ 10–100 (one to two
 orders of magnitude).  Errors are propagated to first order from the independent errors of
-η, D_H, D_L and T_K (c is treated as exact here; its error is in coefficients.json).
+η, D_H, D_L and T_K; c is held at its fitted value in these errors.  Its own uncertainty is
+carried separately: with the delete-one-run jackknife replicates of the tracer fit
+(:func:`analysis.fits.drag.drag_model_replicates`) the file holds c of every replicate in
+every bin (``drag_coefficient_replicate``) and their jackknife error
+(``drag_coefficient_stderr``).  That error is common to every bin and every case (one tracer
+fit), so it is not added bin by bin; :mod:`analysis.fits.segregation_check` refits its slope
+with each replicate.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from analysis.core import paper
 from analysis.core.variables import describe
 from analysis.fields.bulk_region import bulk_mask
 from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
+from analysis.fits.resampling import jackknife_stderr
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
 #: temperature_dataset reads, its callees' included: what its rule passes
@@ -48,12 +55,22 @@ def mean_diffusivity(ds: xr.Dataset):
     return d, e
 
 
-def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings) -> xr.Dataset:
-    """T_E, T_K and T_E/T_K against y for one case (fields Dataset ``ds``)."""
+def drag_coefficient_profile(drag_model, phi) -> np.ndarray:
+    """c of ``drag_model`` in every bin of packing fraction ``phi`` (a bin without φ takes
+    the median φ of the others)."""
+    phi = np.asarray(phi, dtype=float)
+    c = np.asarray(drag_model(np.nan_to_num(phi, nan=np.nanmedian(phi))), dtype=float)
+    return np.broadcast_to(c, phi.shape).copy()
+
+
+def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings,
+                         drag_replicates=()) -> xr.Dataset:
+    """T_E, T_K and T_E/T_K against y for one case (fields Dataset ``ds``); with
+    ``drag_replicates`` (the c models of the tracer fit's jackknife replicates) also c of
+    each replicate per bin and its jackknife error."""
     y = ds["y"].values
     phi = ds["packing_fraction"].values
-    c = np.asarray(drag_model(np.nan_to_num(phi, nan=np.nanmedian(phi))), dtype=float)
-    c = np.broadcast_to(c, y.shape)
+    c = drag_coefficient_profile(drag_model, phi)
     eta, eta_err = ds["viscosity"].values, ds["viscosity_stderr"].values
     d, d_err = mean_diffusivity(ds)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -73,7 +90,11 @@ def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings)
         out[name] = ("y", value, {"ancillary_variables": f"{name}_stderr"})
         out[f"{name}_stderr"] = ("y", err)
     out["diffusivity"].attrs["comment"] = "mean diffusivity D = f D_H + (1 - f) D_L"
-    out["drag_coefficient"] = ("y", c.copy())
+    out["drag_coefficient"] = ("y", c)
+    if len(drag_replicates) >= 2:
+        replicates = np.array([drag_coefficient_profile(m, phi) for m in drag_replicates])
+        out["drag_coefficient_replicate"] = (("drag_replicate", "y"), replicates)
+        out["drag_coefficient_stderr"] = ("y", jackknife_stderr(replicates, axis=0))
     out["packing_fraction"] = ("y", phi)
     out["heavy_fraction"] = ("y", ds["heavy_fraction"].values)
     out["heavy_fraction_stderr"] = ("y", ds["heavy_fraction_stderr"].values)
@@ -85,9 +106,11 @@ def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings)
     return describe(out)
 
 
-def temperature_dataset(datasets, drag_model, settings: AnalysisSettings) -> xr.Dataset:
-    """All cases stacked along ``case`` (outer join on y) for ``fits/effective_temperature.nc``."""
-    profiles = [temperature_profiles(ds, drag_model, settings) for ds in datasets]
+def temperature_dataset(datasets, drag_model, settings: AnalysisSettings,
+                        drag_replicates=()) -> xr.Dataset:
+    """All cases stacked along ``case`` (outer join on y) for ``fits/effective_temperature.nc``;
+    ``drag_replicates`` as for :func:`temperature_profiles`."""
+    profiles = [temperature_profiles(ds, drag_model, settings, drag_replicates) for ds in datasets]
     names = [p.attrs["case"] for p in profiles]
     stacked = xr.concat([p.drop_attrs() if hasattr(p, "drop_attrs") else p for p in profiles],
                         dim=xr.DataArray(names, dims="case", name="case"), join="outer",

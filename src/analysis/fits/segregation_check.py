@@ -13,6 +13,14 @@ origin (errors in both coordinates) over the bulk bins with ``heavy_fraction_lim
 df/dy is the central difference of the binned f(y); its error is propagated from the f errors
 of the two neighbouring bins (treated as independent), together with the error of the
 denominator f(1 − f).
+
+The fitted slope is proportional to the c that T_E holds (1/T_E ∝ 1/c), and c comes from one
+tracer fit shared by every bin and case, so its uncertainty is a common factor, not a
+per-bin error: where the temperature file carries the c of each jackknife replicate of the
+tracer fit (``drag_coefficient_replicate``), the slope is refitted with each (1/T_E scaled
+by c/c_j in every bin) and the jackknife error of those slopes is the slope ratio's error
+from c (``slope_ratio_drag_stderr``).  ``slope_ratio_stderr`` is the statistical error of the
+fit alone; ``slope_ratio_total_stderr`` both in quadrature, which the headline's verdict uses.
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import xarray as xr
 from analysis.core.variables import describe
 from analysis.fields.finished_cases import AnalysisSettings
 from analysis.fits.regression import fit_proportional
+from analysis.fits.resampling import jackknife_stderr
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
 #: segregation_check_dataset reads, its callees' included: what its rule passes
@@ -76,10 +85,27 @@ def case_check(profile: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
     out["fitted_slope_stderr"] = ((), fit.slope_stderr)
     ratio = fit.slope / theory if theory != 0 else math.nan
     out["slope_ratio"] = ((), ratio)
-    out["slope_ratio_stderr"] = ((), abs(fit.slope_stderr / theory) if theory != 0 else math.nan)
+    statistical = abs(fit.slope_stderr / theory) if theory != 0 else math.nan
+    out["slope_ratio_stderr"] = ((), statistical)
+    if "drag_coefficient_replicate" in profile:
+        drag = drag_slope_stderr(profile, x, x_err, g, g_err, used, settings)
+        out["slope_ratio_drag_stderr"] = ((), drag / abs(theory) if theory != 0 else math.nan)
+        out["slope_ratio_total_stderr"] = ((), math.hypot(statistical, float(out["slope_ratio_drag_stderr"])))
     out["fit_chi2_reduced"] = ((), fit.chi2_reduced)
     out["n_points"] = ((), fit.n_points)
     return describe(out)
+
+
+def drag_slope_stderr(profile: xr.Dataset, x, x_err, g, g_err, used, settings: AnalysisSettings) -> float:
+    """Jackknife error of the fitted slope from the c of the tracer fit: the slope refitted
+    over the same bins with 1/T_E (and its error) scaled by c/c_j for each replicate j."""
+    c = profile["drag_coefficient"].values
+    slopes = []
+    for c_j in profile["drag_coefficient_replicate"].values:
+        scale = c[used] / c_j[used]
+        slopes.append(fit_proportional(x[used] * scale, g[used], g_err[used], x_err=x_err[used] * scale,
+                                       error_floor=settings.error_floor).slope)
+    return jackknife_stderr(slopes)
 
 
 def segregation_check_dataset(temperatures: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:

@@ -482,9 +482,14 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
         r = check.sel(case=case)
         status = str(r["steady_state_status"].values)
         ratio, err = float(r["slope_ratio"]), float(r["slope_ratio_stderr"])
+        note = f"{int(r['n_points'])} bins"
+        if "slope_ratio_total_stderr" in r and is_finite_number(float(r["slope_ratio_total_stderr"])):
+            err_statistical, drag = err, float(r["slope_ratio_drag_stderr"])
+            err = float(r["slope_ratio_total_stderr"])
+            note += (f"; error {err_statistical:.3f} statistical and {drag:.3f} from c (the slope "
+                     "scales with c; jackknife over the tracer runs), in quadrature")
         text = plus_minus(ratio, err)
         v = verdict(ratio, err, ref.value, ref.uncertainty)
-        note = f"{int(r['n_points'])} bins"
         if status == ONE_SIDED and v != INSUFFICIENT:
             v, note = NOT_CERTIFIED, f"{note}; {one_sided_note(v)}"
         elif status != "steady":

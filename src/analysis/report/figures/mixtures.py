@@ -121,8 +121,11 @@ def plot_segregation_check(check: xr.Dataset, cases, path, vary="theta_deg", fig
                 label=rf"theory $-(m_H-1)\cos\theta$ = {theory:.3g}")
         fitted, fitted_err = float(row["fitted_slope"]), float(row["fitted_slope_stderr"])
         if np.isfinite(fitted):
+            drag = (float(row["slope_ratio_drag_stderr"]) * abs(theory)
+                    if "slope_ratio_drag_stderr" in row else np.nan)
+            from_c = f" (± {drag:.3f} from c)" if np.isfinite(drag) else ""
             ax.plot(xs, fitted * xs, color=style["color"], lw=1, ls="--",
-                    label=f"fitted slope {plus_minus(fitted, fitted_err, 3)}")
+                    label=f"fitted slope {plus_minus(fitted, fitted_err, 3)}{from_c}")
     if x_top == 0.0:
         ax.text(0.5, 0.9, f"no bulk bin with {check.attrs['heavy_fraction_limit']:g} < f < "
                 f"{1 - check.attrs['heavy_fraction_limit']:g}", transform=ax.transAxes, ha="center", color="0.3")
