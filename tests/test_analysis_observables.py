@@ -91,6 +91,16 @@ def test_segregation_check_recovers_the_theory_slope_for_an_exact_profile():
     inside = (profile["heavy_fraction"] > 0.05) & (profile["heavy_fraction"] < 0.95)
     # central differences of a logistic: exact up to O(Δy² k²)
     assert np.allclose(g[inside.values], expected, rtol=0.03)
+    # a measured error of df/dy (bins moving together) replaces the independent propagation
+    f = profile["heavy_fraction"].values
+    _, independent = segregation_gradient(profile["y"].values, f, profile["heavy_fraction_stderr"].values)
+    _, measured = segregation_gradient(profile["y"].values, f, profile["heavy_fraction_stderr"].values,
+                                       np.full(f.size, 0.05))
+    q = f * (1 - f)
+    denominator_part = np.abs(g * (1 - 2 * f) / q * 1e-3)
+    ok = inside.values
+    assert np.allclose(measured[ok], np.hypot(0.05 / q[ok], denominator_part[ok]))
+    assert np.all(measured[ok] > independent[ok])
     check = case_check(profile, AnalysisSettings())
     assert float(check["theory_slope"]) == pytest.approx(expected * 2.0)  # slope in 1/T_E
     assert float(check["slope_ratio"]) == pytest.approx(1.0, abs=0.03)
@@ -155,6 +165,15 @@ def test_comparison_metrics_vanish_for_the_model_itself_and_measure_an_offset():
     assert shifted["rms_normalised_difference"].values[i] == pytest.approx(10.0)
     for name in shifted.data_vars:
         assert shifted[name].attrs.get("long_name"), name
+    # the DEM's centre-of-mass error: from the bins' f errors as independent, or its own
+    # segment series' error where the fields carry one (analysis.fields.steady_errors)
+    from_bins = float(same["dem_heavy_centre_of_mass_stderr"])
+    assert from_bins > 0 and "independent" in same["dem_heavy_centre_of_mass_stderr"].attrs["comment"]
+    dem = _dem_like(prediction, y_bins)
+    dem.attrs["heavy_centre_of_mass_stderr"] = 7 * from_bins
+    measured = compare(dem, prediction, AnalysisSettings(bulk_exclusion=3.0))
+    assert float(measured["dem_heavy_centre_of_mass_stderr"]) == pytest.approx(7 * from_bins)
+    assert float(measured["dem_heavy_centre_of_mass"]) == pytest.approx(float(same["dem_heavy_centre_of_mass"]))
 
 
 def test_target_time_from_an_inverse_square_root_law():

@@ -30,7 +30,7 @@ ANALYSIS = {
     "segregation_check": _ANALYSIS.keys_for(_segregation_check.ANALYSIS_SETTINGS),
     "error_against_run_time": _ANALYSIS.keys_for(
         _error_against_run_time.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
-    "predict_continuum": _ANALYSIS.keys_for(_comparison.ANALYSIS_SETTINGS),
+    "predict_continuum": _ANALYSIS.keys_for(_comparison.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
     "headline": _ANALYSIS.keys_for(_headline.ANALYSIS_SETTINGS),
 }
 FITS = f"{RESULTS}/fits"

@@ -4,11 +4,9 @@ and c, and its comparison with the DEM fields."""
 import logging
 import sys
 
-import xarray as xr
-
 from analysis.comparison.steady import compare, predict_with_band
 from analysis.core.netcdf import write_netcdf_atomic
-from analysis.fields.finished_cases import AnalysisSettings
+from analysis.fields.finished_cases import AnalysisSettings, open_fields
 from analysis.fits.coefficients import read_coefficients
 from analysis.fits.drag import DragCoefficientModel, drag_model_replicates
 
@@ -17,8 +15,8 @@ logging.basicConfig(stream=sys.stderr, level=logging.INFO)
 inp, out, p = snakemake.input, snakemake.output, snakemake.params
 coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
-dem = xr.load_dataset(inp.fields)
 settings = AnalysisSettings.restricted(p.analysis)
+dem, = open_fields([inp.fields], settings)
 prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings,
                                b_replicates=coefficients.get("b_used_replicates") or [],
                                drag_replicates=drag_model_replicates(coefficients))

@@ -44,8 +44,13 @@ number density n_H ∝ f φ,
     y_H = Σ y f φ / Σ f φ                                                   (per bin)
 
 for the DEM (its f and φ) and for the predictor (its f and φ at the DEM bins, zero above
-its height); the DEM's error from the bins' f errors (independent bins), the predictor's
-from its band taken as fully correlated over the bins (an upper bound).  And the case's own
+its height); the DEM's error that of its own segment series with their correlation where the
+fields hold one (:mod:`analysis.fields.steady_errors`; a propagation of the bins' f errors as
+independent misses that the slow mode moves heavy particles from one bin to the next), else
+from the bins' f errors as independent; the predictor's from its band taken as fully
+correlated over the bins (an upper bound).  The DEM's f errors themselves are those of the
+production mean with the correlation of the equilibration segments (the same module): the
+5 production blocks of 20 (d/g)^½ are correlated and understate them by ≈ 2–3 in the bulk.  And the case's own
 b: the proportional fit of the mixture's D = f D_H + (1 − f) D_L against γ̇ over its bulk
 bins (eq. 3.31), to set beside the b the predictor used (:func:`case_diffusivity_slope`);
 with the no-slip offset and c at the DEM's φ these are the numbers a disagreement is
@@ -407,11 +412,16 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         y_model, prediction["velocity_x"].values)
     dem_centre = heavy_centre_of_mass(y, dem["heavy_fraction"].values, dem["packing_fraction"].values,
                                       dem["heavy_fraction_stderr"].values)
+    measured_error = float(dem.attrs.get("heavy_centre_of_mass_stderr", math.nan))
+    if math.isfinite(measured_error):  # its own segment series (analysis.fields.steady_errors)
+        dem_centre = (dem_centre[0], measured_error)
     model_centre = predicted_centre_of_mass(y, out["predicted_heavy_fraction"].values,
                                             out["predicted_packing_fraction"].values,
                                             out["predicted_heavy_fraction_stderr"].values)
     out["dem_heavy_centre_of_mass"] = ((), dem_centre[0])
-    out["dem_heavy_centre_of_mass_stderr"] = ((), dem_centre[1])
+    out["dem_heavy_centre_of_mass_stderr"] = ((), dem_centre[1], {"comment": (
+        "from the segment series of the heavy particles' mean height with its correlation"
+        if math.isfinite(measured_error) else "from the f errors of the bins taken as independent")})
     out["predicted_heavy_centre_of_mass"] = ((), model_centre[0])
     out["predicted_heavy_centre_of_mass_stderr"] = ((), model_centre[1], {
         "comment": "model band taken as fully correlated over the bins (an upper bound)"})

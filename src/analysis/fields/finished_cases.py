@@ -20,6 +20,7 @@ from analysis.fields.bracket_forecast import dataset_forecast
 from analysis.fields.bulk_region import LAYERING_LIMIT, packing_fraction_variation
 from analysis.fields.ordering import ORDERED
 from analysis.fields.profiles import with_msd_strain_window
+from analysis.fields.steady_errors import with_correlated_composition_errors
 from analysis.fields.steady_state import STEADY
 
 
@@ -141,8 +142,11 @@ def is_steady(ds: xr.Dataset) -> bool:
 
 def open_fields(paths, settings: "AnalysisSettings") -> list[xr.Dataset]:
     """:func:`open_cases` of fields files, D refitted over the settings' strain window
-    (``msd_strain_window``; unchanged without one)."""
-    return [with_msd_strain_window(ds, settings.msd_strain_window) for ds in open_cases(paths)]
+    (``msd_strain_window``; unchanged without one), and a mixture's f(y) errors those of its
+    production mean with the correlation of its equilibration segments
+    (:func:`analysis.fields.steady_errors.with_correlated_composition_errors`)."""
+    return [with_correlated_composition_errors(with_msd_strain_window(ds, settings.msd_strain_window))
+            for ds in open_cases(paths)]
 
 
 def open_cases(paths) -> list[xr.Dataset]:

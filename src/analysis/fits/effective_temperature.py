@@ -98,6 +98,8 @@ def temperature_profiles(ds: xr.Dataset, drag_model, settings: AnalysisSettings,
     out["packing_fraction"] = ("y", phi)
     out["heavy_fraction"] = ("y", ds["heavy_fraction"].values)
     out["heavy_fraction_stderr"] = ("y", ds["heavy_fraction_stderr"].values)
+    if "heavy_fraction_gradient_stderr" in ds:  # analysis.fields.steady_errors
+        out["heavy_fraction_gradient_stderr"] = ("y", ds["heavy_fraction_gradient_stderr"].values)
     out["in_bulk"] = ("y", mask.astype(int))
     out.attrs.update({k: ds.attrs[k] for k in ("case", "study", "theta_deg", "mass_ratio",
                                                "heavy_fraction_total") if k in ds.attrs})

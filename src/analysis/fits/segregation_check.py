@@ -10,9 +10,11 @@ so [f(1 − f)]⁻¹ df/dy plotted against 1/T_E (T_E = cπηD from the DEM fiel
 origin (errors in both coordinates) over the bulk bins with ``heavy_fraction_limit`` < f <
 1 − limit (the paper notes deviations in the tails where f → 0) and compared with the theory.
 
-df/dy is the central difference of the binned f(y); its error is propagated from the f errors
-of the two neighbouring bins (treated as independent), together with the error of the
-denominator f(1 − f).
+df/dy is the central difference of the binned f(y); its error is that of the production
+mean measured from the equilibration segments' gradients where the fields carry it
+(:mod:`analysis.fields.steady_errors`: neighbouring bins move together), else propagated from
+the f errors of the two neighbouring bins (treated as independent), together with the error
+of the denominator f(1 − f).
 
 The fitted slope is proportional to the c that T_E holds (1/T_E ∝ 1/c), and c comes from one
 tracer fit shared by every bin and case, so its uncertainty is a common factor, not a
@@ -40,14 +42,20 @@ from analysis.fits.resampling import jackknife_stderr
 ANALYSIS_SETTINGS = ("error_floor", "heavy_fraction_limit")
 
 
-def segregation_gradient(y, f, f_err):
-    """g = [f(1 − f)]⁻¹ df/dy and its error, per bin (NaN where f ∈ {0, 1})."""
+def segregation_gradient(y, f, f_err, gradient_err=None):
+    """g = [f(1 − f)]⁻¹ df/dy and its error, per bin (NaN where f ∈ {0, 1}); the error of
+    df/dy is ``gradient_err`` where given and finite (measured with the correlation between
+    bins, :mod:`analysis.fields.steady_errors`), else propagated from the neighbours' f
+    errors as independent."""
     y, f, f_err = (np.asarray(a, dtype=float) for a in (y, f, f_err))
     dfdy = np.gradient(f, y)
     var = np.full_like(f, np.nan)
     var[1:-1] = (f_err[2:] ** 2 + f_err[:-2] ** 2) / (y[2:] - y[:-2]) ** 2
     var[0] = (f_err[1] ** 2 + f_err[0] ** 2) / (y[1] - y[0]) ** 2
     var[-1] = (f_err[-1] ** 2 + f_err[-2] ** 2) / (y[-1] - y[-2]) ** 2
+    if gradient_err is not None:
+        measured = np.asarray(gradient_err, dtype=float)
+        var = np.where(np.isfinite(measured), measured**2, var)
     with np.errstate(invalid="ignore", divide="ignore"):
         q = f * (1 - f)
         g = dfdy / q
@@ -61,7 +69,8 @@ def case_check(profile: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
     ``effective_temperature.nc``)."""
     y = profile["y"].values
     f, f_err = profile["heavy_fraction"].values, profile["heavy_fraction_stderr"].values
-    g, g_err = segregation_gradient(y, f, f_err)
+    g, g_err = segregation_gradient(y, f, f_err, profile["heavy_fraction_gradient_stderr"].values
+                                    if "heavy_fraction_gradient_stderr" in profile else None)
     t_e, t_e_err = profile["effective_temperature"].values, profile["effective_temperature_stderr"].values
     with np.errstate(invalid="ignore", divide="ignore"):
         x = np.where(t_e > 0, 1.0 / t_e, np.nan)

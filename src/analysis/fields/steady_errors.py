@@ -1,0 +1,140 @@
+"""Errors of a mixture's production means that count the slow fluctuations of its segregation.
+
+The production of a mixture is ``protocol.production_time`` (100 (d/g)^½) split into
+``protocol.n_blocks`` (5) blocks, and a field's error is that of the block means
+(:mod:`analysis.fields.block_average`).  The composition f(y) of a segregated layer,
+however, fluctuates on the time scale of its segregation mode: the f(y) of successive
+10 (d/g)^½ equilibration segments of the reference mixtures at steady state have a
+statistical inefficiency of 3–8 segments, so 20 (d/g)^½ blocks are correlated and their
+spread understates the error of the 100 (d/g)^½ mean (by a factor ≈ 3 in the bulk of the
+25° mixture).  The equilibration segments that led up to production measure that error
+directly: for a bin's f over the last ``span`` segments of the run that went on into
+production (``equilibration_heavy_fraction``, one mean per ``protocol.segment_time``),
+
+    σ²(mean of w segments) = s² g_w / w,
+    g_w = (1 + a)/(1 − a) − 2a(1 − aʷ) / (w (1 − a)²),                  (AR(1), exact)
+
+with s² the variance of the residuals about a fitted line (a remaining slow drift is not
+noise) over n − 2g degrees of freedom (each fitted parameter absorbs about g samples' worth
+of the variance of a correlated series), a the AR(1) coefficient equivalent to the series'
+statistical inefficiency
+g = (1 + a)/(1 − a) as :func:`analysis.fields.correlation.correlated_mean` measures it
+(the larger of the bias-corrected AR(1) and pymbar's integrated estimates), and
+w = production_time / segment_time the production window in segments.  The heavy-particle
+centre of mass, a number-weighted mean height, is treated the same way through its own
+segment series, ȳ_H = ȳ − (1 − f_T) Δy (mean height of all flowing particles ȳ, Δy the
+light-minus-heavy separation; equal particle volumes), and so is df/dy (the central
+difference :func:`numpy.gradient` is linear, so the gradient of the production mean is the
+mean of the segments' gradients): its error from the segment series of the gradient counts
+the correlation between neighbouring bins that a propagation of independent bin errors
+misses (the slow mode moves neighbouring bins together).
+
+On AR(1) series (a = 0.5–0.9; 100 segments, then a 10-segment window) this error covers the
+window's mean in 66–69 % of 1,000 draws, against 20–48 % for the spread of 5 blocks of the
+window (tests/test_steady_errors.py).  A run with fewer than ``minimum`` such segments
+(short test scenes), or one too short for its own correlation (n − 2g < ``MINIMUM_FREEDOM``),
+keeps its block errors.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from analysis.fields.correlation import INEFFICIENCY_SPAN, correlated_mean
+
+#: fewer equilibration segments than this: the block errors are kept (the issue's "≥ 50")
+MINIMUM_SEGMENTS = 50
+#: fewer degrees of freedom n − 2g than this: the series is too short for its correlation
+MINIMUM_FREEDOM = 10
+
+
+def window_inefficiency(g: float, window: float) -> float:
+    """g_w of a mean over ``window`` successive samples of an AR(1) series whose
+    (long-series) statistical inefficiency is ``g`` (module docstring); 1 for g ≤ 1."""
+    if not math.isfinite(g) or g <= 1.0:
+        return 1.0
+    a = (g - 1.0) / (g + 1.0)
+    w = float(window)
+    return (1.0 + a) / (1.0 - a) - 2.0 * a * (1.0 - a**w) / (w * (1.0 - a) ** 2)
+
+
+def window_mean_error(series, window: float, span: int = INEFFICIENCY_SPAN,
+                      minimum: int = MINIMUM_SEGMENTS) -> tuple[float, float]:
+    """(σ, g) of a mean over ``window`` successive samples of the process the last
+    ``span`` finite values of ``series`` sample (module docstring); (NaN, NaN) with fewer
+    than ``minimum`` of them, (NaN, g) when n − 2g < ``MINIMUM_FREEDOM``.  A constant series
+    has σ = 0."""
+    x = np.asarray(series, dtype=float)
+    x = x[np.isfinite(x)][-span:]
+    if x.size < minimum:
+        return math.nan, math.nan
+    t = np.arange(x.size)
+    residuals = x - np.polyval(np.polyfit(t, x, 1), t)
+    if np.max(np.abs(residuals)) <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):  # constant
+        return 0.0, 1.0
+    g = correlated_mean(x, detrend=True).statistical_inefficiency
+    freedom = x.size - 2.0 * g
+    if freedom < MINIMUM_FREEDOM:
+        return math.nan, g
+    variance = float(np.dot(residuals, residuals)) / freedom
+    return math.sqrt(variance * window_inefficiency(g, window) / window), g
+
+
+def production_window_segments(ds: xr.Dataset) -> float:
+    """Production time over segment time: the production mean's length in segments."""
+    a = ds.attrs
+    segment = float(a.get("equilibration_segment_time", a.get("protocol_segment_time", math.nan)))
+    production = float(a.get("production_time", a.get("protocol_production_time", math.nan)))
+    return production / segment if segment > 0 else math.nan
+
+
+def heavy_centre_of_mass_series(ds: xr.Dataset) -> np.ndarray:
+    """ȳ_H per equilibration segment: ȳ − (1 − f_T) Δy (module docstring)."""
+    light_fraction = 1.0 - float(ds.attrs["heavy_fraction_total"])
+    return ds["equilibration_mean_height"].values - light_fraction * ds["equilibration_separation"].values
+
+
+def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_SPAN,
+                                       minimum: int = MINIMUM_SEGMENTS) -> xr.Dataset:
+    """A mixture's fields with ``heavy_fraction_stderr`` the error of the production mean
+    from its equilibration segments (module docstring) in every bin where one is measured,
+    the block error kept as ``heavy_fraction_block_stderr`` and the inefficiency per bin as
+    ``heavy_fraction_inefficiency``, the error of df/dy as ``heavy_fraction_gradient_stderr``;
+    the heavy centre of mass's own error as the attribute ``heavy_centre_of_mass_stderr``.  Unchanged (the same object) for a case without
+    ``equilibration_heavy_fraction`` or with fewer than ``minimum`` segments."""
+    if "equilibration_heavy_fraction" not in ds or "heavy_fraction_stderr" not in ds:
+        return ds
+    profiles = ds["equilibration_heavy_fraction"].transpose("segment", "y").values
+    if int(np.isfinite(profiles).any(axis=1).sum()) < minimum:
+        return ds
+    window = production_window_segments(ds)
+    if not math.isfinite(window) or window <= 0:
+        return ds
+    errors, inefficiencies = np.full(ds.sizes["y"], np.nan), np.full(ds.sizes["y"], np.nan)
+    for j in range(profiles.shape[1]):
+        errors[j], inefficiencies[j] = window_mean_error(profiles[:, j], window, span, minimum)
+    out = ds.copy()
+    block = ds["heavy_fraction_stderr"]
+    out["heavy_fraction_block_stderr"] = block.copy()
+    measured = np.isfinite(errors)
+    out["heavy_fraction_stderr"] = block.copy(data=np.where(measured, errors, block.values))
+    out["heavy_fraction_stderr"].attrs["comment"] = (
+        f"error of the production mean from the last {span} equilibration segments "
+        "(statistical inefficiency per bin; analysis.fields.steady_errors)")
+    out["heavy_fraction_inefficiency"] = ("y", inefficiencies)
+    gradients = np.gradient(profiles, ds["y"].values, axis=1)
+    gradient_errors = np.array([window_mean_error(gradients[:, j], window, span, minimum)[0]
+                                for j in range(gradients.shape[1])])
+    out["heavy_fraction_gradient_stderr"] = ("y", gradient_errors)
+    if {"equilibration_mean_height", "equilibration_separation"} <= set(ds.data_vars) \
+            and "heavy_fraction_total" in ds.attrs:
+        centre_error, _ = window_mean_error(heavy_centre_of_mass_series(ds), window, span, minimum)
+        out.attrs["heavy_centre_of_mass_stderr"] = centre_error
+    out.attrs["composition_error_note"] = (
+        f"f(y) errors from the last {span} equilibration segments with their correlation "
+        f"(production window {window:.3g} segments; median inefficiency "
+        f"{np.nanmedian(inefficiencies):.3g}); block errors in heavy_fraction_block_stderr")
+    return out

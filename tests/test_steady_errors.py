@@ -1,0 +1,111 @@
+"""Errors of a mixture's production means from its correlated equilibration segments
+(analysis.fields.steady_errors)."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis.fields.steady_errors import (MINIMUM_SEGMENTS, window_inefficiency, window_mean_error,
+                                           with_correlated_composition_errors)
+
+
+def ar1(rng, a, n):
+    """A stationary AR(1) series of unit innovations."""
+    x = np.empty(n)
+    x[0] = rng.normal() / math.sqrt(1 - a * a)
+    noise = rng.normal(size=n)
+    for i in range(1, n):
+        x[i] = a * x[i - 1] + noise[i]
+    return x
+
+
+@pytest.mark.parametrize("a", [0.0, 0.5, 0.8])
+@pytest.mark.parametrize("window", [1, 5, 10, 40])
+def test_window_inefficiency_is_the_exact_ar1_sum(a, window):
+    """g_w = 1 + 2 Σ_{k<w} (1 − k/w) a^k, the variance of a w-mean over σ²/w, for the AR(1)
+    of inefficiency g = (1 + a)/(1 − a); it tends to g for a long window."""
+    g = (1 + a) / (1 - a)
+    exact = 1 + 2 * sum((1 - k / window) * a**k for k in range(1, window))
+    assert window_inefficiency(g, window) == pytest.approx(exact, rel=1e-12)
+    assert window_inefficiency(g, 1e6) == pytest.approx(g, rel=1e-4)
+
+
+@pytest.mark.parametrize("a", [0.5, 0.8])
+def test_the_error_covers_the_next_window_s_mean_and_the_blocks_do_not(a):
+    """100 segments of a stationary AR(1) series, then a 10-segment 'production': the error
+    from the segments covers the production mean (true mean 0) in 68 ± 5 % of 1,000 draws;
+    the spread of 5 blocks of the production window, as the fields' block errors are made,
+    covers it far less often (correlated blocks look alike)."""
+    rng = np.random.default_rng(7)
+    covered = covered_by_blocks = 0
+    draws = 1000
+    for _ in range(draws):
+        x = ar1(rng, a, 110)
+        equilibration, production = x[:100], x[100:]
+        error, g = window_mean_error(equilibration, window=10)
+        assert g >= 1
+        covered += abs(production.mean()) <= error
+        blocks = production.reshape(5, 2).mean(axis=1)
+        covered_by_blocks += abs(production.mean()) <= blocks.std(ddof=1) / math.sqrt(5)
+    assert 0.63 <= covered / draws <= 0.73
+    assert covered_by_blocks / draws < 0.55
+
+
+def test_too_few_segments_give_no_estimate():
+    rng = np.random.default_rng(1)
+    assert all(math.isnan(v) for v in window_mean_error(rng.normal(size=MINIMUM_SEGMENTS - 1), 10))
+    assert window_mean_error(np.full(80, 0.3), 10) == (0.0, 1.0)
+
+
+def mixture_fields(rng, n_segments, shift_amplitude=0.03, a=0.8):
+    """Fields of a segregated mixture whose equilibration segments fluctuate by a common
+    shift of the interface (the slow mode: every bin of the mixing zone moves together)
+    plus a little independent noise per bin; production blocks that agree closely."""
+    y = np.arange(0.5, 20.0, 1.0)
+    profile = 1.0 / (1.0 + np.exp(y - 10.0))
+    shift = shift_amplitude * ar1(rng, a, n_segments)
+    slope = np.gradient(profile, y)
+    segments = profile[None, :] + shift[:, None] * slope[None, :] * 10.0 \
+        + 0.002 * rng.normal(size=(n_segments, y.size))
+    mean_height = 10.0 + 0.01 * rng.normal(size=n_segments)
+    separation = 5.0 - 2.0 * shift
+    ds = xr.Dataset({
+        "heavy_fraction": ("y", profile), "heavy_fraction_stderr": ("y", np.full(y.size, 1e-3)),
+        "equilibration_heavy_fraction": (("segment", "y"), segments),
+        "equilibration_mean_height": ("segment", mean_height),
+        "equilibration_separation": ("segment", separation),
+    }, coords={"y": y})
+    ds.attrs.update(equilibration_segment_time=10.0, production_time=100.0, heavy_fraction_total=0.5)
+    return ds, segments, slope
+
+
+def test_a_mixture_s_f_errors_come_from_its_segments():
+    """f errors are those of the 10-segment production mean from the segments (not the
+    blocks, which are kept); df/dy of a profile whose bins move together has a smaller error
+    than neighbouring bins' errors taken as independent give; the heavy centre of mass's
+    error is that of its own series ȳ − (1 − f_T) Δy."""
+    rng = np.random.default_rng(4)
+    ds, segments, slope = mixture_fields(rng, 150)
+    out = with_correlated_composition_errors(ds)
+    assert np.allclose(out["heavy_fraction_block_stderr"], 1e-3)
+    middle = 9  # y = 9.5, in the mixing zone
+    expected, _ = window_mean_error(segments[:, middle], 10)
+    assert float(out["heavy_fraction_stderr"][middle]) == pytest.approx(expected)
+    assert float(out["heavy_fraction_stderr"][middle]) > 5e-3  # the slow mode, not the blocks' 1e-3
+    independent = math.hypot(float(out["heavy_fraction_stderr"][middle - 1]),
+                             float(out["heavy_fraction_stderr"][middle + 1])) / 2.0
+    assert float(out["heavy_fraction_gradient_stderr"][middle]) < 0.8 * independent
+    centre_series = ds["equilibration_mean_height"].values - 0.5 * ds["equilibration_separation"].values
+    assert out.attrs["heavy_centre_of_mass_stderr"] == pytest.approx(window_mean_error(centre_series, 10)[0])
+    assert out["heavy_fraction_inefficiency"][middle] > 2  # a = 0.8: g ≈ 9, estimated from 100
+    # the input is untouched
+    assert np.allclose(ds["heavy_fraction_stderr"], 1e-3) and "heavy_fraction_block_stderr" not in ds
+
+
+def test_a_short_run_keeps_its_block_errors():
+    ds, _, _ = mixture_fields(np.random.default_rng(2), MINIMUM_SEGMENTS - 1)
+    assert with_correlated_composition_errors(ds) is ds
+    base = ds.drop_vars("equilibration_heavy_fraction")
+    assert with_correlated_composition_errors(base) is base
