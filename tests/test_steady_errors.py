@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis.fields.steady_errors import (MINIMUM_SEGMENTS, window_inefficiency, window_mean_error,
-                                           with_correlated_composition_errors)
+from analysis.fields.steady_errors import (
+    MINIMUM_SEGMENTS,
+    window_inefficiency,
+    window_mean_error,
+    with_correlated_composition_errors,
+)
 
 
 def ar1(rng, a, n):
