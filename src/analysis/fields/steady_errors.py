@@ -5,9 +5,9 @@ The production of a mixture is ``protocol.production_time`` (100 (d/g)^½) split
 (:mod:`analysis.fields.block_average`).  The composition f(y) of a segregated layer,
 however, fluctuates on the time scale of its segregation mode: the f(y) of successive
 10 (d/g)^½ equilibration segments of the reference mixtures at steady state have a
-statistical inefficiency of 3–8 segments, so 20 (d/g)^½ blocks are correlated and their
-spread understates the error of the 100 (d/g)^½ mean (by a factor ≈ 3 in the bulk of the
-25° mixture).  The equilibration segments that led up to production measure that error
+statistical inefficiency of 3–10 segments, so 20 (d/g)^½ blocks are correlated and their
+spread understates the error of the 100 (d/g)^½ mean (by a median factor of 2.7 in the
+mixing zone of the 25° mixture, 1.8 at 28°).  The equilibration segments that led up to production measure that error
 directly: for a bin's f over the last ``span`` segments of the run that went on into
 production (``equilibration_heavy_fraction``, one mean per ``protocol.segment_time``),
 
