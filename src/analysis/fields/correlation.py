@@ -61,6 +61,12 @@ def _pymbar_inefficiency(residuals: np.ndarray) -> float:
         return float(timeseries.statistical_inefficiency(residuals, fast=False))
 
 
+def ar1_finite_inefficiency(a: float, n: float) -> float:
+    """g_n = (1 + a)/(1 − a) − 2a(1 − aⁿ)/(n (1 − a)²): the inefficiency of a mean of n
+    successive samples of an AR(1) process of coefficient a (see the module)."""
+    return (1.0 + a) / (1.0 - a) - 2.0 * a * (1.0 - a**n) / (n * (1.0 - a) ** 2)
+
+
 def ar1_inefficiency(residuals: np.ndarray) -> float:
     """g_n of the bias-corrected AR(1) fit to ``residuals`` (see the module)."""
     r = np.asarray(residuals, dtype=float)
@@ -72,7 +78,7 @@ def ar1_inefficiency(residuals: np.ndarray) -> float:
     a = min(r1 + (1.0 + 3.0 * r1) / n, MAX_CORRELATION)
     if a <= 0.0:
         return 1.0
-    return (1.0 + a) / (1.0 - a) - 2.0 * a * (1.0 - a**n) / (n * (1.0 - a) ** 2)
+    return ar1_finite_inefficiency(a, n)
 
 
 def correlated_mean(series, detrend: bool = False) -> CorrelatedMean:

@@ -43,7 +43,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from analysis.fields.correlation import INEFFICIENCY_SPAN, correlated_mean
+from analysis.fields.correlation import INEFFICIENCY_SPAN, ar1_finite_inefficiency, correlated_mean
 
 #: fewer equilibration segments than this: the block errors are kept (the issue's "≥ 50")
 MINIMUM_SEGMENTS = 50
@@ -56,9 +56,7 @@ def window_inefficiency(g: float, window: float) -> float:
     (long-series) statistical inefficiency is ``g`` (module docstring); 1 for g ≤ 1."""
     if not math.isfinite(g) or g <= 1.0:
         return 1.0
-    a = (g - 1.0) / (g + 1.0)
-    w = float(window)
-    return (1.0 + a) / (1.0 - a) - 2.0 * a * (1.0 - a**w) / (w * (1.0 - a) ** 2)
+    return ar1_finite_inefficiency((g - 1.0) / (g + 1.0), float(window))
 
 
 def window_mean_error(series, window: float, span: int = INEFFICIENCY_SPAN,
