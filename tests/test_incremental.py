@@ -281,6 +281,29 @@ def test_figures_group_the_configured_sweeps():
     assert (reference.attrs["theta_deg"], reference.attrs["mass_ratio"]) == (27, 2)
 
 
+def test_figures_group_sweeps_added_one_point_at_a_time():
+    """The reference_mixtures scene lists each mixture as its own block (they are added one at
+    a time): each figure shows the line through the paper's centre θ = 25°, m_H = 3,
+    f_T = 0.5, not every case (fig 16 without the 28° case, fig 15 without m_H 2)."""
+    from analysis.report.sweeps import reference_case, sweep_centre, sweep_groups
+
+    points = [(25.0, 3.0, 0.5), (28.0, 3.0, 0.5), (25.0, 2.0, 0.5), (25.0, 3.0, 0.25)]
+    sweeps = [{"theta_deg": [t], "mass_ratio": [m], "heavy_fraction": [f]} for t, m, f in points]
+    assert sweep_centre(sweeps) == (25.0, 3.0, 0.5)
+    cases = [_mixture(*p) for p in points]
+    groups = sweep_groups(cases, sweeps)
+    assert [ds.attrs["theta_deg"] for ds in groups["theta_deg"]] == [25, 28]
+    assert [ds.attrs["mass_ratio"] for ds in groups["mass_ratio"]] == [2, 3]
+    assert {ds.attrs["theta_deg"] for ds in groups["mass_ratio"]} == {25}
+    assert [ds.attrs["heavy_fraction_total"] for ds in groups["heavy_fraction_total"]] == [.25, .5]
+    assert {ds.attrs["mass_ratio"] for ds in groups["heavy_fraction_total"]} == {3}
+    reference = reference_case(cases, sweeps)
+    assert reference.attrs["case"] == "theta25_mH3_fT0.5"
+    # one point: every figure shows it
+    one = sweep_groups(cases[:1], sweeps[:1])
+    assert all(len(group) == 1 for group in one.values())
+
+
 CALIBRATION = {"host": "test", "measured": "now", "seconds_per_step": 1e-5,
                "seconds_per_atom_step": 1e-7, "job_startup_seconds": 1.0,
                "analysis_job_seconds": 1.0, "pile_seconds_per_atom_step": 1e-7,
