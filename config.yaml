@@ -171,6 +171,7 @@ scenes:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
     drag_from: reference/fits/drag.nc
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
