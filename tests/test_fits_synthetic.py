@@ -460,6 +460,16 @@ def test_a_one_sided_mixture_gives_a_separate_not_certified_b_never_pooled():
     # a certified subset case takes the row back
     certified = synthetic_fields(0.041, "theta25_mH3_fT0.5", rng, noise=1e-4)
     assert diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]["verdict"] == "agree"
+    assert "left out" not in diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]["note"]
+    # beside a certified subset case, the one-sided one is named as left out, with its own b
+    one_sided_mh2 = synthetic_fields(0.06, "theta25_mH2_fT0.5", rng, status="steady_one_sided", noise=1e-4)
+    one_sided_mh2.attrs["mass_ratio"] = 2.0
+    both = diffusivity_fit_dataset([certified, one_sided_mh2, base], settings)
+    assert both.attrs["b_paper_subset"] == pytest.approx(0.041, rel=0.02)
+    row = diffusivity_rows(both)[0]
+    assert row["verdict"] == "agree"
+    assert "left out: theta25_mH2_fT0.5 (steady_one_sided" in row["note"]
+    assert "0.06" in row["note"].split("left out:")[1]
 
 
 def test_predictor_and_segregation_rows_of_a_one_sided_mixture_are_not_certified():

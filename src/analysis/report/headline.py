@@ -339,6 +339,17 @@ def window_rows(coefficients: dict) -> list[dict]:
     return rows
 
 
+def _one_sided_subset_left_out(attrs) -> str:
+    """Note on the paper's-subset mixtures that ended ``steady_one_sided`` beside a certified
+    subset: left out of its b, their own b given apart ("" without such a case)."""
+    value = attrs.get("b_paper_subset_one_sided", math.nan)
+    if not is_finite_number(value):
+        return ""
+    return (f"; left out: {attrs.get('b_paper_subset_one_sided_cases', '')} (steady_one_sided: not certified), "
+            f"whose {attrs.get('b_paper_subset_one_sided_n_points', 0)} bulk bins alone give "
+            f"{plus_minus(value, attrs.get('b_paper_subset_one_sided_stderr', math.nan), 4)}")
+
+
 def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
     """b of D = b γ̇: the paper's subset (headline b; listed first when the scene has it) and
     the pooled fit; D_H/D_L.  Each note names the cases left out of the fit and why."""
@@ -358,7 +369,8 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                       verdict(subset_b, a.get("b_paper_subset_stderr", math.nan), b_ref.value, b_ref.uncertainty),
                       f"headline b: the paper's 0.041 comes from these cases; {a.get('b_paper_subset_n_points', 0)} "
                       f"bulk bins of {a.get('b_paper_subset_cases', '')}; error: {a.get('b_error_method', '')}"
-                      + chi2(a.get("b_paper_subset_chi2_reduced")), section, "b/paper_subset")
+                      + chi2(a.get("b_paper_subset_chi2_reduced")) + _one_sided_subset_left_out(a),
+                      section, "b/paper_subset")
     elif is_finite_number(a.get("b_paper_subset_one_sided", math.nan)):
         value, err = a["b_paper_subset_one_sided"], a.get("b_paper_subset_one_sided_stderr", math.nan)
         subset = _row(subset_name, f"{b_ref.value:g}", plus_minus(value, err, 4), NOT_CERTIFIED,
