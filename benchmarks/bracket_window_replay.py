@@ -30,14 +30,11 @@ from analysis.fields import steady_state
 from analysis.fields.correlation import pooled_inefficiency
 
 
-def per_segment_scatter(profiles: np.ndarray, minimum: int) -> float:
-    """RMS over the bins of the per-segment scatter of the last ``minimum`` segments."""
-    _, error = steady_state.window_mean(profiles, minimum)
-    return float(np.sqrt(np.nanmean(np.asarray(error) ** 2))) * math.sqrt(minimum)
-
-
-def replay(ds: xr.Dataset, first: int = 10):
+def replay(ds: xr.Dataset):
     minimum = int(ds.attrs["protocol_steady_window"])
+    # the driver's first test (analysis.dem.bracket.decide)
+    first = max(minimum, math.ceil(float(ds.attrs["protocol_min_equilibration_time"])
+                                   / float(ds.attrs["protocol_segment_time"])))
     precision = float(ds.attrs["bracket_precision"])
     separation_precision = float(ds.attrs["bracket_separation_precision"])
     bounds = ds["y_bounds"].values
@@ -53,12 +50,10 @@ def replay(ds: xr.Dataset, first: int = 10):
         s = [x[:n] for x in separations]
         g = pooled_inefficiency(s)
         inflation = g if g == g and g > 1 else 1.0
-        windows = {
-            "driver": min(n, max(noise_window(x, minimum, precision) for x in p)),
-            "g-sized": min(n, max(minimum, max(math.ceil(inflation * (per_segment_scatter(x, minimum)
-                                                                     / precision) ** 2)
-                                               for x in p))),
-        }
+        # n = g (σ/p)² is noise_window's (σ/p')² at p' = p/√g
+        windows = {rule: min(n, max(noise_window(x, minimum, target) for x in p))
+                   for rule, target in (("driver", precision),
+                                        ("g-sized", precision / math.sqrt(inflation)))}
         for rule, window in windows.items():
             verdict = steady_state.certify_bracket(
                 p[0], s[0], p[1], s[1], window=window, precision=precision,

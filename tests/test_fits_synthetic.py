@@ -459,8 +459,9 @@ def test_a_one_sided_mixture_gives_a_separate_not_certified_b_never_pooled():
     assert rows[0] in shown  # shown in the table, not left out
     # a certified subset case takes the row back
     certified = synthetic_fields(0.041, "theta25_mH3_fT0.5", rng, noise=1e-4)
-    assert diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]["verdict"] == "agree"
-    assert "left out" not in diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]["note"]
+    subset_row = diffusivity_rows(diffusivity_fit_dataset([certified, base], settings))[0]
+    assert subset_row["verdict"] == "agree"
+    assert "left out" not in subset_row["note"]
     # beside a certified subset case, the one-sided one is named as left out, with its own b
     one_sided_mh2 = synthetic_fields(0.06, "theta25_mH2_fT0.5", rng, status="steady_one_sided", noise=1e-4)
     one_sided_mh2.attrs["mass_ratio"] = 2.0
