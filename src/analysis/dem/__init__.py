@@ -9,9 +9,11 @@
 * One chute-flow case: :mod:`analysis.dem.case` defines it (geometry, species, protocol and
   its step counts), :mod:`analysis.dem.layer` builds the layer, :mod:`analysis.dem.chute`
   drives it phase by phase (spin-up, equilibration, production), :mod:`analysis.dem.tracers`
-  runs the tracer protocol, :mod:`analysis.dem.guards` stops an unphysical run,
+  runs the tracer protocol, :mod:`analysis.dem.guards` stops an unphysical run and
+  :mod:`analysis.dem.inventory` one whose species are not the configured ones,
   :mod:`analysis.dem.resumable` and :mod:`analysis.dem.checkpoint` make it stoppable and
-  resumable, :mod:`analysis.dem.output` assembles its fields file.
+  resumable (:mod:`analysis.dem.faults`: stops, kills and stalls at a chosen step, for the
+  resume tests), :mod:`analysis.dem.output` assembles its fields file.
 * :mod:`analysis.dem.bracket` runs a mixture as a bracket of two starts;
   :mod:`analysis.dem.run` is what the workflow's simulate rules call (:mod:`analysis.dem.cli`).
 * :mod:`analysis.dem.collisions` and :mod:`analysis.dem.stability`: two-sphere tests of the

@@ -33,6 +33,14 @@ The test window is sized from the measured noise: the smallest number of segment
 ``steady_window`` segments.  Both starts' equilibration histories go to the fields file
 (``bracket_*`` variables over a ``start`` dimension).  Each start checkpoints into its own
 folder and resumes from it; a signal stops both.
+
+The coordinator (:class:`Bracket`) never waits without a bound (issue 32): each running
+start gives a sign of life after every chunk of its LAMMPS run, each waiting one hears from
+the coordinator every few seconds; a start that dies, fails or is silent for
+:data:`STALL_SECONDS` ends the case with a :class:`BracketError` naming it and its phase,
+the other start stopped with its checkpoint.  Starts that resume out of step are brought
+into step on the segment count, and a verdict reached before a stop answers a start that
+reruns its segment (:meth:`Bracket._answer`).
 """
 
 from __future__ import annotations
@@ -43,7 +51,9 @@ import logging
 import math
 import multiprocessing
 import os
+import shutil
 import signal
+import time
 from multiprocessing.connection import wait
 from pathlib import Path
 
@@ -51,7 +61,7 @@ import numpy as np
 
 from analysis.core.contact import PARTICLE_VOLUME
 from analysis.core.variables import describe
-from analysis.dem import signals
+from analysis.dem import faults, inventory, signals
 from analysis.dem.base import load_base
 from analysis.dem.case import chute_case, start_shift
 from analysis.dem.chute import ChuteSimulation
@@ -122,153 +132,473 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
     return steady_state.EVOLVING, details
 
 
+#: wall seconds a start may stay silent (no sign of life, no report) before the coordinator
+#: declares it stalled and ends the case; a running start gives a sign of life after every
+#: chunk of its LAMMPS run (about :data:`analysis.dem.resumable.CHUNK_SECONDS`) and a waiting
+#: one hears from the coordinator every few seconds.  ``ANALYSIS_BRACKET_STALL_SECONDS``
+#: overrides it (the tests' stalled start)
+STALL_SECONDS = 120.0
+STALL_ENVIRONMENT = "ANALYSIS_BRACKET_STALL_SECONDS"
+#: wall seconds a start may take to say hello (its interpreter, imports, LAMMPS, reading
+#: and checking its checkpoint) when that is longer than the stall limit
+STARTUP_SECONDS = 120.0
+#: the most wall seconds between two signs of life that a running start sends
+HEARTBEAT_SECONDS = 2.0
+#: wall seconds between the coordinator's looks at its starts (signals, deaths, silences),
+#: and the longest a waiting start blocks before it looks at its own signals
+POLL_SECONDS = 0.5
+#: wall seconds the starts get to checkpoint and exit once asked to stop (a running start
+#: answers at its next chunk boundary, about 5 s, plus one checkpoint write); then SIGKILL
+STOP_GRACE_SECONDS = 45.0
+
+
+def stall_seconds() -> float:
+    """:data:`STALL_SECONDS`, or the value of ``ANALYSIS_BRACKET_STALL_SECONDS``."""
+    text = os.environ.get(STALL_ENVIRONMENT)
+    if text is None:
+        return STALL_SECONDS
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{STALL_ENVIRONMENT}={text!r} is not a number of seconds") from None
+    if not value > 0:
+        raise ValueError(f"{STALL_ENVIRONMENT}={text!r} must be positive")
+    return value
+
+
+class BracketError(RuntimeError):
+    """One start of a bracket failed, died or stalled (the other was stopped with its
+    checkpoint), or the starts broke the protocol."""
+
+
+class _StartLink:
+    """A start's end of its pipe to the coordinator: messages, signs of life and waits
+    that are bounded and honour SIGTERM and SIGINT."""
+
+    def __init__(self, conn, start: str, stall: float):
+        self.conn, self.start, self.stall = conn, start, stall
+        self.sim = None
+        self._last_alive = -math.inf
+
+    def where(self) -> dict:
+        if self.sim is None:
+            return {"phase": "set-up", "step": 0}
+        return {"phase": self.sim.state.get("phase", "set-up"), "step": int(self.sim.steps_done)}
+
+    def send(self, kind: str, payload) -> None:
+        self.conn.send((kind, payload))
+
+    def send_quietly(self, kind: str, payload) -> None:
+        """Send if the coordinator still listens."""
+        try:
+            self.send(kind, payload)
+        except (OSError, ValueError):
+            pass
+
+    def alive(self, _run=None) -> None:
+        """A sign of life (at most every :data:`HEARTBEAT_SECONDS`); without a coordinator
+        the start stops at this chunk boundary with a checkpoint."""
+        now = time.monotonic()
+        if now - self._last_alive < min(HEARTBEAT_SECONDS, self.stall / 4):
+            return
+        self._last_alive = now
+        try:
+            self.send("alive", self.where())
+        except OSError:
+            if not signals.pending():
+                LOG.error("%s: the coordinator is gone; stopping with a checkpoint", self.start)
+                signals.request(signal.SIGTERM)
+
+    def await_reply(self, where: str, checkpoint: bool):
+        """The coordinator's next message but its keep-alives.  A stop signal, the
+        coordinator's ``stop``, its end or its silence for ``stall`` seconds stop the start
+        (with a checkpoint of this very state when ``checkpoint``: it waits at the end of
+        a segment, where nothing is being averaged)."""
+        deadline = time.monotonic() + self.stall
+        while True:
+            signum = signals.pending()
+            if signum:
+                self._stop(signum, where, checkpoint)
+            try:
+                message = self.conn.recv() if self.conn.poll(POLL_SECONDS) else None
+            except (EOFError, OSError):
+                LOG.error("%s: the coordinator is gone while %s", self.start, where)
+                self._stop(signal.SIGTERM, where, checkpoint)
+            if message is None:
+                if time.monotonic() > deadline:
+                    LOG.error("%s: no word from the coordinator for %g s while %s",
+                              self.start, self.stall, where)
+                    self._stop(signal.SIGTERM, where, checkpoint)
+                continue
+            deadline = time.monotonic() + self.stall
+            if message[0] == "hold":
+                continue
+            if message[0] == "stop":
+                self._stop(int(message[1]), where, checkpoint)
+            return message
+
+    def _stop(self, signum: int, where: str, checkpoint: bool):
+        if checkpoint and self.sim is not None:
+            self.sim.stop_here(signum, where)
+        raise signals.StoppedBySignal(signum, f"{self.start}: stopped by "
+                                      f"{signals.signal_name(signum)} while {where}")
+
+
+def _hello(sim) -> dict:
+    """Where a start begins (or resumes): its phase, step, segments and, once its
+    equilibration has ended, the joint verdict it ended on."""
+    eq = sim.state.get("equilibration") or {}
+    hello = {"phase": sim.state["phase"], "step": int(sim.steps_done), "verdict": None,
+             "segments": len(eq.get("energies", eq.get("equilibration_kinetic_energy", [])))}
+    if eq.get("status"):
+        hello["verdict"] = {"segments": hello["segments"], "status": eq["status"],
+                            "details": {k: v for k, v in eq.items() if k.startswith("bracket_")}}
+    return hello
+
+
 def _side(index: int, config: dict, base_file: str, lammps_log, checkpoint_dir,
-          checkpoint_seconds: float, progress_seconds: float, conn) -> None:
+          checkpoint_seconds: float, progress_seconds: float, conn, stall: float) -> None:
     """One start of the bracket, in its own process."""
 
     case = side_cases(config)[index]
     logging.basicConfig(level=logging.INFO,
                         format=f"%(asctime)s %(levelname)s [{case.initial_arrangement}] %(message)s")
     signals.install()
-    sim = ChuteSimulation(
-        case, base_positions=load_base(base_file)["positions"],
-        lammps_log=f"{lammps_log}.{case.initial_arrangement}" if lammps_log else None,
-        checkpoint_dir=(str(Path(checkpoint_dir) / case.initial_arrangement)
-                        if checkpoint_dir else None),
-        checkpoint_seconds=checkpoint_seconds, progress_seconds=progress_seconds)
+    link = _StartLink(conn, case.initial_arrangement, stall)
+    sim = None
 
     def judge(eq: dict, verdict, final: bool, edges: np.ndarray, total: np.ndarray):
-        conn.send(("segment", {
+        link.send("segment", {
             "separations": list(eq["separations"]), "profiles": [list(p) for p in eq["profiles"]],
             "heights": list(eq["mean_heights"]),
             "energies": list(eq["energies"]), "bulk": bulk_bins(edges, total),
-            "own_status": verdict.status, "final": final}))
-        kind, status, details = conn.recv()
+            "own_status": verdict.status, "final": final, **link.where()})
+        kind, status, details = link.await_reply(
+            f"waiting for the verdict on segment {len(eq['energies'])}", checkpoint=True)
         eq.setdefault("bracket", {}).update(details)
         return dataclasses.replace(verdict, status=status)
 
     try:
+        sim = ChuteSimulation(
+            case, base_positions=load_base(base_file)["positions"],
+            lammps_log=f"{lammps_log}.{case.initial_arrangement}" if lammps_log else None,
+            checkpoint_dir=(str(Path(checkpoint_dir) / case.initial_arrangement)
+                            if checkpoint_dir else None),
+            checkpoint_seconds=checkpoint_seconds, progress_seconds=progress_seconds)
+        link.sim = sim
+        sim.heartbeat = link.alive
+        link.send("hello", _hello(sim))
         production, equilibration = sim.execute(judge=judge, production=index == 0)
         dataset = sim.fields_dataset(production, equilibration) if index == 0 else None
-        conn.send(("done", {"equilibration": equilibration, "fields": dataset,
-                            "steps": sim.steps_done, "timestep": sim.timestep,
-                            "wall_seconds": sim.state["wall_seconds"]}))
-        if conn.recv()[0] == "discard":
+        link.send("done", {"equilibration": equilibration, "fields": dataset,
+                           "steps": sim.steps_done, "timestep": sim.timestep,
+                           "wall_seconds": sim.state["wall_seconds"],
+                           "inventory": sim.run_attributes()})
+        if link.await_reply("waiting for the coordinator to write the fields",
+                            checkpoint=False)[0] == "discard":
             sim.discard_checkpoints()
     except signals.StoppedBySignal as stop:
         LOG.error("%s", stop)
-        conn.send(("stopped", stop.exit_status))
+        link.send_quietly("stopped", {"exit_status": stop.exit_status, **link.where()})
     except BaseException as error:  # the coordinator reports it and stops the other start
-        conn.send(("error", f"{type(error).__name__}: {error}"))
+        link.send_quietly("error", {"message": f"{type(error).__name__}: {error}",
+                                    **link.where()})
         raise
     finally:
-        sim.close()
+        if sim is not None:
+            sim.close()
 
 
-class BracketError(RuntimeError):
-    """One start of a bracket failed; the other was stopped."""
+@dataclasses.dataclass
+class _Start:
+    """The coordinator's view of one start."""
+
+    index: int
+    name: str
+    worker: object
+    conn: object
+    heard: float = 0.0
+    phase: str = "starting"
+    step: int = 0
+    hello: bool = False
+    pending: dict | None = None
+    result: object = None
+    closed: bool = False
+    stalled: bool = False
+
+    def label(self) -> str:
+        return f"start {self.index} ({self.name}) in phase '{self.phase}' at step {self.step}"
 
 
 class Bracket:
     """The two starts of a bracketed mixture, each in a process of its own (spawned), and
     the lockstep between them.  :meth:`run` returns when both have finished their part;
-    :meth:`finish` lets them remove their checkpoints once the outputs are written."""
+    :meth:`finish` lets them remove their checkpoints once the outputs are written.
+
+    The joint verdict is made after the same number of segments of both starts.  Starts
+    that resume out of step (one in its spin-up, the other in equilibration; different
+    segment counts) are brought into step: the one ahead waits, the one behind gets
+    ``evolving`` until it reaches the same count.  A verdict already reached before a stop
+    (read from a start that resumed past its equilibration) answers the other start when it
+    reaches that segment.  No wait is unbounded: a start that dies, reports an error or is
+    silent for ``stall`` seconds ends the case with a :class:`BracketError` naming it and
+    its phase (the other stops with its checkpoint); SIGTERM or SIGINT stop both starts
+    within seconds, each with its checkpoint."""
 
     def __init__(self, config: dict, base_file: str, lammps_log=None, checkpoint_dir=None,
-                 checkpoint_seconds: float = math.inf, progress_seconds: float = math.inf):
+                 checkpoint_seconds: float = math.inf, progress_seconds: float = math.inf,
+                 stall: float | None = None, target=None):
         self.config = config
+        self.name = config["name"]
+        self.checkpoint_dir = checkpoint_dir
+        self.stall = stall_seconds() if stall is None else float(stall)
         context = multiprocessing.get_context("spawn")
         pipes = [context.Pipe() for _ in range(2)]
-        self.conns = [p[0] for p in pipes]
-        self.workers = [context.Process(target=_side, name=f"bracket-start-{i}", args=(
-            i, config, base_file, lammps_log, checkpoint_dir, checkpoint_seconds,
-            progress_seconds, pipes[i][1])) for i in range(2)]
+        self.starts = [_Start(i, arrangement, context.Process(
+            target=target or _side, name=f"bracket-start-{i}", args=(
+                i, config, base_file, lammps_log, checkpoint_dir, checkpoint_seconds,
+                progress_seconds, pipes[i][1], self.stall)), pipes[i][0])
+            for i, arrangement in enumerate(config["bracket"]["starts"])]
+        self._child_ends = [p[1] for p in pipes]
+        #: the joint verdict once made: (segments, status, details)
+        self.record = None
+        self._signal = 0
+        self._stop_since = None
+        self._stopped_status = None
+        self._last_hold = 0.0
 
+    # ----------------------------------------------------------------- the run
     def run(self):
         """(results, signal exit status or None); results[0] holds the first start's fields
         Dataset, both their equilibration results."""
-        name = self.config["name"]
-        previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGTERM, signal.SIGINT)}
-        for worker in self.workers:
-            worker.start()
-        for s in previous:  # a signal to this process only reaches the starts too
-            signal.signal(s, lambda signum, _frame: self._forward(signum))
-        reports, results, stopped = [None, None], [None, None], None
-        failed = False
+        previous = {s: signal.signal(s, signal.SIG_IGN) for s in signals.STOP_SIGNALS}
         try:
-            while any(r is None for r in results):
-                waiting = [c for i, c in enumerate(self.conns) if results[i] is None]
-                for conn in wait(waiting):
-                    i = self.conns.index(conn)
-                    try:
-                        kind, payload = conn.recv()
-                    except EOFError:
-                        failed = True
-                        raise BracketError(f"start {i} of {name} ended without a result (exit "
-                                           f"code {self.workers[i].exitcode})") from None
-                    if kind == "error":
-                        failed = True
-                        raise BracketError(f"start {i} of {name} failed: {payload}")
-                    if kind in ("stopped", "done"):
-                        results[i] = payload if kind == "done" else "stopped"
-                        if kind == "stopped":
-                            stopped = payload
-                            self._release(1 - i, reports)
-                        continue
-                    reports[i] = payload
-                    self._answer(reports)
-            return results, stopped
+            for start in self.starts:
+                start.worker.start()
+                start.heard = time.monotonic()
+            for end in self._child_ends:
+                end.close()  # the starts hold their ends: an EOF here means a start is gone
+            for s in previous:
+                signal.signal(s, self._note_signal)
+            while any(start.result is None for start in self.starts):
+                self._poll()
+            return [s.result for s in self.starts], self._stopped_status
+        except BracketError as error:
+            LOG.error("%s: %s", self.name, error)
+            self._abort()
+            raise
         finally:
             for s, handler in previous.items():
                 signal.signal(s, handler)
-            for worker in self.workers:
-                if failed and worker.is_alive():
-                    worker.terminate()
-                if stopped is not None:
-                    worker.join(timeout=60)
 
-    def _forward(self, signum):
-        for worker in self.workers:
-            if worker.is_alive():
-                os.kill(worker.pid, signum)
+    def _note_signal(self, signum, _frame):
+        self._signal = self._signal or signum
 
-    def _release(self, other: int, reports):
-        """The other start must stop too: signal it, and free it if it waits for a verdict."""
-        if self.workers[other].is_alive():
-            os.kill(self.workers[other].pid, signal.SIGTERM)
-        if reports[other] is not None:
-            self.conns[other].send(("verdict", steady_state.EVOLVING, {}))
-            reports[other] = None
+    def _poll(self):
+        waiting = [s.conn for s in self.starts if s.result is None and not s.closed]
+        for conn in wait(waiting, timeout=POLL_SECONDS):
+            start = next(s for s in self.starts if s.conn is conn)
+            try:
+                kind, payload = conn.recv()
+            except (EOFError, OSError):
+                start.closed = True
+                continue
+            start.heard = time.monotonic()
+            self._receive(start, kind, payload)
+        if self._signal and self._stop_since is None:
+            LOG.warning("%s: %s received: stopping both starts with their checkpoints",
+                        self.name, signals.signal_name(self._signal))
+            self._stop_all(self._signal, respect_faults=False)
+        self._answer()
+        self._check_liveness()
+        self._hold()
 
-    def _answer(self, reports):
+    def _receive(self, start: _Start, kind: str, payload):
+        if isinstance(payload, dict) and "phase" in payload:
+            start.phase, start.step = payload["phase"], int(payload.get("step", start.step))
+        if kind == "hello":
+            start.hello = True
+            if payload["verdict"] is not None and self.record is None:
+                verdict = payload["verdict"]
+                self.record = (verdict["segments"], verdict["status"], verdict["details"])
+            LOG.info("%s: %s is ready (%d segments%s)", self.name, start.label(),
+                     payload["segments"], "" if payload["verdict"] is None else
+                     f", equilibration ended '{payload['verdict']['status']}'")
+        elif kind == "segment":
+            start.pending = payload
+        elif kind == "done":
+            start.result = payload
+        elif kind == "stopped":
+            start.result = "stopped"
+            self._stopped_status = self._stopped_status or payload["exit_status"]
+            LOG.info("%s: %s stopped with its checkpoint", self.name, start.label())
+            self._stop_all(signal.SIGTERM, respect_faults=True)
+        elif kind == "error":
+            raise BracketError(f"{start.label()} of {self.name} failed: {payload['message']}")
+
+    def _stop_all(self, signum: int, respect_faults: bool):
+        """Ask every start still running to stop with its checkpoint: a start waiting for
+        its verdict by a ``stop`` message, a running one by ``signum``, except (when
+        ``respect_faults``) one that will stop itself at a planned fault (:mod:`.faults`)."""
+        if self._stop_since is None:
+            self._stop_since = time.monotonic()
+        for start in self.starts:
+            if start.result is not None or start.closed:
+                continue
+            if start.pending is not None:
+                self._send(start, ("stop", signum))
+                start.pending = None
+            elif respect_faults and any(f.action == "stop" for f in faults.planned(
+                    self.name, start.name, start.step)):
+                continue
+            elif start.worker.is_alive():
+                os.kill(start.worker.pid, signum)
+
+    def _answer(self):
         """Reply to the starts whose reports are in: lockstep on the segment count."""
-        counts = [None if r is None else len(r["separations"]) for r in reports]
-        if None in counts:
+        if not all(s.hello or s.result is not None for s in self.starts):
+            return  # a verdict recorded by a start that resumed past it is not known yet
+        pending = [s for s in self.starts if s.pending is not None]
+        if self._stop_since is not None:
+            for start in pending:
+                self._send(start, ("stop", signal.SIGTERM))
+                start.pending = None
             return
+        if self.record is not None:
+            segments, status, details = self.record
+            for start in pending:
+                count = len(start.pending["separations"])
+                if count > segments:
+                    raise BracketError(f"{start.label()} reported segment {count} after the "
+                                       f"bracket's verdict '{status}' at segment {segments}")
+                self._reply(start, (status, details) if count == segments
+                            else (steady_state.EVOLVING, {}))
+            return
+        if len(pending) < 2:
+            others = [s for s in self.starts if s.pending is None and s.result is not None]
+            if pending and others:
+                raise BracketError(f"{others[0].label()} finished its equilibration without a "
+                                   f"joint verdict while {pending[0].label()} waits for one")
+            return
+        counts = [len(s.pending["separations"]) for s in pending]
         if counts[0] != counts[1]:  # after a resume: the start that is behind catches up
-            behind = int(np.argmin(counts))
-            self.conns[behind].send(("verdict", steady_state.EVOLVING, {}))
-            reports[behind] = None
+            self._reply(pending[int(np.argmin(counts))], (steady_state.EVOLVING, {}))
             return
-        status, details = decide(reports, self.config["protocol"], self.config["bracket"])
-        for i, conn in enumerate(self.conns):
-            conn.send(("verdict", status, details))
-            reports[i] = None
+        status, details = decide([s.pending for s in pending], self.config["protocol"],
+                                 self.config["bracket"])
+        for start in pending:
+            self._reply(start, (status, details))
         if status != steady_state.EVOLVING:
-            LOG.info("%s: bracket verdict '%s' after %d segments: %s", self.config["name"],
-                     status, counts[0], json.dumps({k: details[k] for k in (
+            self.record = (counts[0], status, details)
+            LOG.info("%s: bracket verdict '%s' after %d segments: %s", self.name, status,
+                     counts[0], json.dumps({k: details[k] for k in (
                          "bracket_window", "bracket_separation", "bracket_separation_z",
                          "bracket_profile_z", "bracket_profile_error", "bracket_bracketed")
                          if k in details}, default=str))
 
+    def _reply(self, start: _Start, verdict):
+        self._send(start, ("verdict", *verdict))
+        start.pending = None
+        start.heard = time.monotonic()
+
+    def _send(self, start: _Start, message):
+        try:
+            start.conn.send(message)
+        except (OSError, ValueError):
+            start.closed = True
+
+    def _hold(self):
+        """Keep-alives to the starts that wait (so that their waits stay bounded)."""
+        now = time.monotonic()
+        if now - self._last_hold < min(HEARTBEAT_SECONDS, self.stall / 4):
+            return
+        self._last_hold = now
+        for start in self.starts:
+            if start.pending is not None or (start.result not in (None, "stopped")):
+                self._send(start, ("hold",))
+
+    def _check_liveness(self):
+        """A start that died without a result, one silent for ``stall`` seconds, or starts
+        that do not stop within :data:`STOP_GRACE_SECONDS` of a stop end the case."""
+        now = time.monotonic()
+        for start in self.starts:
+            if start.result is not None:
+                continue
+            if start.closed or start.worker.exitcode is not None:
+                start.worker.join(timeout=5)
+                raise BracketError(
+                    f"{start.label()} of {self.name} ended without a result (exit code "
+                    f"{start.worker.exitcode}); its last committed checkpoint is kept and the "
+                    "same command resumes from it")
+            limit = self.stall if start.hello else max(self.stall, STARTUP_SECONDS)
+            if start.pending is None and now - start.heard > limit:
+                start.stalled = True
+                raise BracketError(
+                    f"{start.label()} of {self.name} sent nothing for {now - start.heard:.0f} s "
+                    f"(limit {limit:g} s): stalled; it is killed, the other start stops "
+                    "with its checkpoint")
+        if self._stop_since is not None and now - self._stop_since > STOP_GRACE_SECONDS:
+            late = [s.label() for s in self.starts if s.result is None]
+            raise BracketError(f"{', '.join(late)} of {self.name} did not stop within "
+                               f"{STOP_GRACE_SECONDS:g} s of the stop")
+
+    def _abort(self):
+        """After an error: kill a stalled start, stop the others with their checkpoints,
+        and wait for them (at most :data:`STOP_GRACE_SECONDS`, then SIGKILL)."""
+        for start in self.starts:
+            if not start.worker.is_alive():
+                continue
+            if start.stalled:
+                start.worker.kill()
+            elif start.pending is not None:
+                self._send(start, ("stop", signal.SIGTERM))
+            else:
+                os.kill(start.worker.pid, signal.SIGTERM)
+        deadline = time.monotonic() + STOP_GRACE_SECONDS
+        for start in self.starts:
+            start.worker.join(timeout=max(0.0, deadline - time.monotonic()))
+            if start.worker.is_alive():
+                start.worker.kill()
+                start.worker.join(timeout=5)
+
     def finish(self, discard: bool = True) -> None:
         """Let the starts remove (or keep) their checkpoints, and wait for them."""
-        for worker, conn in zip(self.workers, self.conns):
-            try:
-                conn.send(("discard" if discard else "keep",))
-            except (BrokenPipeError, OSError):
-                pass
-            worker.join(timeout=120)
+        for start in self.starts:
+            if isinstance(start.result, dict):
+                self._send(start, ("discard" if discard else "keep",))
+        for start in self.starts:
+            start.worker.join(timeout=120)
+            if start.worker.is_alive():
+                start.worker.kill()
+        if discard and self.checkpoint_dir:  # what a start could not remove itself
+            for start in self.starts:
+                shutil.rmtree(Path(self.checkpoint_dir) / start.name, ignore_errors=True)
+
+
+#: the inventory attributes of a start's run (:func:`analysis.dem.inventory.attributes`)
+INVENTORY_KEYS = ("inventory_light_particles", "inventory_heavy_particles",
+                  "inventory_heavy_mass", "inventory_base_particles", "inventory_checks")
+
+
+def start_inventories(results: list[dict], config: dict) -> dict:
+    """Each start's inventory as attributes (``<key>_<start>``); both starts must hold the
+    same, configured species (:class:`analysis.dem.inventory.InventoryError` otherwise)."""
+    attrs, held = {}, []
+    for start, result in zip(config["bracket"]["starts"], results):
+        run = result["inventory"]
+        attrs.update({f"{key}_{start}": run[key] for key in INVENTORY_KEYS})
+        held.append(tuple(run[key] for key in INVENTORY_KEYS[:3]))
+    case = chute_case(config)
+    n_flow = int(results[0]["inventory"]["n_flowing_particles"])
+    want = inventory.expected(case, int(results[0]["inventory"]["n_base_particles"]), n_flow)
+    configured = (want.light, want.heavy, want.heavy_mass)
+    for start, have in zip(config["bracket"]["starts"], held):
+        if have[:2] != configured[:2] or not math.isclose(have[2], configured[2]):
+            raise inventory.InventoryError(
+                f"{config['name']}: start {start} ended with {have[0]} light and {have[1]} "
+                f"heavy particles of mass {have[2]:g}, configured {configured[0]}, "
+                f"{configured[1]} of mass {configured[2]:g}")
+    return attrs
 
 
 def bracket_dataset(results: list[dict], config: dict):
@@ -311,6 +641,7 @@ def bracket_dataset(results: list[dict], config: dict):
              "simulated_time_to_verdict": float(config["protocol"]["spinup_time"]
                                                 + first["equilibration_time"]),
              "wall_seconds_partner": float(results[1]["wall_seconds"])}
+    attrs.update(start_inventories(results, config))
     for key, value in first.items():
         if key.startswith("bracket_"):
             attrs[key] = (np.asarray(value, dtype=float) if isinstance(value, (list, tuple))

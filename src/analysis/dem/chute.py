@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from analysis.dem import extract, layer, output
+from analysis.dem import extract, inventory, layer, output
 from analysis.dem.case import (
     ChuteCase,
     production_plan,
@@ -83,11 +83,12 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         lmp = new_lammps(log_file=lammps_log, comm=comm)
         self.timestep = case.timestep
         super().__init__(case.name, lmp, comm, rng, checkpoint_dir, case_fingerprint(case),
-                         checkpoint_seconds)
+                         checkpoint_seconds, start=case.initial_arrangement or None)
         self.progress_seconds = progress_seconds
         saved = self.load_checkpoint()
         if saved is not None:
-            self.layer = layer.read_layer(self.lmp, self.checkpoints.restart_path(saved["generation"]))
+            self.layer = layer.read_layer(self.lmp, self.checkpoints.restart_path(saved["generation"]),
+                                          case)
             LOG.info("%s: resuming from checkpoint %d in phase '%s' at step %d", case.name,
                      saved["generation"], saved["phase"], self.steps_done)
         else:
@@ -98,9 +99,12 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
                                                    np.asarray(base_positions, dtype=float),
                                                    self.rng)
             else:
-                self.layer = layer.read_layer(self.lmp, restart_file)
+                self.layer = layer.read_layer(self.lmp, restart_file, case)
                 self.state["phase"] = "production"
+        self.plan_faults()
         self._define_protocol()
+        self.check_inventory("on resuming in phase '{}'".format(self.state["phase"])
+                             if saved is not None else "at the start")
 
     @property
     def n_base(self) -> int:
@@ -140,9 +144,29 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         (:func:`.layer.assign_heavy_by_height`)."""
         layer.assign_heavy_by_height(self.lmp, self.case, self.n_heavy, self.rng)
         self.run(0)
+        self.state["heavy_assigned"] = True
+        self.check_inventory("after the heavy assignment")
         LOG.info("%s: heavy masses assigned to %d particles after the light-only spin-up "
                  "(predicted f(y), shifted %+g d)", self.case.name, self.n_heavy,
                  -self.case.profile_shift)
+
+    def expected_inventory(self, tracers: int = 0) -> inventory.Inventory:
+        """The configured species of this case now (:func:`.inventory.expected`): a flowing
+        warm start has no heavy particle before its heavy assignment."""
+        assigned = not self.case.flowing_start or self.state.get(
+            "heavy_assigned", self.state["phase"] != "spinup")
+        return inventory.expected(self.case, self.n_base, self.n_flow, heavy_assigned=assigned,
+                                  tracers=tracers)
+
+    def check_inventory(self, where: str, tracers: int = 0) -> None:
+        """Stop with :class:`.inventory.InventoryError` unless LAMMPS holds the configured
+        species counts and masses (``tracers``: light particles of mass m_H in a tracer
+        window); the count of passed checks goes to the fields file."""
+        inventory.check(self.case.name, where, self.steps_done,
+                        self.expected_inventory(tracers),
+                        extract.gather(self.lmp, "type", integer=True),
+                        extract.gather(self.lmp, "rmass"))
+        self.state["inventory_checks"] = self.state.get("inventory_checks", 0) + 1
 
     def _has_fix(self, fix_id: str) -> bool:
         return any(f == fix_id for f in self.lmp.available_ids("fix"))
@@ -186,6 +210,7 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         ``production`` the run ends with the equilibration (production is then None)."""
         if self.state["phase"] == "spinup":
             self.spin_up()
+            self.check_inventory("after the spin-up")
             if self.case.flowing_start:
                 self.assign_heavy_by_height()
             self.state["phase"] = "equilibration"
@@ -193,6 +218,7 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         if self.state["phase"] == "equilibration":
             self.set_inclination(self.case.theta_deg)
             self.equilibrate(judge)
+            self.check_inventory("after the equilibration")
             self.state["phase"] = "production"
             self.state["production"] = None
             self._save_checkpoint(force=True)
@@ -233,6 +259,8 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
             "steps": self.steps_done, "simulated_time": self.steps_done * self.timestep,
             "wall_seconds": self.state["wall_seconds"] + time.perf_counter() - self.wall_start,
             "resumed_from_checkpoint": int(self.state["resumes"]),
+            **inventory.attributes(self.expected_inventory(),
+                                   self.state.get("inventory_checks", 0)),
             "lammps_version": int(self.lmp.version()),
             "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
         }

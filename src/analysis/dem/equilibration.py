@@ -63,25 +63,48 @@ class EquilibrationPhase:
                                     self.progress_seconds)
         reporter.advance(len(eq["energies"]) * seg_steps)
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
-        for segment in range(len(eq["energies"]), max_segments):
+        done = len(eq["energies"])
+        if judge is not None and eq.get("judged", done) < done:
+            # stopped while the verdict on its last segment was pending: ask again first
+            verdict = self._judged_verdict(eq, judge, done - 1, min_segments, max_segments,
+                                           edges, np.asarray(eq["last_total_density"]))
+            if verdict.status != steady_state.EVOLVING:
+                return self._end_equilibration(eq, verdict, seg_steps)
+        for segment in range(done, max_segments):
             self._safe_point()
             total = self._run_segment(eq, edges, seg_steps, reporter)
+            if judge is not None:
+                eq["last_total_density"] = total
+                verdict = self._judged_verdict(eq, judge, segment, min_segments, max_segments,
+                                               edges, total)
+                if verdict.status != steady_state.EVOLVING:
+                    break
+                continue
             final = segment == max_segments - 1
             if segment + 1 >= min_segments or final:
                 verdict = self._own_verdict(eq, final)
-            if judge is not None:
-                verdict = judge(eq, verdict, final, edges, total)
-                if verdict.status != steady_state.EVOLVING:
-                    break
-            elif verdict.status in (steady_state.STEADY, steady_state.JAMMED):
+            if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                 break
         return self._end_equilibration(eq, verdict, seg_steps)
+
+    def _judged_verdict(self, eq: dict, judge, segment: int, min_segments: int,
+                        max_segments: int, edges, total):
+        """The ``judge``'s verdict on segment ``segment`` (0-based) just run; ``eq['judged']``
+        counts the segments that have one, so that a run stopped while waiting for it asks
+        again on resuming instead of skipping a test."""
+        final = segment == max_segments - 1
+        verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
+        if segment + 1 >= min_segments or final:
+            verdict = self._own_verdict(eq, final)
+        verdict = judge(eq, verdict, final, edges, total)
+        eq["judged"] = segment + 1
+        return verdict
 
     def _start_equilibration(self, eq: dict | None, edges, seg_steps: int, every: int) -> dict:
         """The history (new, or the one a resumed run continues) and the segment averaging."""
         if not eq:  # fresh start (a resumed run continues its segment history)
             self.lmp.command("reset_timestep 0")
-            eq = {"energies": [], "profiles": [], "start_step": self.steps_done}
+            eq = {"energies": [], "profiles": [], "start_step": self.steps_done, "judged": 0}
             self.state["equilibration"] = eq
         averaging = dict(every=every, repeat=seg_steps // every, segment_steps=seg_steps)
         self.lmp.commands_string(render("equilibration_averaging", bin_width=self.case.bin_width,

@@ -163,14 +163,18 @@ def build_new_layer(lmp, case: ChuteCase, base_positions: np.ndarray,
                  lattice_top=lattice_top)
 
 
-def read_layer(lmp, restart_file: str) -> Layer:
-    """Read a saved state (:file:`read_state.lmp`) and count its particles."""
+def read_layer(lmp, restart_file: str, case: ChuteCase) -> Layer:
+    """Read a saved state (:file:`read_state.lmp`) and count its particles.
+
+    ``n_heavy`` is the *configured* count of ``case`` (:func:`heavy_count`), not the count
+    of type-2 atoms in the file: a flowing warm start saved in its light-only spin-up holds
+    none yet and must still give round(f_T N) heavy masses after it (issue 32; the driver
+    checks the atoms against the configuration, :mod:`.inventory`)."""
     lmp.commands_string(render("read_state", restart_file=restart_file))
     types = gather(lmp, "type", integer=True)
-    return Layer(n_base=int(np.count_nonzero(types == BASE)),
-                 n_flow=int(np.count_nonzero(types != BASE)),
-                 n_heavy=int(np.count_nonzero(types == HEAVY)),
-                 y_high=float(lmp.extract_box()[1][1]))
+    n_flow = int(np.count_nonzero(types != BASE))
+    return Layer(n_base=int(np.count_nonzero(types == BASE)), n_flow=n_flow,
+                 n_heavy=heavy_count(case, n_flow), y_high=float(lmp.extract_box()[1][1]))
 
 
 def flowing_order(case: ChuteCase, heights: np.ndarray, n_heavy: int,

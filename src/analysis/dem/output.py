@@ -72,6 +72,7 @@ def fields_dataset(case: ChuteCase, production: dict, equilibration: dict, run: 
                                     else case.protocol.target_error),
         "lammps_version": run["lammps_version"],
         "mpi_ranks": run["mpi_ranks"],
+        **{k: v for k, v in run.items() if k.startswith("inventory_")},
         "y_origin": Y_ORIGIN,
     })
     ds = build_fields(edges, case.length_x * case.length_z * case.bin_width, case.mass_ratio,

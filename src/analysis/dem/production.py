@@ -148,6 +148,7 @@ class ProductionPhase:
             self._safe_point()
             self._run_block(prod, block, plan, reporter)
             self._read_block(block, prod["block_data"], len(edges) - 1)
+            self.check_inventory(f"after production block {block}")
             self._record_ordering(prod.setdefault("ordering", []))
             prod["block_wall"][block] = prod["wall_so_far"] + time.perf_counter() - attempt_start
             prod["block"] = block + 1

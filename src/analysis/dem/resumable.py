@@ -8,14 +8,19 @@ as in a single ``run N``.  Between chunks the ranks agree on whether a signal as
 segment and production block (the averaging fixes cannot be saved part-way) and, in the
 spin-up, any chunk boundary.  With a checkpoint folder the run also writes a checkpoint
 (:mod:`.checkpoint`) at most every ``checkpoint_seconds`` of wall time.
+
+A chunk also ends exactly at the step of a planned fault (:mod:`.faults`: the resume tests'
+stops, kills and stalls at a chosen step), and after every chunk ``heartbeat`` (when set)
+is called: a bracket's start tells its coordinator that it is alive (:mod:`.bracket`).
 """
 
 from __future__ import annotations
 
 import math
+import signal
 import time
 
-from analysis.dem import signals
+from analysis.dem import faults, signals
 from analysis.dem.checkpoint import Checkpointer
 from analysis.dem.guards import SimulationError
 
@@ -39,8 +44,10 @@ class ResumableRun:
     """
 
     def __init__(self, name: str, lmp, comm, rng, checkpoint_dir: str | None, fingerprint: str,
-                 checkpoint_seconds: float = math.inf):
+                 checkpoint_seconds: float = math.inf, start: str | None = None):
         self.name = name
+        #: the start of a bracket this run is (its initial arrangement), for the faults
+        self.start = start
         self.lmp, self.comm, self.rng = lmp, comm, rng
         self.steps_done = 0
         self.wall_start = time.perf_counter()
@@ -55,6 +62,14 @@ class ResumableRun:
         self._resume_anywhere = False
         self._chunk_steps = FIRST_CHUNK_STEPS
         self.state = {}
+        #: planned faults still ahead (:mod:`.faults`; set once the resumed step is known)
+        self.faults: list = []
+        #: called after every chunk with the run (a bracket start's sign of life)
+        self.heartbeat = None
+
+    def plan_faults(self) -> None:
+        """The faults of ``ANALYSIS_DEM_FAULTS`` still ahead of this run (:mod:`.faults`)."""
+        self.faults = faults.planned(self.name, self.start, self.steps_done)
 
     def load_checkpoint(self) -> dict | None:
         """The saved state of the latest checkpoint (None without one); restores the step
@@ -87,6 +102,8 @@ class ResumableRun:
         done = 0
         while done < n_steps:
             n = min(self._chunk_steps, n_steps - done)
+            if self.faults:  # end the chunk at the fault's step
+                n = max(1, min(n, self.faults[0].step - self.steps_done))
             options = "" if pre and done == 0 else " pre no post no"
             tic = time.perf_counter()
             self._lammps_run(f"run {n} start {first} stop {first + n_steps}{options}")
@@ -96,8 +113,36 @@ class ResumableRun:
             if n == self._chunk_steps:  # a full chunk measures the pace
                 pace = CHUNK_SECONDS * n / max(seconds, 1e-9)
                 self._chunk_steps = max(1, min(int(pace), CHUNK_GROWTH * n))
+            signum = self._fault_due() or signum
+            if self.heartbeat is not None:
+                self.heartbeat(self)
             if signum:
                 self._stop_on_signal(signum)
+
+    def _fault_due(self) -> int:
+        """Fire the planned fault whose step has been reached: a ``stop`` returns SIGTERM's
+        number (the caller stops as on the signal); ``kill`` and ``stall`` do not return."""
+        if not self.faults or self.steps_done < self.faults[0].step:
+            return 0
+        fault = self.faults.pop(0)
+        if fault.action == "kill":
+            faults.kill_self()
+        if fault.action == "stall":
+            faults.stall_forever()
+        return int(signal.SIGTERM)
+
+    def stop_here(self, signum: int, where: str):
+        """Stop on ``signum`` at a point where the run is between steps with no averaging
+        window open (a bracket start waiting for its verdict at the end of a segment):
+        commit a checkpoint of this very state, then raise :class:`signals.StoppedBySignal`."""
+        if self.checkpoints is not None:
+            self._save_checkpoint(force=True)
+        kept = (f"checkpoint {self.state.get('generation')} in {self.checkpoints.directory} "
+                "holds this step" if self.checkpoints is not None else
+                "no checkpoint folder was given, so a rerun starts over")
+        raise signals.StoppedBySignal(signum, (
+            f"{self.name}: stopped by {signals.signal_name(signum)} at step {self.steps_done} "
+            f"{where}; {kept}. To resume, run the same command again"))
 
     def _lammps_run(self, command: str):
         try:

@@ -34,6 +34,16 @@ def install() -> None:
         signal.signal(signum, _note)
 
 
+def pending() -> int:
+    """The first stop signal noted so far in this process (0: none)."""
+    return _received[0] if _received else 0
+
+
+def request(signum: int) -> None:
+    """Note ``signum`` as if it had arrived (the driver stops at its next chunk boundary)."""
+    _received.append(signum)
+
+
 def agreed(comm, seconds: float) -> tuple[int, float]:
     """The signal that asked this job to stop (0: none) and the longest of ``seconds`` (the
     wall time of the chunk just run), the same on every rank of ``comm`` (a collective

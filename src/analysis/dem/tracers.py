@@ -90,6 +90,7 @@ def tracer_block(sim, block: int, sample_steps: int, samples_per_block: int, sam
     chosen_ids = chosen + 1
     set_masses(sim.lmp, chosen_ids, case.mass_ratio)
     sim.run(0)
+    sim.check_inventory(f"in the tracer window of block {block}", tracers=len(chosen))
     for _ in range(discard_samples):
         positions = run_and_sample()
     start_y = positions[chosen, 1].copy()
@@ -114,6 +115,7 @@ def tracer_block(sim, block: int, sample_steps: int, samples_per_block: int, sam
     record_time = record_samples * sample_steps * sim.timestep
     set_masses(sim.lmp, chosen_ids, 1.0)
     sim.run(0)
+    sim.check_inventory(f"after the tracer window of block {block}")
     return {
         "block": np.full(len(chosen), block), "atom_id": chosen_ids,
         "initial_height": start_y, "final_height": end_y,
