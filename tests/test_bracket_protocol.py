@@ -197,14 +197,17 @@ def test_a_stalled_start_ends_the_case_with_an_error_within_the_timeout(tmp_path
 
 def test_sigterm_ends_a_waiting_case_within_seconds(tmp_path):
     """The hang of issue 32: one start waits for a verdict while the other runs (here: for a
-    minute).  SIGTERM to the coordinator stops both within seconds: the waiting one by a
-    stop message, the running one by the signal."""
+    minute).  SIGTERM to the coordinator, after the wait has lasted longer than the stall
+    limit, stops both within seconds: the waiting one by a stop message (it is not taken
+    for stalled), the running one by the signal."""
+    signal_after = 1.5 * STALL
     results, stopped, seen, elapsed = run_bracket(
-        tmp_path, [{"run_seconds": 60.0}, {"resume_at": 2}], signal_after=1.0)
+        tmp_path, [{"run_seconds": 60.0}, {"resume_at": 2}], signal_after=signal_after)
     assert stopped == 128 + signal.SIGTERM
     assert results == ["stopped", "stopped"]
     assert [s["outcome"] for s in seen] == ["stopped 143", "stopped 143"]
-    assert elapsed < 10, elapsed
+    print(f"SIGTERM to both starts stopped: {elapsed - signal_after:.1f} s")
+    assert elapsed - signal_after < 5, elapsed
 
 
 def test_a_start_done_without_a_verdict_is_a_protocol_error_not_a_hang(tmp_path):

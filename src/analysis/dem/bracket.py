@@ -45,6 +45,7 @@ reruns its segment (:meth:`Bracket._answer`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
@@ -53,6 +54,7 @@ import multiprocessing
 import os
 import shutil
 import signal
+import threading
 import time
 from multiprocessing.connection import wait
 from pathlib import Path
@@ -325,6 +327,8 @@ class _Start:
     result: object = None
     closed: bool = False
     stalled: bool = False
+    #: when it was asked to stop (by a stop message or a signal); None: not asked
+    asked_to_stop: float | None = None
 
     def label(self) -> str:
         return f"start {self.index} ({self.name}) in phase '{self.phase}' at step {self.step}"
@@ -371,23 +375,27 @@ class Bracket:
     def run(self):
         """(results, signal exit status or None); results[0] holds the first start's fields
         Dataset, both their equilibration results."""
-        previous = {s: signal.signal(s, signal.SIG_IGN) for s in signals.STOP_SIGNALS}
+        previous = {s: signal.signal(s, self._note_signal) for s in signals.STOP_SIGNALS}
+        # the starts begin with the stop signals blocked (the mask is inherited), so that a
+        # signal before they install their handlers waits for them instead of killing them
+        # (signals.install unblocks); here it waits until both are started
+        signal.pthread_sigmask(signal.SIG_BLOCK, signals.STOP_SIGNALS)
         try:
             for start in self.starts:
                 start.worker.start()
                 start.heard = time.monotonic()
             for end in self._child_ends:
                 end.close()  # the starts hold their ends: an EOF here means a start is gone
-            for s in previous:
-                signal.signal(s, self._note_signal)
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, signals.STOP_SIGNALS)
             while any(start.result is None for start in self.starts):
                 self._poll()
             return [s.result for s in self.starts], self._stopped_status
-        except BracketError as error:
-            LOG.error("%s: %s", self.name, error)
+        except BaseException as error:  # no start outlives a failed coordinator
+            LOG.error("%s: %s: %s", self.name, type(error).__name__, error)
             self._abort()
             raise
         finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, signals.STOP_SIGNALS)
             for s, handler in previous.items():
                 signal.signal(s, handler)
 
@@ -398,13 +406,7 @@ class Bracket:
         waiting = [s.conn for s in self.starts if s.result is None and not s.closed]
         for conn in wait(waiting, timeout=POLL_SECONDS):
             start = next(s for s in self.starts if s.conn is conn)
-            try:
-                kind, payload = conn.recv()
-            except (EOFError, OSError):
-                start.closed = True
-                continue
-            start.heard = time.monotonic()
-            self._receive(start, kind, payload)
+            self._read(start)
         if self._signal and self._stop_since is None:
             LOG.warning("%s: %s received: stopping both starts with their checkpoints",
                         self.name, signals.signal_name(self._signal))
@@ -412,6 +414,16 @@ class Bracket:
         self._answer()
         self._check_liveness()
         self._hold()
+
+    def _read(self, start: _Start) -> None:
+        """Receive and handle one message of ``start`` (its EOF marks it closed)."""
+        try:
+            kind, payload = start.conn.recv()
+        except (EOFError, OSError):
+            start.closed = True
+            return
+        start.heard = time.monotonic()
+        self._receive(start, kind, payload)
 
     def _receive(self, start: _Start, kind: str, payload):
         if isinstance(payload, dict) and "phase" in payload:
@@ -446,13 +458,26 @@ class Bracket:
             if start.result is not None or start.closed:
                 continue
             if start.pending is not None:
-                self._send(start, ("stop", signum))
-                start.pending = None
+                self._ask_to_stop(start, signum)
             elif respect_faults and any(f.action == "stop" for f in faults.planned(
                     self.name, start.name, start.step)):
-                continue
-            elif start.worker.is_alive():
+                continue  # it stops itself (or within half the grace, _check_liveness)
+            else:
+                self._ask_to_stop(start, signum)
+
+    def _ask_to_stop(self, start: _Start, signum: int) -> None:
+        """A stop message to a waiting start, ``signum`` to a running one (once)."""
+        if start.asked_to_stop is not None:
+            return
+        start.asked_to_stop = time.monotonic()
+        if start.pending is not None:
+            self._send(start, ("stop", signum))
+            start.pending = None
+        elif start.worker.is_alive():
+            try:
                 os.kill(start.worker.pid, signum)
+            except ProcessLookupError:
+                pass  # it has just exited: _check_liveness reads what it left
 
     def _answer(self):
         """Reply to the starts whose reports are in: lockstep on the segment count."""
@@ -461,8 +486,8 @@ class Bracket:
         pending = [s for s in self.starts if s.pending is not None]
         if self._stop_since is not None:
             for start in pending:
-                self._send(start, ("stop", signal.SIGTERM))
-                start.pending = None
+                start.asked_to_stop = None  # asked again: it waits now
+                self._ask_to_stop(start, signal.SIGTERM)
             return
         if self.record is not None:
             segments, status, details = self.record
@@ -502,10 +527,12 @@ class Bracket:
         start.heard = time.monotonic()
 
     def _send(self, start: _Start, message):
+        """Send if the start still listens (one that has gone is found by its EOF, after
+        whatever it sent last has been read)."""
         try:
             start.conn.send(message)
         except (OSError, ValueError):
-            start.closed = True
+            pass
 
     def _hold(self):
         """Keep-alives to the starts that wait (so that their waits stay bounded)."""
@@ -525,18 +552,28 @@ class Bracket:
             if start.result is not None:
                 continue
             if start.closed or start.worker.exitcode is not None:
+                while not start.closed and start.result is None and start.conn.poll(0):
+                    self._read(start)  # what it sent before it exited
+                if start.result is not None:
+                    continue
                 start.worker.join(timeout=5)
                 raise BracketError(
                     f"{start.label()} of {self.name} ended without a result (exit code "
                     f"{start.worker.exitcode}); its last committed checkpoint is kept and the "
                     "same command resumes from it")
             limit = self.stall if start.hello else max(self.stall, STARTUP_SECONDS)
+            if start.asked_to_stop is not None:
+                continue  # it has the stop grace below
             if start.pending is None and now - start.heard > limit:
                 start.stalled = True
                 raise BracketError(
                     f"{start.label()} of {self.name} sent nothing for {now - start.heard:.0f} s "
                     f"(limit {limit:g} s): stalled; it is killed, the other start stops "
                     "with its checkpoint")
+        if self._stop_since is not None and now - self._stop_since > STOP_GRACE_SECONDS / 2:
+            for start in self.starts:  # a planned fault that is not coming soon
+                if start.result is None and not start.closed:
+                    self._ask_to_stop(start, signal.SIGTERM)
         if self._stop_since is not None and now - self._stop_since > STOP_GRACE_SECONDS:
             late = [s.label() for s in self.starts if s.result is None]
             raise BracketError(f"{', '.join(late)} of {self.name} did not stop within "
@@ -550,10 +587,8 @@ class Bracket:
                 continue
             if start.stalled:
                 start.worker.kill()
-            elif start.pending is not None:
-                self._send(start, ("stop", signal.SIGTERM))
             else:
-                os.kill(start.worker.pid, signal.SIGTERM)
+                self._ask_to_stop(start, signal.SIGTERM)
         deadline = time.monotonic() + STOP_GRACE_SECONDS
         for start in self.starts:
             start.worker.join(timeout=max(0.0, deadline - time.monotonic()))
@@ -561,15 +596,38 @@ class Bracket:
                 start.worker.kill()
                 start.worker.join(timeout=5)
 
+    @contextlib.contextmanager
+    def keep_alive(self):
+        """A context in which a thread keeps the finished starts waiting (their keep-alives)
+        while the coordinator writes the outputs."""
+        done = threading.Event()
+
+        def hold():
+            while not done.wait(min(HEARTBEAT_SECONDS, self.stall / 4)):
+                for start in self.starts:
+                    if isinstance(start.result, dict):
+                        self._send(start, ("hold",))
+
+        thread = threading.Thread(target=hold, name="bracket-keep-alive", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            done.set()
+            thread.join()
+
     def finish(self, discard: bool = True) -> None:
-        """Let the starts remove (or keep) their checkpoints, and wait for them."""
+        """Let the starts remove (or keep) their checkpoints, and wait for them (at most
+        :data:`STOP_GRACE_SECONDS` together, then SIGKILL)."""
         for start in self.starts:
             if isinstance(start.result, dict):
                 self._send(start, ("discard" if discard else "keep",))
+        deadline = time.monotonic() + STOP_GRACE_SECONDS
         for start in self.starts:
-            start.worker.join(timeout=120)
+            start.worker.join(timeout=max(0.0, deadline - time.monotonic()))
             if start.worker.is_alive():
                 start.worker.kill()
+                start.worker.join(timeout=5)
         if discard and self.checkpoint_dir:  # what a start could not remove itself
             for start in self.starts:
                 shutil.rmtree(Path(self.checkpoint_dir) / start.name, ignore_errors=True)

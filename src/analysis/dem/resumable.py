@@ -109,13 +109,13 @@ class ResumableRun:
             self._lammps_run(f"run {n} start {first} stop {first + n_steps}{options}")
             done += n
             self.steps_done += n
+            if self.heartbeat is not None:  # (may note a stop: its coordinator is gone)
+                self.heartbeat(self)
             signum, seconds = signals.agreed(self.comm, time.perf_counter() - tic)
             if n == self._chunk_steps:  # a full chunk measures the pace
                 pace = CHUNK_SECONDS * n / max(seconds, 1e-9)
                 self._chunk_steps = max(1, min(int(pace), CHUNK_GROWTH * n))
             signum = self._fault_due() or signum
-            if self.heartbeat is not None:
-                self.heartbeat(self)
             if signum:
                 self._stop_on_signal(signum)
 

@@ -111,11 +111,16 @@ def run_bracketed_case(config: dict, base_file: str, fields_out: str, lammps_log
         raise signals.StoppedBySignal(stopped - 128, (
             f"{config['name']}: the bracket's starts stopped on a signal with their "
             f"checkpoints in {checkpoint_dir}; run the same command again to resume"))
-    ds = bracket_dataset(results, config)
-    base = load_base(base_file)
-    ds.attrs["base_file"] = os.path.basename(base_file)
-    ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
-    write_netcdf_atomic(ds, fields_out, title=TITLES["fields.nc"])
+    try:
+        with bracket.keep_alive():
+            ds = bracket_dataset(results, config)
+            base = load_base(base_file)
+            ds.attrs["base_file"] = os.path.basename(base_file)
+            ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
+            write_netcdf_atomic(ds, fields_out, title=TITLES["fields.nc"])
+    except BaseException:
+        bracket.finish(discard=False)  # the starts exit; their checkpoints stay
+        raise
     bracket.finish(discard=True)
     if checkpoint_dir and Path(checkpoint_dir).is_dir() and not any(Path(checkpoint_dir).iterdir()):
         Path(checkpoint_dir).rmdir()

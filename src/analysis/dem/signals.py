@@ -29,9 +29,12 @@ def _note(signum, _frame) -> None:
 
 
 def install() -> None:
-    """Note SIGTERM and SIGINT instead of dying (main thread only)."""
+    """Note SIGTERM and SIGINT instead of dying (main thread only), and unblock them (a
+    bracket's starts begin with them blocked, so that one sent before this call waits
+    for it: :mod:`analysis.dem.bracket`)."""
     for signum in STOP_SIGNALS:
         signal.signal(signum, _note)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
 
 
 def pending() -> int:

@@ -90,7 +90,8 @@ def tracer_block(sim, block: int, sample_steps: int, samples_per_block: int, sam
     chosen_ids = chosen + 1
     set_masses(sim.lmp, chosen_ids, case.mass_ratio)
     sim.run(0)
-    sim.check_inventory(f"in the tracer window of block {block}", tracers=len(chosen))
+    # the configured count: fewer chosen (a slab without room for them) is an error too
+    sim.check_inventory(f"in the tracer window of block {block}", tracers=tracer.per_run)
     for _ in range(discard_samples):
         positions = run_and_sample()
     start_y = positions[chosen, 1].copy()
