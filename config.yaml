@@ -63,8 +63,8 @@ scenes:
   # ---------------------------------------------------------------------------------
   reference:
     description: >
-      The paper's first half in about 2 hours on 2 cores: base flows at 22, 24, 25, 26 and
-      28 degrees (H = 20; phi(theta), F_b/cos(theta)) and the tracer study of figs 4-5 at the
+      The paper's first half in about 2 hours on 2 cores: base flows at 21-30 degrees
+      (H = 20; phi(theta), F_b/cos(theta), this DEM's mu(I), phi(I) and a) and the tracer study of figs 4-5 at the
       paper's dilution: m_H = 20 at y0 = 10 and 14 at every inclination (c, its trend with
       phi, Re), recorded 4 (d/g)^0.5 at 22 and 24 degrees and 2 elsewhere (the protocol
       change of issue 21); the mass sweep m_H = 2, 10, 20 at 25 and 28 degrees and a neutral
@@ -97,7 +97,8 @@ scenes:
       base:
         height: 20.0
         sweeps:
-          - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0]}
+          # 22-28: figs 3-5; 21-30 in steps of 1: the rheology fit (mu(I), phi(I), a)
+          - {theta_deg: [21.0, 22.0, 23.0, 24.0, 25.0, 26.0, 27.0, 28.0, 29.0, 30.0]}
       tracer:
         runs: 48
         sweeps:
