@@ -61,7 +61,8 @@ def test_paper_module_is_plain_data():
 def test_headline_imports_no_plotting():
     loaded = _imports_in_fresh_interpreter("import analysis.report.headline, analysis.report.html")
     assert "matplotlib" not in loaded
-    assert "_rheology" not in Path(headline.__file__).read_text()
+    for module in Path(headline.__file__).parent.glob("*.py"):  # the public continuum API only
+        assert "_rheology" not in module.read_text(), module.name
 
 
 def test_headline_rows_take_the_papers_numbers_from_the_paper_module(monkeypatch):

@@ -12,6 +12,7 @@ from analysis.fits import diffusivity_fit as _diffusivity_fit
 from analysis.fits import drag as _drag
 from analysis.fits import effective_temperature as _effective_temperature
 from analysis.fits import error_against_run_time as _error_against_run_time
+from analysis.fits import rheology as _rheology
 from analysis.fits import segregation_check as _segregation_check
 from analysis.report import headline as _headline
 from analysis.report.headline import REFERENCE_HEADLINES, read_reference
@@ -32,6 +33,7 @@ ANALYSIS = {
         _error_against_run_time.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
     "predict_continuum": _ANALYSIS.keys_for(_comparison.ANALYSIS_SETTINGS + OPEN_FIELDS_SETTINGS),
     "headline": _ANALYSIS.keys_for(_headline.ANALYSIS_SETTINGS),
+    "fit_rheology": _ANALYSIS.keys_for(_rheology.ANALYSIS_SETTINGS),
 }
 FITS = f"{RESULTS}/fits"
 FIGURES = f"{RESULTS}/figures"
@@ -40,6 +42,15 @@ HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
 #: the committed reference scenes' headlines other than this scene's own (a list, maybe empty)
 REFERENCE = [path for path in (_os.path.join(workflow.basedir, name) for name in REFERENCE_HEADLINES)
              if (read_reference(path) or {}).get("scene") not in (None, SCENE_NAME)]
+
+
+def rheology_flows():
+    """The base flows of the rheology fit: those with the scene's contact friction (other
+    frictions are another material), at least four of them, else none (no fit)."""
+    friction = float(SCENE["contact"]["friction"])
+    flows = [f"{RESULTS}/base/{name}/fields.nc" for name, case in CASES.get("base", {}).items()
+             if case.friction == friction]
+    return flows if len(flows) >= _rheology.MIN_FLOWS else []
 
 
 def fields_files(*studies):
@@ -82,6 +93,8 @@ def headline_inputs(wildcards=None):
              "fields": fields_files("base", "mixture", "tracer")}
     if HAS["base"]:
         files["buoyancy"] = f"{FITS}/buoyancy.nc"
+    if rheology_flows():
+        files["rheology"] = f"{FITS}/rheology.json"
     if HAS["mixture"]:
         files.update(diffusivity=f"{FITS}/diffusivity.nc",
                      temperature=f"{FITS}/effective_temperature.nc",
@@ -108,6 +121,8 @@ def figure_files():
     if HAS["base"]:
         files += [f"{FIGURES}/fig03_base_flow.png", f"{FIGURES}/tables3_4_buoyancy.png",
                   f"{FIGURES}/tables3_4_buoyancy.html"]
+    if rheology_flows():
+        files.append(f"{FIGURES}/rheology.png")
     if HAS["tracer"]:
         files += [f"{FIGURES}/fig04_drag.png", f"{FIGURES}/fig05_drag_coefficient.png"]
     if HAS["mixture"]:
@@ -130,6 +145,8 @@ def analysis_targets():
     targets = [f"{FITS}/coefficients.json", f"{FITS}/error_against_run_time.nc"]
     if HAS["base"]:
         targets.append(f"{FITS}/buoyancy.nc")
+    if rheology_flows():
+        targets.append(f"{FITS}/rheology.json")
     if HAS["mixture"]:
         targets += [f"{FITS}/effective_temperature.nc", f"{FITS}/segregation_check.nc",
                     f"{FITS}/transient.nc"]

@@ -48,6 +48,29 @@ rule fit_drag:
         "../scripts/fit_drag.py"
 
 
+rule fit_rheology:
+    """mu(I), phi(I) and a (eqs 3.33-3.38) from the bulk of the base flows; the mixtures compared."""
+    input:
+        fields=rheology_flows(),
+        checks=fields_files("mixture"),
+    output:
+        fit=f"{FITS}/rheology.json",
+    log:
+        f"{RESULTS}/logs/fits/rheology.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/fits/rheology.tsv"
+    params:
+        analysis=ANALYSIS["fit_rheology"],
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/fit_rheology.py"
+
+
 rule coefficients:
     """coefficients.json: fitted b and c(phi), or the configured values where the scene has no fit."""
     input:

@@ -21,6 +21,7 @@ LABELS = {
     "fig03_base_flow": {"paper": "fig 03", "shows": "base-flow profiles", "sweep": "theta", "kind": "figure"},
     "tables3_4_buoyancy": {"paper": "tables 3-4", "shows": "buoyancy", "sweep": "theta, mu_p", "kind": "figure"},
     "tables3_4_buoyancy_html": {"paper": "tables 3-4", "shows": "buoyancy", "sweep": "theta, mu_p", "kind": "table"},
+    "rheology": {"paper": "table 2", "shows": "mu(I), phi(I) of this DEM against table 2", "sweep": "theta", "kind": "figure"},
     "fig04_drag": {"paper": "fig 04", "shows": "tracer drag", "sweep": "theta", "kind": "figure"},
     "fig05_drag_coefficient": {"paper": "fig 05", "shows": "drag coefficient c", "sweep": "phi", "kind": "figure"},
     "fig06_mixture_profiles": {"paper": "fig 06", "shows": "mixture profiles", "sweep": "theta", "kind": "figure"},
@@ -95,6 +96,27 @@ rule plot_base_flow:
         runtime=10,
     script:
         "../scripts/plot_base_flow.py"
+
+
+rule plot_rheology:
+    """mu and phi against I: this DEM's base flows, the fitted law and table 2."""
+    input:
+        fit=f"{FITS}/rheology.json",
+    output:
+        figure=report(f"{FIGURES}/rheology.png", caption="../report/rheology.rst",
+                      category=CATEGORY["base"], labels=LABELS["rheology"]),
+    log:
+        f"{RESULTS}/logs/report/rheology.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/rheology.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/plot_rheology.py"
 
 
 rule plot_drag:

@@ -1,6 +1,8 @@
 """Snakemake adapter: the headline table (paper against measured) and the case status table."""
+import json
 import logging
 import sys
+from pathlib import Path
 
 import xarray as xr
 
@@ -28,7 +30,8 @@ rows = headline_rows(coefficients, AnalysisSettings.restricted(p.analysis), fiel
                      diffusivity=optional["diffusivity"], temperatures=optional["temperature"],
                      segregation=optional["segregation"],
                      comparisons=open_cases(inp.get("comparisons") or []),
-                     error_against_run_time=optional["error_against_run_time"])
+                     error_against_run_time=optional["error_against_run_time"],
+                     rheology=json.loads(Path(inp.rheology).read_text()) if inp.get("rheology") else None)
 reference = read_references(list(inp.get("reference") or []))
 rows = beside_reference(rows, reference)
 shown, left_out = split_measured(rows)

@@ -26,13 +26,27 @@ that as a dilute regime but still compute it.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
 from typing import Mapping
 
 from analysis.core.contact import PARTICLE_VOLUME  # the particles of table 1 (one definition)
 
-__all__ = ["PARTICLE_VOLUME", "Rheology", "TABLE2", "FlowConstants", "flowing_range", "flow_constants", "resolve_rheology"]
+__all__ = ["PARTICLE_VOLUME", "Rheology", "RheologyFileError", "TABLE2", "FlowConstants", "flowing_range",
+           "flow_constants", "read_rheology_file", "resolve_rheology"]
+
+#: the version of the rheology fit file that :func:`read_rheology_file` reads
+FIT_FILE_VERSION = 1
+#: the rheology parameters a fit file must give, in :class:`Rheology` order
+FIT_FILE_PARAMETERS = ("mu_s", "mu_m", "I0", "phi_max", "phi_min", "a")
+
+
+class RheologyFileError(ValueError):
+    """A rheology fit file that cannot be used (missing, malformed, out of range)."""
+
 
 
 
@@ -75,9 +89,12 @@ TABLE2 = Rheology()
 
 
 def resolve_rheology(rheology: Rheology | Mapping[str, float] | None) -> Rheology:
-    """``None`` -> table 2; a mapping overrides individual table-2 entries."""
+    """``None`` -> table 2; a mapping overrides individual table-2 entries; a path (str or
+    :class:`os.PathLike`) is a fit file (:func:`read_rheology_file`)."""
     if rheology is None:
         return TABLE2
+    if isinstance(rheology, (str, os.PathLike)):
+        return read_rheology_file(rheology)
     if isinstance(rheology, Rheology):
         return rheology
     if isinstance(rheology, Mapping):
@@ -88,7 +105,51 @@ def resolve_rheology(rheology: Rheology | Mapping[str, float] | None) -> Rheolog
                 f"{[f.name for f in fields(Rheology)]}"
             )
         return replace(TABLE2, **{k: float(v) for k, v in rheology.items()})
-    raise ValueError(f"rheology must be None, a Rheology or a mapping, got {type(rheology).__name__}")
+    raise ValueError(f"rheology must be None, a Rheology, a mapping or a fit file path, got {type(rheology).__name__}")
+
+
+def read_rheology_file(path) -> Rheology:
+    """The :class:`Rheology` of a fit file (``rheology.json``, written by
+    :mod:`analysis.fits.rheology`), refused with a clear error when the file is not one, a
+    parameter is missing or not a finite number, or the law is out of range."""
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise RheologyFileError(f"rheology fit file {path} does not exist") from None
+    except json.JSONDecodeError as error:
+        raise RheologyFileError(f"rheology fit file {path} is not JSON: {error}") from None
+    if not isinstance(document, dict) or document.get("kind") != "rheology":
+        raise RheologyFileError(f"{path} is not a rheology fit file (no \"kind\": \"rheology\")")
+    if document.get("fit_file_version") != FIT_FILE_VERSION:
+        raise RheologyFileError(f"{path}: fit_file_version {document.get('fit_file_version')!r}, "
+                               f"this code reads {FIT_FILE_VERSION}")
+    parameters = document.get("parameters")
+    if not isinstance(parameters, dict):
+        raise RheologyFileError(f"{path}: no \"parameters\" object")
+    missing = [name for name in FIT_FILE_PARAMETERS if name not in parameters]
+    if missing:
+        raise RheologyFileError(f"{path}: missing parameter(s) {', '.join(missing)}; a rheology "
+                               f"fit file needs {', '.join(FIT_FILE_PARAMETERS)}")
+    values = {}
+    for name in FIT_FILE_PARAMETERS:
+        entry = parameters[name]
+        value = entry.get("value") if isinstance(entry, dict) else entry
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise RheologyFileError(f"{path}: parameter {name} is {value!r}, not a finite number")
+        values[name] = float(value)
+    try:
+        rheology = Rheology(**values)
+    except ValueError as error:
+        raise RheologyFileError(f"{path}: out of range: {error}") from None
+    if rheology.phi_min <= 0 or rheology.phi_max >= 0.7405:
+        raise RheologyFileError(f"{path}: out of range: packing fractions must lie in (0, 0.7405) "
+                               f"(the densest sphere packing), got phi_min {rheology.phi_min}, "
+                               f"phi_max {rheology.phi_max}")
+    if rheology.a * math.tan(math.radians(45.0)) >= 1.0:
+        raise RheologyFileError(f"{path}: out of range: a = {rheology.a} makes the pressure of "
+                               "eq. 3.33 negative below 45°")
+    return rheology
 
 
 def _mu_of_I(rh: Rheology, inertial: float) -> float:
