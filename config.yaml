@@ -56,6 +56,8 @@ scenes:
         per_run: 2
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [20.0], tracer_height: [5.0]}
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
     # thin layers (H = 6-10 d): 1 d of bulk exclusion leaves 3-7 bins per case
     analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}
@@ -174,6 +176,8 @@ scenes:
           - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
     drag_from: reference/fits/drag.nc
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
@@ -228,6 +232,8 @@ scenes:
         runs: 16
         sweeps:
           - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [2.0, 5.0, 10.0], tracer_height: [10.0, 14.0]}
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
     # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
     # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
@@ -366,6 +372,8 @@ scenes:
         separation_time: 0.5
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [5.0], tracer_height: [3.0]}
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
     # 6-8 d layers: 1 d of bulk exclusion
     analysis: {bulk_exclusion: 1.0, target_relative_error: 0.02}

@@ -13,6 +13,7 @@
 
 import json
 import math
+import os
 import shutil
 import subprocess
 
@@ -210,3 +211,37 @@ def test_the_headline_rows_compare_each_parameter_with_table_2():
                              exclusion=3.0, draws=100)
     verdicts = {r["key"]: r["verdict"] for r in rheology_rows(rf.fit_document(broken))}
     assert verdicts["rheology/one_law/friction"] == DISAGREE  # μ off by ~13 of its errors
+
+
+MIXTURE_SCENE = """
+scene: s
+scenes:
+  s:
+    box: {length_x: 6.0, length_z: 6.0}
+    seed: 1
+    bin_width: 1.0
+    contact: {normal_stiffness: 200000.0, restitution: 0.88, friction: 0.5, timestep_fraction: 0.02}
+    protocol: {spinup_time: 1.0, segment_time: 1.0, steady_window: 4, min_equilibration_time: 4.0,
+               max_equilibration_time: 6.0, production_time: 4.0, n_blocks: 2, sample_interval: 0.1,
+               msd_max_lag: 1.0, msd_fit_start: 0.3, msd_origin_interval: 0.5}
+    rheology_from: RHEOLOGY
+    studies:
+      mixture: {height: 8.0, sweeps: [{theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}]}
+"""
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "does not exist"),
+    ({"kind": "rheology", "fit_file_version": 1, "parameters": {}}, "missing parameter(s)"),
+])
+def test_rheology_from_is_checked_before_any_job(tmp_path, content, message):
+    from analysis.campaign.config import SCHEMA, SceneError, checked_config
+
+    target = tmp_path / "rheology.json"
+    if content is not None:
+        target.write_text(json.dumps(content))
+    relative = os.path.relpath(target, PROJECT)
+    text = MIXTURE_SCENE.replace("RHEOLOGY", relative)
+    with pytest.raises(SceneError, match="rheology_from") as error:
+        checked_config(yaml.safe_load(text), yaml.safe_load(open(SCHEMA)), SCHEMA)
+    assert message in str(error.value)

@@ -53,6 +53,19 @@ def rheology_flows():
     return flows if len(flows) >= _rheology.MIN_FLOWS else []
 
 
+def rheology_file():
+    """The rheology fit the calibrated predictor reads: the scene's own fit, else the
+    committed fit of ``rheology_from``, else None (the predictor runs with table 2 only)."""
+    if rheology_flows():
+        if SCENE.get("rheology_from"):
+            raise ValueError(f"scene {SCENE_NAME}: rheology_from is set but the scene fits its "
+                             "own rheology (four or more base flows); drop rheology_from")
+        return f"{FITS}/rheology.json"
+    if SCENE.get("rheology_from") and CASES.get("mixture"):
+        return _os.path.join(workflow.basedir, SCENE["rheology_from"])
+    return None
+
+
 def fields_files(*studies):
     return [f"{RESULTS}/{study}/{name}/fields.nc" for study in studies
             for name in CASES.get(study, {})]
@@ -88,6 +101,13 @@ def prediction_files():
     return [f"{RESULTS}/continuum/{name}/prediction.nc" for name in CASES.get("mixture", {})]
 
 
+def calibrated_files(kind):
+    """The calibrated predictor's prediction or comparison files (none without a fit)."""
+    if rheology_file() is None:
+        return []
+    return [f"{RESULTS}/continuum/{name}/{kind}_calibrated.nc" for name in CASES.get("mixture", {})]
+
+
 def headline_inputs(wildcards=None):
     files = {"coefficients": f"{FITS}/coefficients.json", "error_against_run_time": f"{FITS}/error_against_run_time.nc",
              "fields": fields_files("base", "mixture", "tracer")}
@@ -99,7 +119,8 @@ def headline_inputs(wildcards=None):
         files.update(diffusivity=f"{FITS}/diffusivity.nc",
                      temperature=f"{FITS}/effective_temperature.nc",
                      segregation=f"{FITS}/segregation_check.nc",
-                     comparisons=comparison_files())
+                     comparisons=comparison_files(),
+                     calibrated_comparisons=calibrated_files("comparison"))
     if HAS["tracer"]:
         files["drag"] = f"{FITS}/drag.nc"
     if REFERENCE:
@@ -150,5 +171,5 @@ def analysis_targets():
     if HAS["mixture"]:
         targets += [f"{FITS}/effective_temperature.nc", f"{FITS}/segregation_check.nc",
                     f"{FITS}/transient.nc"]
-        targets += comparison_files()
+        targets += comparison_files() + calibrated_files("comparison")
     return targets + figure_files()

@@ -1,5 +1,6 @@
 # Continuum predictor (§3.3, §4.3) for every DEM mixture case, with the fitted b and c(phi)
-# of coefficients.json, and its comparison with the DEM fields (figs 15-17).  The case's
+# of coefficients.json, and its comparison with the DEM fields (figs 15-17): with the paper's
+# table-2 rheology, and where the scene has a rheology fit (its own or rheology_from) with that.  The case's
 # theta, m_H, f_T and nominal height are read from the DEM fields file, not from config.
 
 
@@ -14,6 +15,31 @@ rule predict_continuum:
         f"{RESULTS}/logs/continuum/{{case}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/continuum/{{case}}.tsv"
+    params:
+        analysis=ANALYSIS["predict_continuum"],
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/predict_case.py"
+
+
+rule predict_continuum_calibrated:
+    """The same predictor with this DEM's fitted rheology (fits/rheology.json) instead of table 2."""
+    input:
+        fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
+        coefficients=f"{RESULTS}/fits/coefficients.json",
+        rheology=rheology_file() or [],
+    output:
+        prediction=f"{RESULTS}/continuum/{{case}}/prediction_calibrated.nc",
+        comparison=f"{RESULTS}/continuum/{{case}}/comparison_calibrated.nc",
+    log:
+        f"{RESULTS}/logs/continuum/{{case}}_calibrated.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/continuum/{{case}}_calibrated.tsv"
     params:
         analysis=ANALYSIS["predict_continuum"],
     threads: 1

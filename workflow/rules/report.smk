@@ -181,6 +181,7 @@ rule plot_prediction:
         fields=fields_files("mixture"),
         predictions=prediction_files(),
         comparisons=comparison_files(),
+        calibrated=calibrated_files("prediction"),
     output:
         **{
             name: report(f"{FIGURES}/{name}.png", caption=f"../report/{name}.rst",

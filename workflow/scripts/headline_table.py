@@ -30,6 +30,7 @@ rows = headline_rows(coefficients, AnalysisSettings.restricted(p.analysis), fiel
                      diffusivity=optional["diffusivity"], temperatures=optional["temperature"],
                      segregation=optional["segregation"],
                      comparisons=open_cases(inp.get("comparisons") or []),
+                     calibrated_comparisons=open_cases(inp.get("calibrated_comparisons") or []),
                      error_against_run_time=optional["error_against_run_time"],
                      rheology=json.loads(Path(inp.rheology).read_text()) if inp.get("rheology") else None)
 reference = read_references(list(inp.get("reference") or []))

@@ -17,13 +17,18 @@ coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 settings = AnalysisSettings.restricted(p.analysis)
 dem, = open_fields([inp.fields], settings)
+rheology = inp.get("rheology") or None  # the calibrated rule's fit file; else table 2
 prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings,
                                b_replicates=coefficients.get("b_used_replicates") or [],
-                               drag_replicates=drag_model_replicates(coefficients))
-prediction.attrs["b_source"] = coefficients["b_source"]
+                               drag_replicates=drag_model_replicates(coefficients),
+                               rheology=rheology)
+source = f"fit file {rheology}" if rheology else "table 2 of the paper"
+for ds in (prediction,):
+    ds.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
 comparison = compare(dem, prediction, settings)
-comparison.attrs["b_source"] = coefficients["b_source"]
-logging.info("prediction for %s: H = %.3f d, b = %.4g (%s), c = %.4g (%s)", dem.attrs["case"],
+comparison.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
+logging.info("prediction for %s (rheology: %s): H = %.3f d, b = %.4g (%s), c = %.4g (%s)",
+             dem.attrs["case"], source,
              prediction.attrs["height"], prediction.attrs["b"], coefficients["b_source"],
              prediction.attrs["c"], drag_model.description)
 logging.info("  %s; %s", prediction.attrs["drag_coefficient_packing_note"], prediction.attrs["band_note"])

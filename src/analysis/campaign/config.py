@@ -33,7 +33,7 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from analysis.continuum import flowing_range
+from analysis.continuum import RheologyFileError, flowing_range, read_rheology_file
 from analysis.core import paper
 from analysis.dem.case import start_shift
 
@@ -348,6 +348,20 @@ def validate_scene(name: str, scene: dict) -> list[str]:
         elif not (PROJECT / scene["drag_from"]).is_file():
             problems.append(f"{where}.drag_from: {scene['drag_from']} does not exist (a drag fit, "
                             f"fits/drag.nc, of a published scene, from the repository root)")
+    if scene.get("rheology_from") is not None:
+        path = PROJECT / scene["rheology_from"]
+        if "mixture" not in studies:
+            problems.append(f"{where}.rheology_from: the scene has no mixture study to predict; "
+                            "drop rheology_from")
+        elif not path.is_file():
+            problems.append(f"{where}.rheology_from: {scene['rheology_from']} does not exist (a "
+                            "rheology fit, fits/rheology.json, of a published scene, from the "
+                            "repository root)")
+        else:
+            try:
+                read_rheology_file(path)
+            except RheologyFileError as error:
+                problems.append(f"{where}.rheology_from: {error}")
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")

@@ -111,21 +111,24 @@ def dem_inertial_number(dem: xr.Dataset):
     return np.where(pressure > 0, value, np.nan), np.where(pressure > 0, err, np.nan)
 
 
-def predict_for_case(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings) -> xr.Dataset:
+def predict_for_case(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings,
+                     rheology=None) -> xr.Dataset:
     """Predictor at the DEM case's θ, m_H, f_T (its fields' attributes) with H matched to
-    the DEM inventory and c = c(φ) at the DEM case's bulk φ (table-2 φ(θ) if the DEM has no
-    bulk bin)."""
+    the DEM inventory and c = c(φ) at the DEM case's bulk φ (the model's φ(θ) if the DEM has
+    no bulk bin); ``rheology``: None (table 2), a Rheology or a fit file's path."""
     theta_deg, mass_ratio = float(dem.attrs["theta_deg"]), float(dem.attrs["mass_ratio"])
     heavy_fraction = float(dem.attrs["heavy_fraction_total"])
     nominal_height = float(dem.attrs["layer_height_nominal"])
     solid_height = float((dem["packing_fraction"].fillna(0.0) * dem.attrs["bin_width"]).sum())
-    first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=drag_model)
+    first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=drag_model,
+                    rheology=rheology)
     phi_rheology = float(first.attrs["packing_fraction_value"])
     c_rheology = float(first.attrs["c"])
     phi_dem, _ = bulk_mean_packing_fraction(dem, settings.bulk_exclusion, settings.surface_ratio)
     c_dem = float(drag_model(phi_dem)) if math.isfinite(phi_dem) else c_rheology
     height = solid_height / float(first["packing_fraction"].mean())
-    prediction = predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=c_dem)
+    prediction = predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=c_dem,
+                         rheology=rheology)
     description = getattr(drag_model, "description", str(drag_model))
     prediction.attrs.update({
         "height_source": "DEM inventory: height = integral(phi dy) / phi_model",
@@ -150,11 +153,11 @@ def drag_packing_note(phi_dem, c_dem, phi_rheology, c_rheology) -> str:
 
 
 def predict_with_band(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings,
-                      b_replicates=(), drag_replicates=()) -> xr.Dataset:
+                      b_replicates=(), drag_replicates=(), rheology=None) -> xr.Dataset:
     """:func:`predict_for_case` with the model band: ``<name>_stderr`` for each name of
     :data:`BANDED`, the jackknife error of the prediction over the replicates of b (c held)
     and of the c model (b held), added in quadrature (see the module docstring)."""
-    prediction = predict_for_case(dem, b, drag_model, settings)
+    prediction = predict_for_case(dem, b, drag_model, settings, rheology)
     y = prediction["y"].values
 
     def spread(replicate_predictions):
@@ -164,8 +167,8 @@ def predict_with_band(dem: xr.Dataset, b: float, drag_model, settings: AnalysisS
                                        axis=0) for name in BANDED}
 
     b_reps = [float(v) for v in b_replicates if v is not None and math.isfinite(v) and v > 0]
-    from_b = spread([predict_for_case(dem, v, drag_model, settings) for v in b_reps])
-    from_c = spread([predict_for_case(dem, b, model, settings) for model in drag_replicates])
+    from_b = spread([predict_for_case(dem, v, drag_model, settings, rheology) for v in b_reps])
+    from_c = spread([predict_for_case(dem, b, model, settings, rheology) for model in drag_replicates])
     for name in BANDED:
         prediction[f"{name}_stderr"] = ("y", np.sqrt(from_b[name] ** 2 + from_c[name] ** 2), {
             "comment": "model band: jackknife of the prediction over the replicates of the fitted b and c"})

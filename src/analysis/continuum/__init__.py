@@ -54,7 +54,8 @@ evolve(theta_deg, mass_ratio, heavy_fraction, height, t_end, initial="heavy_on_t
        -> xarray.Dataset
 segregation_flux(heavy_fraction, mass_ratio, theta_deg, viscosity, c=3.0,
                  number_density=1.0) -> ndarray                                   (3.15)
-flowing_range(rheology=None) -> dict;  Rheology, TABLE2
+flowing_range(rheology=None) -> dict;  Rheology, TABLE2; read_rheology_file(path) -> Rheology
+(a fit file of analysis.fits.rheology: ``rheology=`` of predict and evolve also takes its path)
 Command line: ``python -m analysis.continuum --theta 25 --mass-ratio 3 --heavy-fraction 0.5
 --height 25 [--b 0.041 --c 3] --out prediction.nc``
 """
@@ -67,7 +68,14 @@ import numpy as np
 
 from analysis.continuum._evolve import PAPER_C, evolve
 from analysis.continuum._predict import predict
-from analysis.continuum._rheology import PARTICLE_VOLUME, TABLE2, Rheology, flowing_range
+from analysis.continuum._rheology import (
+    PARTICLE_VOLUME,
+    TABLE2,
+    Rheology,
+    RheologyFileError,
+    flowing_range,
+    read_rheology_file,
+)
 
 __all__ = [
     "predict",
@@ -75,6 +83,8 @@ __all__ = [
     "segregation_flux",
     "flowing_range",
     "Rheology",
+    "RheologyFileError",
+    "read_rheology_file",
     "TABLE2",
     "PARTICLE_VOLUME",
 ]

@@ -20,12 +20,14 @@ from analysis.report.figures.common import (
 
 
 def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", figure="15", *,
-                    surface_ratio: float) -> str:
+                    surface_ratio: float, calibrated=None) -> str:
     """Figs 15–17: I, φ, f, τ_xy, γ̇, v_x of the DEM (symbols) and the predictor (lines),
     with the model band (± the jackknife error from b and c, ``<name>_stderr`` of the
     prediction; :func:`analysis.comparison.steady.predict_with_band`) shaded, and in the f
     panel the model's f at the DEM's own weight above each bin (crosses;
-    :func:`analysis.comparison.steady.predicted_on_dem_weight`)."""
+    :func:`analysis.comparison.steady.predicted_on_dem_weight`).  ``calibrated``: the same
+    predictor with this DEM's fitted rheology (by case; dotted lines), beside table 2's."""
+    calibrated = calibrated or {}
     names = ["inertial_number", "packing_fraction", "heavy_fraction", "shear_stress", "shear_rate", "velocity_x"]
     fig, axes = panels(len(names))
     for ds, colour in zip(cases, case_colours(len(cases))):
@@ -47,6 +49,10 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
             if pred is not None:
                 ax.plot(pred[var].values, pred["y"].values, color=style["color"], lw=1.2,
                         ls=style["linestyle"], label=f"model {label}")
+                other = calibrated.get(name)
+                if other is not None:
+                    ax.plot(other[var].values, other["y"].values, color=style["color"], lw=1.0,
+                            ls=":", label=f"model, fitted rheology {label}")
                 band = pred.get(f"{var}_stderr")
                 if band is not None and np.nanmax(np.nan_to_num(band.values)) > 0:
                     ax.fill_betweenx(pred["y"].values, pred[var].values - band.values,
@@ -65,6 +71,8 @@ def plot_prediction(cases, predictions, comparisons, path, vary="theta_deg", fig
              + ("; ×: the model's f at the DEM's own weight above each bin, M/M(0) (its φ(y) taken out)"
                 if "predicted_heavy_fraction_on_dem_weight" in first else "")
              if first is not None else "")
+    if calibrated:
+        coeff += "\ndotted: the predictor with this DEM's fitted μ(I), φ(I), a (fits/rheology.json) instead of table 2"
     fig.suptitle(f"Predictor (lines) against DEM (symbols), analogue of fig {figure}; {coeff}", fontsize=8)
     return save_figure(fig, path)
 

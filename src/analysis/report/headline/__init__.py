@@ -90,6 +90,7 @@ from analysis.report.headline.mixtures import (
 )
 from analysis.report.headline.prediction import (
     PROFILE_ROWS,
+    calibrated_comparison_rows,
     comparison_rows,
 )
 from analysis.report.headline.references import (
@@ -125,6 +126,7 @@ __all__ = [
     "beside_reference",
     "buoyancy_rows",
     "certification_rows",
+    "calibrated_comparison_rows",
     "comparison_rows",
     "diffusivity_rows",
     "drag_rows",
@@ -152,7 +154,7 @@ __all__ = [
 
 def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diffusivity=None,
                   temperatures=None, segregation=None, comparisons=(), error_against_run_time=None,
-                  rheology=None) -> list[dict]:
+                  rheology=None, calibrated_comparisons=()) -> list[dict]:
     rows = []
     rows += rheology_rows(rheology)
     rows += buoyancy_rows(buoyancy)
@@ -163,6 +165,7 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     rows += temperature_rows(temperatures)
     rows += segregation_rows(segregation)
     rows += comparison_rows(comparisons)
+    rows += calibrated_comparison_rows(calibrated_comparisons)
     rows += error_against_run_time_rows(error_against_run_time)
     return rows
 

@@ -123,3 +123,19 @@ def _centre_of_mass_rows(comp: xr.Dataset, status: str, section: str) -> list[di
                  f"(difference {plus_minus(diff, err, 3)})", v,
                  prefix + reason + "agree = within 2σ; the predictor's error is its band taken as fully "
                  "correlated over the bins", section, f"prediction/heavy_centre_of_mass/{comp.attrs['case']}")]
+
+
+def calibrated_comparison_rows(comparisons) -> list[dict]:
+    """The rows of :func:`comparison_rows` for the predictor run with this DEM's fitted
+    rheology (``comparison_calibrated.nc``, :mod:`analysis.fits.rheology`) instead of table
+    2: the same verdicts, quantities named "predictor with this DEM's rheology", keys under
+    ``calibrated/``."""
+    rows = comparison_rows(comparisons)
+    sources = {str(c.attrs.get("case")): c.attrs.get("rheology_source", "a rheology fit file")
+               for c in comparisons}
+    for row in rows:
+        row["quantity"] = row["quantity"].replace("predictor", "predictor with this DEM's rheology", 1)
+        case = row["key"].rsplit("/", 1)[-1]
+        row["note"] = f"rheology: {sources.get(case, 'a rheology fit file')}; {row['note']}"
+        row["key"] = f"calibrated/{row['key']}"
+    return rows
