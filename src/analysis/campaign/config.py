@@ -350,10 +350,7 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                             f"fits/drag.nc, of a published scene, from the repository root)")
     if scene.get("rheology_from") is not None:
         path = PROJECT / scene["rheology_from"]
-        if "mixture" not in studies:
-            problems.append(f"{where}.rheology_from: the scene has no mixture study to predict; "
-                            "drop rheology_from")
-        elif not path.is_file():
+        if not path.is_file():  # (unused, but still checked, in a scene without mixtures)
             problems.append(f"{where}.rheology_from: {scene['rheology_from']} does not exist (a "
                             "rheology fit, fits/rheology.json, of a published scene, from the "
                             "repository root)")
