@@ -29,7 +29,7 @@ from pathlib import Path
 from analysis.report.headline import not_measured_line
 
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
-SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison.nc", "figures/*.png",
+SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison*.nc", "figures/*.png",
                  "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv")
 #: (a tracer case's own fields.nc, ~1 MB of flow between its runs, stays behind)
 FIELDS = ("base/*/fields.nc", "mixture/*/fields.nc", "tracer/*/tracers.nc")
