@@ -125,7 +125,7 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
     readme += [readme_table(doc), "## Files", "",
                "`headline.json` (the table above, read by every other scene's headline), "
                "`fits/` (coefficients and fit summaries), `continuum/*/comparison.nc` (predictor "
-               "against DEM), `figures/` (the report's figures and tables), `stability/`, "
+               "against DEM; `comparison_calibrated.nc`: with the rheology fit), `figures/` (the report's figures and tables), `stability/`, "
                "`benchmarks/` (wall time of every job)"
                + (", and the base flows' and mixtures' `fields.nc`, the tracer cases' `tracers.nc`"
                   if with_fields else "") + ".", ""]
