@@ -124,9 +124,11 @@ scenes:
     continuum: {b: 0.041, c: 3.0}
     # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
     # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
-    # 6 % below; README "MSD fit window"); c from y0 = 10 and 14 only (section 4.1)
+    # 6 % below; README "MSD fit window"); c from y0 = 10 and 14 only (section 4.1); the
+    # rheology fitted over the paper's dense range of base flows (22-29 deg, phi >= 0.51) and
+    # 21, the 30 deg flow (phi 0.48) compared with it (reference/README.md)
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
-               drag_fit_heights: [10.0, 14.0]}
+               drag_fit_heights: [10.0, 14.0], rheology_theta_max: 29.0}
 
   # ---------------------------------------------------------------------------------
   reference_mixtures:

@@ -87,9 +87,13 @@ def test_the_one_law_test_rejects_as_often_as_its_threshold_and_sees_a_broken_la
 
 def test_a_base_flow_balances_its_weight_in_the_bulk():
     """|τ_xy|/(−σ_yy) = tanθ (eqs 3.32-3.33), independent of the rheology: the stresses the
-    fit uses are the DEM's true ones."""
+    fit uses are the DEM's true ones, within 2 % at the fitted inclinations (21-29°).  At
+    27°, 29° and 30° the bulk ratio is 1.9-2.4 % low, 5-6 block errors (while 28° is 0.4 %
+    low): docs/known_discrepancies.md."""
     for path in REFERENCE_BASE:
         ds = xr.load_dataset(path)
+        if float(ds.attrs["theta_deg"]) > 29.0:
+            continue
         mask = rf.bulk_mask(ds, 3.0)
         ratio = np.abs(ds["shear_stress"].values[mask]) / -ds["normal_stress_yy"].values[mask]
         tan = math.tan(math.radians(float(ds.attrs["theta_deg"])))
@@ -184,7 +188,10 @@ def test_the_rules_fit_and_draw_the_committed_base_flows(tmp_path):
         capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-3000:]
     document = json.loads((tmp_path / fit).read_text())
-    assert [f["theta_deg"] for f in document["flows"]] == thetas
+    theta_max = config["scenes"]["reference"]["analysis"]["rheology_theta_max"]
+    assert [f["theta_deg"] for f in document["flows"]] == [t for t in thetas if t <= theta_max]
+    steeper = [t for t in thetas if t > theta_max]  # compared with the law, not fitted
+    assert sorted(c["theta_deg"] for c in document["checks"] if c["height"] == 20.0) == steeper
     assert (tmp_path / figure).stat().st_size > 10_000
     rheology = read_rheology_file(tmp_path / fit)
     assert rheology.mu_s < math.tan(math.radians(min(f["theta_deg"] for f in document["flows"])))

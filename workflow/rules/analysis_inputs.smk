@@ -48,9 +48,10 @@ def rheology_flows():
     """The base flows of the rheology fit: those with the scene's contact friction (other
     frictions are another material), at least four of them, else none (no fit)."""
     friction = float(SCENE["contact"]["friction"])
-    flows = [f"{RESULTS}/base/{name}/fields.nc" for name, case in CASES.get("base", {}).items()
-             if case.friction == friction]
-    return flows if len(flows) >= _rheology.MIN_FLOWS else []
+    flows = {f"{RESULTS}/base/{name}/fields.nc": case for name, case in CASES.get("base", {}).items()
+             if case.friction == friction}
+    fitted = [case for case in flows.values() if case.theta_deg <= _ANALYSIS.rheology_theta_max]
+    return list(flows) if len(fitted) >= _rheology.MIN_FLOWS else []
 
 
 def rheology_file():

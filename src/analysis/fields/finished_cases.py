@@ -10,6 +10,7 @@ the defaults of the schema) and the configured predictor coefficients (``continu
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -45,6 +46,9 @@ class AnalysisSettings:
     drag_fit_heights : the tracer heights y0 (d) whose cases enter the fit of c; the others
         are drawn in fig 4 only (the paper drops y = 6 and 18 from c); None: every height
         whose tracers' mean lies in the bulk.
+    rheology_theta_max : the steepest base flow (degrees) the rheology fit takes
+        (:mod:`analysis.fits.rheology`); steeper ones are compared with the fitted laws, not
+        fitted (inf: every flow).
     """
 
     bulk_exclusion: float = 3.0
@@ -56,6 +60,7 @@ class AnalysisSettings:
     diffusivity_slope: float = paper.DIFFUSIVITY_SLOPE.value
     msd_strain_window: tuple[float, float] | None = None
     drag_fit_heights: tuple[float, ...] | None = None
+    rheology_theta_max: float = math.inf
 
     @classmethod
     def from_scene(cls, scene: dict) -> "AnalysisSettings":

@@ -72,7 +72,7 @@ FRICTION_PARAMETERS = ("mu_s", "mu_m", "I0")
 PACKING_PARAMETERS = ("phi_max", "phi_min")
 PARAMETERS = FRICTION_PARAMETERS + PACKING_PARAMETERS + ("a",)
 #: the scene's analysis settings this fit reads (the rule's params)
-ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio")
+ANALYSIS_SETTINGS = ("bulk_exclusion", "surface_ratio", "rheology_theta_max")
 #: the fewest flows a fit takes (three parameters of μ(I) and one degree of freedom)
 MIN_FLOWS = 4
 #: p-value below which the flows are said not to follow one law
@@ -445,21 +445,27 @@ def write_fit_file(document: dict, path) -> dict:
 
 
 def fit_rheology_files(fields_files, out, *, exclusion: float, check_files=(),
-                       surface_ratio: float = 0.5, draws: int = BOOTSTRAP_DRAWS) -> dict:
-    """Fit the flows of ``fields_files``, compare the flows of ``check_files`` with the law,
-    write the fit file ``out`` and return its content (the Snakemake rule and the CLI)."""
+                       surface_ratio: float = 0.5, theta_max: float = math.inf,
+                       draws: int = BOOTSTRAP_DRAWS) -> dict:
+    """Fit the flows of ``fields_files`` up to ``theta_max`` degrees, compare the steeper
+    ones and the flows of ``check_files`` with the laws, write the fit file ``out`` and
+    return its content (the Snakemake rule and the CLI)."""
     datasets = {str(f): xr.load_dataset(f) for f in fields_files}
     # a flow that did not reach a steady state has no rheology to give: left out, and listed
     excluded = [{"case": ds.attrs.get("case", path), "status": steady_state_status(ds)}
                 for path, ds in datasets.items() if not is_steady(ds)]
-    points = [flow_point(ds, exclusion, surface_ratio) for ds in datasets.values() if is_steady(ds)]
+    steady = [ds for ds in datasets.values() if is_steady(ds)]
+    steeper = [ds for ds in steady if float(ds.attrs["theta_deg"]) > theta_max]
+    points = [flow_point(ds, exclusion, surface_ratio) for ds in steady
+              if float(ds.attrs["theta_deg"]) <= theta_max]
     points.sort(key=lambda p: (p.height, p.theta_deg))
     fit = fit_rheology(points, exclusion, draws=draws)
-    checks = [xr.load_dataset(f) for f in check_files]
+    checks = steeper + [xr.load_dataset(f) for f in check_files]
     check_points(fit, [flow_point(ds, exclusion, surface_ratio) for ds in checks if is_steady(ds)])
     document = fit_document(fit, sources=[str(f) for f in fields_files]
                             + [f"check: {f}" for f in check_files])
     document["excluded_flows"] = excluded
+    document["theta_max"] = theta_max if math.isfinite(theta_max) else None
     return write_fit_file(document, out)
 
 
@@ -473,9 +479,11 @@ def main(argv=None) -> int:
                         help="bulk exclusion from the base and the free surface, d")
     parser.add_argument("--check", nargs="*", default=[],
                         help="fields.nc of flows to compare with the law, not fitted")
+    parser.add_argument("--theta-max", type=float, default=math.inf,
+                        help="fit the flows up to this inclination (degrees), compare the rest")
     args = parser.parse_args(argv)
     document = fit_rheology_files(args.fields, args.out, exclusion=args.exclusion,
-                                  check_files=args.check)
+                                  check_files=args.check, theta_max=args.theta_max)
     for name, entry in document["parameters"].items():
         print(f"{name:8s} {entry['value']:.4f} ± {entry['stderr']:.4f}  (table 2 {entry['table2']:.4f})")
     return 0
