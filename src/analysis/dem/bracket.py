@@ -589,6 +589,11 @@ class Bracket:
                 start.worker.kill()
             else:
                 self._ask_to_stop(start, signal.SIGTERM)
+        self._join_all()
+
+    def _join_all(self) -> None:
+        """Wait for every start, :data:`STOP_GRACE_SECONDS` for all of them together, then
+        SIGKILL the ones still alive."""
         deadline = time.monotonic() + STOP_GRACE_SECONDS
         for start in self.starts:
             start.worker.join(timeout=max(0.0, deadline - time.monotonic()))
@@ -622,12 +627,7 @@ class Bracket:
         for start in self.starts:
             if isinstance(start.result, dict):
                 self._send(start, ("discard" if discard else "keep",))
-        deadline = time.monotonic() + STOP_GRACE_SECONDS
-        for start in self.starts:
-            start.worker.join(timeout=max(0.0, deadline - time.monotonic()))
-            if start.worker.is_alive():
-                start.worker.kill()
-                start.worker.join(timeout=5)
+        self._join_all()
         if discard and self.checkpoint_dir:  # what a start could not remove itself
             for start in self.starts:
                 shutil.rmtree(Path(self.checkpoint_dir) / start.name, ignore_errors=True)
