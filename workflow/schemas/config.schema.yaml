@@ -204,7 +204,7 @@ $defs:
         additionalProperties: false
         description: fits of b and c, predictor-vs-DEM comparison and report (section 4)
         properties:
-          rheology_theta_max: {type: number, description: "the steepest base flow (degrees) the rheology fit (mu(I), phi(I), a) takes; steeper flows are compared with the fitted laws, not fitted (unset: every flow)"}
+          rheology_theta_max: {type: number, exclusiveMinimum: 0, maximum: 90, default: 90, description: "the steepest base flow (degrees) the rheology fit (mu(I), phi(I), a) takes; steeper flows are compared with the fitted laws, not fitted (90: every flow)"}
           bulk_exclusion: {type: number, minimum: 0, default: 3.0, description: "bins within this distance of the base and of the free surface are left out of every fit and comparison, d (paper ~3)"}
           surface_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.5, description: "the free surface is where phi drops below this fraction of its bulk value"}
           error_floor: {type: number, minimum: 0, maximum: 1, default: 0.2, description: "smallest per-point error in a weighted fit, as a fraction of the median point error"}

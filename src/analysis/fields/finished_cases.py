@@ -10,7 +10,6 @@ the defaults of the schema) and the configured predictor coefficients (``continu
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -48,7 +47,7 @@ class AnalysisSettings:
         whose tracers' mean lies in the bulk.
     rheology_theta_max : the steepest base flow (degrees) the rheology fit takes
         (:mod:`analysis.fits.rheology`); steeper ones are compared with the fitted laws, not
-        fitted (inf: every flow).
+        fitted (90: every flow).
     """
 
     bulk_exclusion: float = 3.0
@@ -60,7 +59,7 @@ class AnalysisSettings:
     diffusivity_slope: float = paper.DIFFUSIVITY_SLOPE.value
     msd_strain_window: tuple[float, float] | None = None
     drag_fit_heights: tuple[float, ...] | None = None
-    rheology_theta_max: float = math.inf
+    rheology_theta_max: float = 90.0
 
     @classmethod
     def from_scene(cls, scene: dict) -> "AnalysisSettings":

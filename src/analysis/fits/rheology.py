@@ -465,7 +465,7 @@ def fit_rheology_files(fields_files, out, *, exclusion: float, check_files=(),
     document = fit_document(fit, sources=[str(f) for f in fields_files]
                             + [f"check: {f}" for f in check_files])
     document["excluded_flows"] = excluded
-    document["theta_max"] = theta_max if math.isfinite(theta_max) else None
+    document["theta_max"] = float(theta_max) if math.isfinite(theta_max) else None
     return write_fit_file(document, out)
 
 
