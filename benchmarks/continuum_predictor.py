@@ -4,7 +4,8 @@ Run:  PYTHONPATH=src python benchmarks/continuum_predictor.py [--quick]
 
 Measures
   * time per steady prediction (default case θ = 25°, m_H = 3, f_T = 0.5, H = 25, 1001
-    output points) and over a sweep of cases;
+    output points) and over a sweep of cases, and with this DEM's fitted rheology
+    (reference/fits/rheology.json) beside table 2's;
   * error against run time of the predictor itself as the quadrature is refined
     (panel width, Gauss points), against a reference at panel width 1/8 with 16 points;
   * the same for a naive table-5 fixed point on a uniform grid (trapezoid integrals, α by
@@ -32,7 +33,7 @@ from scipy.special import expit
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from analysis.continuum import evolve, predict  # noqa: E402
+from analysis.continuum import evolve, predict, read_rheology_file  # noqa: E402
 from analysis.continuum._predict import PAPER_B, PAPER_C  # noqa: E402
 from analysis.continuum._rheology import TABLE2, flow_constants  # noqa: E402
 
@@ -128,6 +129,17 @@ def main(argv=None):
     ds, t_med, t_min = timed(lambda: predict(**CASE), rep)
     results["predict_ms"] = round(1e3 * t_med, 3)
     results["predict_ms_min"] = round(1e3 * t_min, 3)
+    # the calibrated predictor (issue 33): this DEM's rheology from its fit file, as an
+    # object read once and as a path read on every call, in the same run as table 2's
+    fit_file = ROOT / "reference" / "fits" / "rheology.json"
+    if fit_file.is_file():
+        fitted = read_rheology_file(fit_file)
+        _, t_fit, _ = timed(lambda: predict(**CASE, rheology=fitted), rep)
+        _, t_path, _ = timed(lambda: predict(**CASE, rheology=str(fit_file)), rep)
+        results["predict_ms_fitted_rheology"] = round(1e3 * t_fit, 3)
+        results["predict_ms_fitted_rheology_path"] = round(1e3 * t_path, 3)
+        print(f"predict with the fitted rheology: {1e3 * t_fit:.3f} ms (object), "
+              f"{1e3 * t_path:.3f} ms (path) against {1e3 * t_med:.3f} ms (table 2)")
     results["predict_newton_iterations"] = ds.attrs["solver_newton_iterations"]
     results["predict_inventory_error"] = ds.attrs["inventory_error"]
     sweep = {}
