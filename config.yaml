@@ -131,6 +131,44 @@ scenes:
                drag_fit_heights: [10.0, 14.0], rheology_theta_max: 29.0}
 
   # ---------------------------------------------------------------------------------
+  drag_mass_ratio:
+    description: >
+      Does c depend on the tracer mass (issue 33, point 3)? The reference scene's tracers at
+      y0 = 10 at 25 and 28 degrees with four times its m_H = 2 tracers (192 runs) beside its
+      m_H = 20 ones (48 runs), in the reference's box, protocol and seed: the m_H = 2 bend at
+      28 degrees (eta v 0.45 +- 0.12 against 0.09 on the line through the origin, 3.1 sigma)
+      confirmed or refuted at >= 5 sigma, and looked for at 25. About 40 min on 2 cores.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 2500.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [25.0, 28.0]}
+      tracer:
+        runs: 48
+        sweeps:
+          - {theta_deg: [25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
+          - {theta_deg: [25.0, 28.0], mass_ratio: [2.0], tracer_height: [10.0], runs: 192}
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
+               drag_fit_heights: [10.0]}
+
+  # ---------------------------------------------------------------------------------
   reference_mixtures:
     description: >
       The paper's second half, mixture by mixture (issue 20): the 50:50 m_H = 3 mixture at
