@@ -2,7 +2,7 @@
 continuum predictor, whose φ is uniform from its no-slip plane y = 0 to its surface, misses
 near the base and the free surface.
 
-Run:  PYTHONPATH=src python benchmarks/boundary_layers.py
+Run:  .venv/bin/python benchmarks/boundary_layers.py   (the package installed, as the README sets up)
 
 For each committed base flow (reference/base, H = 20, 21–30°) and certified mixture
 (reference_mixtures, H = 25), from its fields file:
@@ -25,19 +25,17 @@ from __future__ import annotations
 
 import glob
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+from analysis.comparison.steady import fit_velocity_offset
+from analysis.continuum import predict
+from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
+from analysis.fields.finished_cases import is_steady
 
-from analysis.comparison.steady import fit_velocity_offset  # noqa: E402
-from analysis.continuum import predict  # noqa: E402
-from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction  # noqa: E402
-from analysis.fields.finished_cases import is_steady  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 EXCLUSION = 3.0
 FIT = str(ROOT / "reference" / "fits" / "rheology.json")
