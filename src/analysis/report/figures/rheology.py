@@ -51,7 +51,8 @@ def plot_rheology(document: dict, path) -> str:
     fig, axes = panels(2, cols=2, width=3.8, height=3.4, sharey=False, ylabel=None)
     flows, checks = document["flows"], document.get("checks", [])
     inertial = np.array([f["inertial_number"] for f in flows])
-    span = np.linspace(0.5 * inertial.min(), 1.15 * inertial.max(), 200)
+    reach = max([inertial.max()] + [c["inertial_number"] for c in checks])
+    span = np.linspace(0.5 * inertial.min(), 1.1 * reach, 200)
     for ax, law, name, paper in (
             (axes[0], "friction", "friction_coefficient",
              friction_law(span, TABLE2.mu_s, TABLE2.mu_m, TABLE2.I0)),
@@ -75,6 +76,11 @@ def plot_rheology(document: dict, path) -> str:
                         xerr=[c["inertial_number_stderr"] for c in checks], fmt="s",
                         mfc="none", color="C3", ms=4, capsize=2,
                         label=_checks_label(checks))
+            for c in checks:
+                if c["mass_ratio"] == 1.0:  # a base flow that was not fitted: its θ
+                    ax.annotate(f"{c['theta_deg']:g}°", (c["inertial_number"], c[name]),
+                                fontsize=6, xytext=(3, -8 if law == "friction" else 3),
+                                textcoords="offset points")
         ax.set_xlabel(LABEL["inertial_number"])
         ax.set_ylabel(r"$\mu = |\tau_{xy}|/P$" if law == "friction" else LABEL["packing_fraction"])
         ax.legend(loc="upper left" if law == "friction" else "lower left", fontsize=6)
