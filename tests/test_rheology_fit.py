@@ -22,6 +22,7 @@ import pytest
 import xarray as xr
 import yaml
 from conftest import PROJECT, SNAKEMAKE
+from test_drag_study import SCENE as DRAG_SCENE
 
 from analysis.continuum import TABLE2, predict
 from analysis.continuum._rheology import RheologyFileError, read_rheology_file
@@ -220,18 +221,8 @@ def test_the_headline_rows_compare_each_parameter_with_table_2():
     assert verdicts["rheology/one_law/friction"] == DISAGREE  # μ off by ~13 of its errors
 
 
-MIXTURE_SCENE = """
-scene: s
-scenes:
-  s:
-    box: {length_x: 6.0, length_z: 6.0}
-    seed: 1
-    bin_width: 1.0
-    contact: {normal_stiffness: 200000.0, restitution: 0.88, friction: 0.5, timestep_fraction: 0.02}
-    protocol: {spinup_time: 1.0, segment_time: 1.0, steady_window: 4, min_equilibration_time: 4.0,
-               max_equilibration_time: 6.0, production_time: 4.0, n_blocks: 2, sample_interval: 0.1,
-               msd_max_lag: 1.0, msd_fit_start: 0.3, msd_origin_interval: 0.5}
-    rheology_from: RHEOLOGY
+#: the drag study's scene, with a mixture study and a rheology fit file instead of its studies
+MIXTURE_SCENE = DRAG_SCENE.split("    studies:\n")[0] + """    rheology_from: RHEOLOGY
     studies:
       mixture: {height: 8.0, sweeps: [{theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}]}
 """

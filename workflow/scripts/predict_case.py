@@ -5,6 +5,7 @@ import logging
 import sys
 
 from analysis.comparison.steady import compare, predict_with_band
+from analysis.continuum import read_rheology_file
 from analysis.core.netcdf import write_netcdf_atomic
 from analysis.fields.finished_cases import AnalysisSettings, open_fields
 from analysis.fits.coefficients import read_coefficients
@@ -17,14 +18,14 @@ coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 settings = AnalysisSettings.restricted(p.analysis)
 dem, = open_fields([inp.fields], settings)
-rheology = inp.get("rheology") or None  # the calibrated rule's fit file; else table 2
+fit_file = inp.get("rheology") or None  # the calibrated rule's fit file; else table 2
+rheology = read_rheology_file(fit_file) if fit_file else None  # read once, not per replicate
 prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings,
                                b_replicates=coefficients.get("b_used_replicates") or [],
                                drag_replicates=drag_model_replicates(coefficients),
                                rheology=rheology)
-source = f"fit file {rheology}" if rheology else "table 2 of the paper"
-for ds in (prediction,):
-    ds.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
+source = f"fit file {fit_file}" if fit_file else "table 2 of the paper"
+prediction.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
 comparison = compare(dem, prediction, settings)
 comparison.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
 logging.info("prediction for %s (rheology: %s): H = %.3f d, b = %.4g (%s), c = %.4g (%s)",

@@ -62,7 +62,7 @@ from analysis.continuum._rheology import (
 from analysis.fields.bulk_region import bulk_mask
 from analysis.fields.finished_cases import is_steady, steady_state_status
 from analysis.fields.profiles import rebuild_fields
-from analysis.fits.regression import fit_line
+from analysis.fits.regression import fit_line, fit_proportional
 
 #: the observables of a flow point, in the order of :data:`OBSERVABLE_NAMES`
 OBSERVABLES = ("inertial_number", "friction_coefficient", "packing_fraction",
@@ -86,7 +86,7 @@ class RheologyFitError(ValueError):
 
 
 __all__ = ["FlowPoint", "RheologyFit", "RheologyFitError", "check_points", "fit_rheology",
-           "flow_point", "friction_law", "packing_law", "read_rheology_file", "write_fit_file"]
+           "flow_point", "friction_law", "law_band", "packing_law", "read_rheology_file", "write_fit_file"]
 
 
 @dataclass
@@ -251,12 +251,6 @@ def fit_packing(inertial, phi, inertial_err, phi_err):
     return np.array([phi_max, phi_max + slope]), covariance, float(chi2)
 
 
-def _weighted_mean(values, errors):
-    w = 1.0 / np.asarray(errors, dtype=float) ** 2
-    mean = float(np.sum(w * values) / np.sum(w))
-    return mean, float(1.0 / math.sqrt(np.sum(w))), float(np.sum(w * (values - mean) ** 2))
-
-
 def _fit_points(points: list[FlowPoint], keep=None, start=None) -> dict:
     """Every fit on the flows' block means (``keep``: the blocks used), as one dict."""
     def column(name, err=False):
@@ -267,8 +261,10 @@ def _fit_points(points: list[FlowPoint], keep=None, start=None) -> dict:
         inertial, column("friction_coefficient"), inertial_err, column("friction_coefficient", True), start)
     packing, packing_cov, packing_chi2 = fit_packing(
         inertial, column("packing_fraction"), inertial_err, column("packing_fraction", True))
-    a, a_err, a_chi2 = _weighted_mean(column("stress_anisotropy"),
-                                      column("stress_anisotropy", True))
+    anisotropy = column("stress_anisotropy")  # a constant: y = a · 1, weighted
+    mean = fit_proportional(np.ones_like(anisotropy), anisotropy, column("stress_anisotropy", True))
+    a, a_err = mean.slope, mean.slope_stderr_statistical
+    a_chi2 = mean.chi2_reduced * (mean.n_points - 1)
     values = np.concatenate([friction, packing, [a]])
     return {"values": values, "friction_covariance": friction_cov,
             "packing_covariance": packing_cov, "a_stderr": a_err,
@@ -303,14 +299,22 @@ class RheologyFit:
 
     def law_error(self, law: str, inertial_number) -> np.ndarray:
         """1σ of the fitted law at I (jackknife covariance propagated)."""
-        inertial = np.atleast_1d(np.asarray(inertial_number, dtype=float))
-        if law == "friction":
-            d = _friction_jacobian(inertial, *self.values[:3])
-            cov = self.covariance[:3, :3]
-        else:
-            d = np.stack([1.0 - inertial, inertial], axis=-1)
-            cov = self.covariance[3:5, 3:5]
-        return np.sqrt(np.einsum("ni,ij,nj->n", d, cov, d))
+        return law_band(self.values, self.covariance, law, inertial_number)[1]
+
+
+def law_band(values, covariance, law: str, inertial_number):
+    """(the law, its 1σ) at I for parameters ``values`` in :data:`PARAMETERS` order with
+    ``covariance``: μ(I) for ``law`` "friction", φ(I) for "packing"."""
+    values, covariance = np.asarray(values, dtype=float), np.asarray(covariance, dtype=float)
+    inertial = np.atleast_1d(np.asarray(inertial_number, dtype=float))
+    if law == "friction":
+        centre = friction_law(inertial, *values[:3])
+        gradient, block = _friction_jacobian(inertial, *values[:3]), slice(0, 3)
+    else:
+        centre = packing_law(inertial, *values[3:5])
+        gradient, block = np.stack([1.0 - inertial, inertial], axis=-1), slice(3, 5)
+    sub = covariance[block, block]
+    return centre, np.sqrt(np.einsum("ni,ij,nj->n", gradient, sub, gradient))
 
 
 def _jackknife_covariance(replicates: np.ndarray) -> np.ndarray:

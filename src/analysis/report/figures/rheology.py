@@ -11,32 +11,15 @@ from __future__ import annotations
 import numpy as np
 
 from analysis.continuum import TABLE2
-from analysis.fits.rheology import (
-    FRICTION_PARAMETERS,
-    PACKING_PARAMETERS,
-    friction_law,
-    packing_law,
-)
+from analysis.fits.rheology import friction_law, law_band, packing_law
 from analysis.report.figures.common import LABEL, panels, save_figure
 
 
 def _law_band(document: dict, law: str, inertial):
     """The fitted law and its 1σ band at ``inertial`` (the fit file's covariance)."""
     order = document["parameter_order"]
-    values = np.array([document["parameters"][k]["value"] for k in order])
-    cov = np.array(document["covariance"])
-    if law == "friction":
-        index = [order.index(k) for k in FRICTION_PARAMETERS]
-        mu_s, mu_m, I0 = values[index]
-        centre = friction_law(inertial, mu_s, mu_m, I0)
-        grad = np.stack([1.0 - 1.0 / (I0 / inertial + 1.0), 1.0 / (I0 / inertial + 1.0),
-                         -(mu_m - mu_s) * inertial / (I0 + inertial) ** 2], axis=-1)
-    else:
-        index = [order.index(k) for k in PACKING_PARAMETERS]
-        centre = packing_law(inertial, *values[index])
-        grad = np.stack([1.0 - inertial, inertial], axis=-1)
-    sub = cov[np.ix_(index, index)]
-    return centre, np.sqrt(np.einsum("ni,ij,nj->n", grad, sub, grad))
+    values = [document["parameters"][k]["value"] for k in order]
+    return law_band(values, document["covariance"], law, inertial)
 
 
 def _checks_label(checks) -> str:
