@@ -221,6 +221,55 @@ scenes:
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
+  bracket_validation:
+    description: >
+      The validation run of the targeted bracket (issue 34): the canonical H = 25 mixture
+      (25 deg, m_H 3, f_T 0.5, 8 d box) of reference_mixtures, its two starts placed at the
+      estimated steady Delta y / y-bar plus and minus 1 % (the calibrated predictor corrected
+      by its miss on the two other certified m_H 3 mixtures, never the canonical result
+      itself), certified by the powered stopping rule. One run, about 1 h 15 of both cores.
+    box: {length_x: 8.0, length_z: 8.0}
+    bin_width: 1.0
+    seed: 2013
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 1500.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    stability:
+      normal_stiffness: [200000.0, 2000000.0]
+      timestep_fraction: [0.04, 0.02]
+      mass_ratios: [3.0]
+      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 200.0}
+      chute: {height: 6.0, duration: 2.0}
+    studies:
+      mixture:
+        height: 25.0
+        certification: bracket
+        bracket:
+          starts: [targeted_over, targeted_under]
+          rule: power
+          target_offset: 0.01
+          # the predictor's miss measured on certified mixtures other than this one
+          target_from:
+            - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc
+            - reference_mixtures/mixture/theta25_mH3_fT0.25/fields.nc
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+    drag_from: reference/fits/drag.nc
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    rheology_from: reference/fits/rheology.json
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
+
   # ---------------------------------------------------------------------------------
   medium:
     description: >

@@ -72,6 +72,16 @@ def dem_params(study):
     )
 
 
+def mixture_start_files(wildcards):
+    """Files a mixture's starts are built from (targeted starts, analysis.dem.targeted): the
+    fitted rheology, the tracer fit of c(phi) and the certified mixtures whose miss corrects
+    the estimate; none for the other starts."""
+    config = CASE_CONFIGS["mixture"][wildcards.case]
+    continuum = config.get("continuum") or {}
+    files = [continuum[k] for k in ("rheology", "drag") if continuum.get(k)]
+    return files + list((config.get("bracket") or {}).get("target_from") or [])
+
+
 def dem_processes(study, case):
     """Processes of a DEM job: 2 for a bracketed mixture (its two starts at once), else 1."""
     return 2 if CASE_CONFIGS[study][case].get("certification") == "bracket" else 1

@@ -42,6 +42,7 @@ rule simulate_base:
 rule simulate_mixture:
     input:
         base=base_packing_file(),
+        starts=mixture_start_files,
     output:
         fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
     log:

@@ -134,7 +134,7 @@ $defs:
             required: [height, sweeps]
             properties:
               height: {type: number, exclusiveMinimum: 2, description: "layer height H of the mixture, d (paper 25)"}
-              initial_arrangement: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing], default: heavy_on_top, description: "initial placement of heavy particles (one-sided certification): heavy_on_top (paper), heavy_on_bottom, mixed (random), predicted (heavy lattice sites drawn from the continuum model's f(y)), predicted_flowing (light-only spin-up, then heavy masses drawn by height from the prediction), predicted_below / predicted_above (the same from the prediction shifted down / up by bracket.shift), heavy_on_bottom_flowing (light-only spin-up, then the heavy masses to the lowest particles: complete segregation)"}
+              initial_arrangement: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing], default: heavy_on_top, description: "initial placement of heavy particles (one-sided certification): heavy_on_top (paper), heavy_on_bottom, mixed (random), predicted (heavy lattice sites drawn from the continuum model's f(y)), predicted_flowing (light-only spin-up, then heavy masses drawn by height from the prediction), predicted_below / predicted_above (the same from the prediction shifted down / up by bracket.shift), heavy_on_bottom_flowing (light-only spin-up, then the heavy masses to the lowest particles: complete segregation); targeted_over / targeted_under (bracket starts only: light-only spin-up, then heavy masses drawn so that Delta y / y-bar hits the estimate plus / minus bracket.target_offset, analysis.dem.targeted)"}
               certification:
                 type: string
                 enum: [one_sided, bracket]
@@ -146,11 +146,16 @@ $defs:
                 additionalProperties: false
                 description: the two starts of a bracketed mixture and the precision they must reach
                 properties:
-                  starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
+                  starts: {type: array, minItems: 2, maxItems: 2, items: {type: string, enum: [heavy_on_top, heavy_on_bottom, mixed, predicted, predicted_flowing, predicted_below, predicted_above, heavy_on_bottom_flowing, targeted_over, targeted_under]}, default: [predicted_below, predicted_above], description: "initial arrangements of the two starts (production continues from the first)"}
                   shift: {type: number, minimum: 0, default: 2.0, description: "d by which predicted_below / predicted_above shift the predicted f(y) down / up"}
                   shift_above: {type: [number, "null"], minimum: 0, default: null, description: "d by which predicted_above shifts the predicted f(y) up, where it differs from shift (null: shift); the under-segregated side relaxes slower in the DEM, so it may start nearer"}
                   precision: {type: number, exclusiveMinimum: 0, default: 0.02, description: "largest RMS standard error of each start's bulk f(y) over the test window"}
                   separation_precision: {type: number, exclusiveMinimum: 0, default: 0.05, description: "largest standard error of each start's segregation order parameter over the test window, d"}
+                  rule: {type: [string, "null"], enum: [sign, power, null], default: null, description: "stopping rule (analysis.dem.bracket.RULES): sign (unset: the test window from the scatter of f alone, the straddle a sign test on each start's first segment) or power (the window sized for the correlated error, n = g (sigma/p)^2, and the powered straddle test over each start's first straddle_segments segments)"}
+                  straddle_segments: {type: [integer, "null"], minimum: 2, default: null, description: "segments of each start's early mean in the powered straddle test (unset: 10)"}
+                  straddle_z: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "z each start's early offset from the common value must reach, with opposite signs (unset: 2)"}
+                  target_offset: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.5, default: null, description: "relative offset of the targeted starts' Delta y / y-bar from the estimate (targeted_over: above, targeted_under: below; unset: 0.01)"}
+                  target_from: {type: [array, "null"], items: {type: string}, default: null, description: "fields.nc of certified mixtures (from the repository root) whose measured Delta y / y-bar against the prediction corrects the targeted starts' estimate (analysis.dem.targeted); unset: the prediction alone"}
               sweeps:
                 type: array
                 minItems: 1

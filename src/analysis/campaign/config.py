@@ -31,7 +31,7 @@ import copy
 import itertools
 import math
 from dataclasses import asdict, dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from analysis.continuum import RheologyFileError, flowing_range, read_rheology_file
 from analysis.core import paper
@@ -174,8 +174,16 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
             config["initial_arrangement"] = arrangements[0]
             if arrangements[0] in ("predicted_below", "predicted_above"):
                 config["warm_start_shift"] = start_shift(mixture["bracket"], arrangements[0])
-        if any(a.startswith("predicted") for a in arrangements):
+        if any(a.startswith(("predicted", "targeted")) for a in arrangements):
             config["continuum"] = {"b": scene["continuum"]["b"], "c": scene["continuum"]["c"]}
+        if any(a.startswith("targeted") for a in arrangements):
+            # the targeted starts' prediction (analysis.dem.targeted): the fitted rheology and
+            # the c(phi) of the tracer fit the scene takes its c from, where it has them
+            if scene.get("rheology_from"):
+                config["continuum"]["rheology"] = scene["rheology_from"]
+            if scene.get("drag_from"):
+                config["continuum"]["drag"] = str(
+                    PurePosixPath(scene["drag_from"]).parent / "coefficients.json")
     return copy.deepcopy(config)
 
 
@@ -334,6 +342,21 @@ def validate_scene(name: str, scene: dict) -> list[str]:
         if len(set(starts)) != len(starts):
             problems.append(f"{where}.studies.mixture.bracket.starts: {starts} are the same "
                             f"start twice; a bracket needs two different starts")
+        bracket = mixture.get("bracket") or {}
+        targeted = [s for s in starts if s.startswith("targeted")]
+        if targeted and sorted(targeted) != ["targeted_over", "targeted_under"]:
+            problems.append(f"{where}.studies.mixture.bracket.starts: {starts}: a targeted start "
+                            "needs its partner on the other side (targeted_over with "
+                            "targeted_under)")
+        for path in bracket.get("target_from") or []:
+            if not targeted:
+                problems.append(f"{where}.studies.mixture.bracket.target_from: set, but no start "
+                                "is targeted (targeted_over, targeted_under)")
+                break
+            if not (PROJECT / path).is_file():
+                problems.append(f"{where}.studies.mixture.bracket.target_from: {path} does not "
+                                "exist (the fields.nc of a certified mixture, from the "
+                                "repository root)")
         for i, block in enumerate(mixture.get("sweeps", [])):
             for f in block.get("heavy_fraction", []):
                 if f in (0, 1):

@@ -63,7 +63,7 @@ import numpy as np
 
 from analysis.core.contact import PARTICLE_VOLUME
 from analysis.core.variables import describe
-from analysis.dem import faults, inventory, signals
+from analysis.dem import faults, inventory, signals, targeted
 from analysis.dem.base import load_base
 from analysis.dem.case import chute_case, start_shift
 from analysis.dem.chute import ChuteSimulation
@@ -74,16 +74,36 @@ from analysis.fields.correlation import pooled_inefficiency
 
 LOG = logging.getLogger(__name__)
 
-def side_cases(config: dict):
-    """The two :class:`ChuteCase` of a bracketed mixture configuration."""
+def side_cases(config: dict, start_estimate: targeted.Estimate | None = None):
+    """The two :class:`ChuteCase` of a bracketed mixture configuration; a targeted start
+    (:mod:`analysis.dem.targeted`) gets its target Δy/ȳ from ``start_estimate``
+    (:func:`start_estimate` of the configuration when not given)."""
 
     bracket = config["bracket"]
     cases = []
     for start in bracket["starts"]:
-        case = chute_case(config)
-        cases.append(dataclasses.replace(case, initial_arrangement=start,
-                                         warm_start_shift=start_shift(bracket, start)))
+        case = dataclasses.replace(chute_case(config), initial_arrangement=start,
+                                   warm_start_shift=start_shift(bracket, start))
+        if start in targeted.TARGETED_ARRANGEMENTS:
+            if start_estimate is None:
+                start_estimate = estimate_of(config)
+            case = dataclasses.replace(case, target_ratio=start_estimate.target(
+                start, target_offset(bracket)))
+        cases.append(case)
     return cases
+
+
+def target_offset(bracket: dict) -> float:
+    value = bracket.get("target_offset")
+    return targeted.DEFAULT_TARGET_OFFSET if value is None else float(value)
+
+
+def estimate_of(config: dict) -> targeted.Estimate:
+    """The estimate of a configuration with targeted starts (:func:`.targeted.estimate`):
+    the prediction with its ``continuum`` b, c (or ``drag``) and ``rheology``, corrected by the certified
+    mixtures of ``bracket.target_from``."""
+    return targeted.estimate(chute_case(config),
+                             list(config["bracket"].get("target_from") or []))
 
 
 def bulk_bins(edges: np.ndarray, total_density: np.ndarray) -> np.ndarray:
@@ -103,6 +123,43 @@ def noise_window(profiles: np.ndarray, minimum: int, precision: float) -> int:
     return max(minimum, int(math.ceil((per_segment / precision) ** 2)))
 
 
+#: the stopping rules of a bracket (``bracket.rule``): ``sign`` (the first one: the test
+#: window sized from the per-segment scatter alone, the straddle a sign test on each start's
+#: first segment) and ``power`` (issue 34: the window sized for the correlated error,
+#: n = g (σ/p)², and the powered straddle test of
+#: :func:`analysis.fields.steady_state.straddle` over each start's first
+#: ``straddle_segments`` segments, which the test window may not overlap)
+RULES = ("sign", "power")
+#: segments of each start's early mean in the powered straddle test (100 (d/g)^½ at
+#: segments of 10): long enough to average its noise, short against τ ≈ 500–1300 (d/g)^½
+STRADDLE_SEGMENTS = 10
+
+
+def bracket_rule(bracket: dict) -> str:
+    rule = bracket.get("rule") or "sign"
+    if rule not in RULES:
+        raise ValueError(f"bracket.rule must be one of {', '.join(RULES)}, got {rule!r}")
+    return rule
+
+
+def test_window(profiles: list, separations: list, protocol: dict, bracket: dict,
+                inefficiency: float, available: int) -> int:
+    """Segments of the test window: at least ``steady_window``, as many as reach the
+    precisions at the per-segment scatter (``sign``: of the bulk f alone and without the
+    correlation; ``power``: of f and Δy, each for the error inflated by √g), at most
+    ``available``."""
+    minimum = protocol["steady_window"]
+    if bracket_rule(bracket) == "sign":
+        return min(available, max(noise_window(p, minimum, bracket["precision"])
+                                  for p in profiles))
+    g = inefficiency if inefficiency == inefficiency and inefficiency > 1 else 1.0
+    sizes = [noise_window(p, minimum, bracket["precision"] / math.sqrt(g)) for p in profiles]
+    sizes += [noise_window(np.asarray(x, dtype=float)[:, None], minimum,
+                           bracket["separation_precision"] / math.sqrt(g))
+              for x in separations]
+    return min(available, max(sizes))
+
+
 def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
     """The joint verdict after the same number of segments of both starts."""
     n = len(reports[0]["separations"])
@@ -110,18 +167,25 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
         return steady_state.JAMMED, {}
     final = any(r["final"] for r in reports)
     first_test = math.ceil(protocol["min_equilibration_time"] / protocol["segment_time"])
-    if n < max(first_test, protocol["steady_window"]) and not final:
+    power = bracket_rule(bracket) == "power"
+    early = int(bracket.get("straddle_segments") or STRADDLE_SEGMENTS) if power else 0
+    if (n < max(first_test, protocol["steady_window"] + early)) and not final:
         return steady_state.EVOLVING, {}
+    if n - early < 4:
+        return (reports[0]["own_status"] if final else steady_state.EVOLVING), {}
     bulk = reports[0]["bulk"] & reports[1]["bulk"]
     profiles = [np.asarray(r["profiles"], dtype=float)[:, bulk] for r in reports]
-    window = min(n, max(noise_window(p, protocol["steady_window"], bracket["precision"])
-                        for p in profiles))
+    separations = [r["separations"] for r in reports]
+    inefficiency = pooled_inefficiency(separations)
+    window = max(4, test_window(profiles, separations, protocol, bracket, inefficiency,
+                                n - early))
     verdict = steady_state.certify_bracket(
-        profiles[0], reports[0]["separations"], profiles[1], reports[1]["separations"],
+        profiles[0], separations[0], profiles[1], separations[1],
         window=window, precision=bracket["precision"],
         separation_precision=bracket["separation_precision"],
         heights_a=reports[0].get("heights"), heights_b=reports[1].get("heights"),
-        inefficiency=pooled_inefficiency([r["separations"] for r in reports]))
+        inefficiency=inefficiency, straddle_segments=early if power else None,
+        straddle_z=float(bracket.get("straddle_z") or steady_state.STRADDLE_Z))
     details = {"bracket_window": window, "bracket_bulk_bins": int(bulk.sum()),
                **{f"bracket_{k}": v for k, v in dataclasses.asdict(verdict).items()
                   if k != "status"}}
@@ -518,7 +582,8 @@ class Bracket:
             LOG.info("%s: bracket verdict '%s' after %d segments: %s", self.name, status,
                      counts[0], json.dumps({k: details[k] for k in (
                          "bracket_window", "bracket_separation", "bracket_separation_z",
-                         "bracket_profile_z", "bracket_profile_error", "bracket_bracketed")
+                         "bracket_profile_z", "bracket_profile_error", "bracket_bracketed",
+                         "bracket_start_offset_z", "bracket_missing_start")
                          if k in details}, default=str))
 
     def _reply(self, start: _Start, verdict):
@@ -700,6 +765,13 @@ def bracket_dataset(results: list[dict], config: dict):
                                                 + first["equilibration_time"]),
              "wall_seconds_partner": float(results[1]["wall_seconds"])}
     attrs.update(start_inventories(results, config))
+    for start, result in zip(starts, results):  # where each start was placed
+        attrs.update({f"{key}_{start}": value for key, value in result["inventory"].items()
+                      if key.startswith("assignment_")})
+    if any(s in targeted.TARGETED_ARRANGEMENTS for s in starts):
+        attrs.update({f"bracket_{k}": v for k, v in estimate_of(config).attributes().items()})
+        attrs["bracket_target_offset"] = target_offset(config["bracket"])
+    attrs["bracket_rule"] = bracket_rule(config["bracket"])
     for key, value in first.items():
         if key.startswith("bracket_"):
             attrs[key] = (np.asarray(value, dtype=float) if isinstance(value, (list, tuple))

@@ -19,7 +19,7 @@ from analysis.core.contact import PARTICLE_VOLUME, ContactModel
 
 #: initial arrangements of a mixture (:class:`ChuteCase`)
 FLOWING_ARRANGEMENTS = ("predicted_flowing", "predicted_below", "predicted_above",
-                        "heavy_on_bottom_flowing")
+                        "heavy_on_bottom_flowing", "targeted_over", "targeted_under")
 ARRANGEMENTS = ("heavy_on_top", "heavy_on_bottom", "mixed", "predicted", *FLOWING_ARRANGEMENTS)
 #: the bins of the profiles reach this multiple of the nominal layer height: above the
 #: free surface of a layer dilated by the flow (φ drops from ~0.58 nominal to ~0.5)
@@ -106,6 +106,14 @@ class ChuteCase:
     warm_start_c: float | None = None
     #: d by which "predicted_below" / "predicted_above" shift the predicted f(y) down / up
     warm_start_shift: float = 0.0
+    #: the fitted rheology file (``rheology.json``) of the warm start's prediction (None:
+    #: table 2); and, for "targeted_over" / "targeted_under" (:mod:`analysis.dem.targeted`),
+    #: the scaled separation Δy/ȳ the heavy assignment hits
+    warm_start_rheology: str | None = None
+    #: the tracer fit (``coefficients.json``) whose c(φ) the targeted starts' prediction
+    #: uses (None: ``warm_start_c``)
+    warm_start_drag: str | None = None
+    target_ratio: float | None = None
 
     def __post_init__(self):
         if self.initial_arrangement not in ARRANGEMENTS:
@@ -117,7 +125,8 @@ class ChuteCase:
 
     @property
     def warm_started(self) -> bool:
-        return self.study == "mixture" and self.initial_arrangement.startswith("predicted")
+        return self.study == "mixture" and self.initial_arrangement.startswith(
+            ("predicted", "targeted"))
 
     @property
     def flowing_start(self) -> bool:
@@ -158,6 +167,12 @@ class ChuteCase:
             attrs.update(warm_start_b=self.warm_start_b, warm_start_c=self.warm_start_c)
         if self.profile_shift:
             attrs.update(warm_start_shift=self.profile_shift)
+        if self.warm_start_rheology:
+            attrs.update(warm_start_rheology=self.warm_start_rheology)
+        if self.warm_start_drag:
+            attrs.update(warm_start_drag=self.warm_start_drag)
+        if self.target_ratio is not None:
+            attrs.update(target_ratio_start=self.target_ratio)
         attrs.update({f"protocol_{k}": v for k, v in asdict(self.protocol).items()})
         if self.tracer is not None:
             attrs.update({f"tracer_{k}": v for k, v in asdict(self.tracer).items()})
@@ -252,4 +267,5 @@ def chute_case(config: dict) -> ChuteCase:
         contact=_pick(ContactModel, config["contact"]), protocol=protocol, tracer=tracer,
         initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
         warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"),
-        warm_start_shift=float(config.get("warm_start_shift", 0.0)))
+        warm_start_shift=float(config.get("warm_start_shift", 0.0)),
+        warm_start_rheology=warm_start.get("rheology"), warm_start_drag=warm_start.get("drag"))

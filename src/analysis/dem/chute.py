@@ -142,7 +142,8 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
     def assign_heavy_by_height(self):
         """Flowing warm start: the heavy masses after the light-only spin-up
         (:func:`.layer.assign_heavy_by_height`)."""
-        layer.assign_heavy_by_height(self.lmp, self.case, self.n_heavy, self.rng)
+        self.state["assignment"] = layer.assign_heavy_by_height(self.lmp, self.case,
+                                                                self.n_heavy, self.rng)
         self.run(0)
         self.state["heavy_assigned"] = True
         self.check_inventory("after the heavy assignment")
@@ -263,6 +264,9 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
                                    self.state.get("inventory_checks", 0)),
             "lammps_version": int(self.lmp.version()),
             "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
+            # a flowing warm start: Δy/ȳ of its heavy assignment (and a targeted one's aim)
+            **{f"assignment_{k}": float(v)
+               for k, v in (self.state.get("assignment") or {}).items()},
         }
 
     def fields_dataset(self, production: dict, equilibration: dict):

@@ -20,6 +20,8 @@ from analysis.continuum import predict
 from analysis.dem.case import ChuteCase, flowing_particle_count
 from analysis.dem.extract import gather
 from analysis.dem.fragments import render
+from analysis.dem.targeted import (TARGETED_ARRANGEMENTS, case_prediction, scaled_separation,
+                                   targeted_heavy)
 
 #: side (d) of the cubic lattice of a new layer: just over one diameter, so no two
 #: particles touch at the start
@@ -188,14 +190,39 @@ def flowing_order(case: ChuteCase, heights: np.ndarray, n_heavy: int,
 
 
 def assign_heavy_by_height(lmp, case: ChuteCase, n_heavy: int,
-                           rng: np.random.Generator) -> None:
+                           rng: np.random.Generator) -> dict:
     """Flowing warm start: after the light-only spin-up, the heavy masses go to the
-    particles drawn by height from the prediction (:func:`predicted_order`), or, for
-    ``heavy_on_bottom_flowing``, to the lowest ones (ties at random)."""
+    particles drawn by height from the prediction (:func:`predicted_order`), for
+    ``heavy_on_bottom_flowing`` to the lowest ones (ties at random), and for a targeted
+    start (:mod:`analysis.dem.targeted`) to a set drawn so that its Δy/ȳ equals the case's
+    ``target_ratio``.  Returns what the assignment placed: ``assigned_ratio`` (Δy/ȳ of the
+    particles as assigned) and, for a targeted start, ``target_ratio`` and ``target_shift``."""
     x = gather(lmp, "x", count=3)
     types = gather(lmp, "type", integer=True)
     flow = np.flatnonzero(types != BASE)
-    order = flowing_order(case, x[flow, 1], n_heavy, rng)
-    types[flow[order[len(flow) - n_heavy:]]] = HEAVY
+    heights = x[flow, 1]
+    record = {}
+    if case.initial_arrangement in TARGETED_ARRANGEMENTS:
+        is_heavy, ratio, shift = targeted_assignment(case, heights, n_heavy, rng)
+        record.update(target_ratio=float(case.target_ratio), target_shift=float(shift))
+        chosen = np.flatnonzero(is_heavy)
+    else:
+        order = flowing_order(case, heights, n_heavy, rng)
+        chosen = order[len(flow) - n_heavy:]
+    is_heavy = np.zeros(len(flow), dtype=bool)
+    is_heavy[chosen] = True
+    record["assigned_ratio"] = scaled_separation(heights, is_heavy)
+    types[flow[chosen]] = HEAVY
     lmp.scatter_atoms("type", 0, 1, np.ctypeslib.as_ctypes(types.astype(np.int32)))
     lmp.commands_string(render("heavy_assignment", mass_ratio=case.mass_ratio))
+    return record
+
+
+def targeted_assignment(case: ChuteCase, heights: np.ndarray, n_heavy: int,
+                        rng: np.random.Generator):
+    """The heavy set of a targeted start (:func:`analysis.dem.targeted.targeted_heavy`) from
+    the case's prediction (its b, c and fitted rheology)."""
+    if case.target_ratio is None:
+        raise ValueError(f"case {case.name}: a targeted start needs its target_ratio "
+                         "(analysis.dem.bracket.side_cases sets it)")
+    return targeted_heavy(heights, n_heavy, case_prediction(case), case.target_ratio, rng)

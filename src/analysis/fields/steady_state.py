@@ -189,6 +189,54 @@ class BracketVerdict:
     agree: bool = False
     converged: bool = False
     inefficiency: float = float("nan")
+    #: the powered straddle test (:func:`straddle`; NaN / "" under the one-segment sign test)
+    start_offset: tuple = (float("nan"), float("nan"))
+    start_offset_error: tuple = (float("nan"), float("nan"))
+    start_offset_z: tuple = (float("nan"), float("nan"))
+    missing_start: str = ""
+
+
+#: z a start's early offset from the common value must reach, with the sign opposite to the
+#: other start's, in the powered straddle test (:func:`straddle`): a start that truly lies on
+#: the wrong side, or at the steady state, passes with probability ≤ 2.3 % (one-sided normal)
+STRADDLE_Z = 2.0
+
+
+def straddle(scaled_a, scaled_b, window: int, segments: int, inefficiency: float,
+             z_min: float = STRADDLE_Z) -> dict:
+    """The powered straddle test: does the steady state lie between the two starts?
+
+    For each start, its early mean m₀ over its first ``segments`` segments against the
+    common value c = (m_a + m_b)/2 of the two means over the last ``window`` segments: the
+    offset o = m₀ − c and its error σ_o = (σ₁² g/segments + σ_c²)^½, where σ₁ is the
+    per-segment scatter (about a line over the window, :func:`window_mean`), g the
+    statistical inefficiency and σ_c the common value's error.  The steady state is shown
+    to lie between them when one start's o/σ_o ≥ ``z_min`` and the other's ≤ −``z_min``.  The
+    starts approach it monotonically (relaxation), so a start whose early mean lies above the
+    common value by z σ began above the steady state, to within the test's error rate.  The
+    coordinate is the caller's (Δy/ȳ in the bracket: the early layer's dilation cancels).
+
+    Returns ``start_offset``, ``start_offset_error``, ``start_offset_z`` (one per start),
+    ``bracketed`` and ``missing_start`` ("" when bracketed; else which start the pair lacks:
+    ``"above"`` or ``"below"`` the common value, or ``"both"``)."""
+    g = inefficiency if inefficiency == inefficiency and inefficiency > 1 else 1.0
+    series = [np.asarray(scaled_a, dtype=float), np.asarray(scaled_b, dtype=float)]
+    finals = [window_mean(x, window) for x in series]
+    common = 0.5 * (finals[0][0] + finals[1][0])
+    common_error = 0.5 * math.hypot(finals[0][1], finals[1][1]) * math.sqrt(g)
+    offsets, errors = [], []
+    for x, (_, error) in zip(series, finals):
+        k = min(segments, len(x))
+        per_segment = float(error) * math.sqrt(window)
+        offsets.append(float(np.mean(x[:k]) - common))
+        errors.append(math.hypot(per_segment * math.sqrt(g / k), common_error))
+    z = [o / e if e > 0 else math.copysign(math.inf, o) for o, e in zip(offsets, errors)]
+    above, below = max(z) >= z_min, min(z) <= -z_min
+    missing = "" if above and below else "both" if not (above or below) else (
+        "below" if above else "above")
+    return {"start_offset": tuple(offsets), "start_offset_error": tuple(errors),
+            "start_offset_z": tuple(float(v) for v in z), "bracketed": bool(above and below),
+            "missing_start": missing}
 
 
 def window_mean(values, window: int):
@@ -208,7 +256,9 @@ def window_mean(values, window: int):
 def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: int,
                     precision: float = 0.02, separation_precision: float = 0.05,
                     z_max: float = 3.0, profile_z_max: float = 2.0, heights_a=None,
-                    heights_b=None, inefficiency: float = float("nan")) -> BracketVerdict:
+                    heights_b=None, inefficiency: float = float("nan"),
+                    straddle_segments: int | None = None,
+                    straddle_z: float = STRADDLE_Z) -> BracketVerdict:
     """Certify a steady state from two starts on opposite sides of it (the bracket).
 
     Each side gives its segment history of f(y) over the bulk bins (``profiles_*``,
@@ -224,7 +274,10 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
       other above (two starts from the same side may agree while both still approach).
       With ``heights_*`` (the mean height of all flowing particles per segment) the test
       uses Δy/ȳ, which a dilated early layer (a spin-up at a steeper angle) does not
-      change.
+      change.  With ``straddle_segments`` the one-segment sign test is replaced by the
+      powered test of :func:`straddle` (each start's mean over its first
+      ``straddle_segments`` segments differs from the common value by at least
+      ``straddle_z`` errors, with opposite signs).
 
     Successive segments are correlated: with ``inefficiency`` g (the statistical
     inefficiency of the segment series, :func:`analysis.fields.correlation.pooled_inefficiency`)
@@ -269,12 +322,17 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
                   for (_, s), h in zip(histories, (heights_a, heights_b))]
     else:
         scaled = [s for _, s in histories]
-    common = 0.5 * (np.mean(scaled[0][-window:]) + np.mean(scaled[1][-window:]))
-    starts = [s[0] - common for s in scaled]
+    if straddle_segments is None:
+        common = 0.5 * (np.mean(scaled[0][-window:]) + np.mean(scaled[1][-window:]))
+        starts = [s[0] - common for s in scaled]
+        sides = {"bracketed": bool(starts[0] * starts[1] < 0)}
+    else:
+        sides = straddle(scaled[0], scaled[1], window, straddle_segments, inefficiency,
+                         straddle_z)
     verdict = BracketVerdict(
         EVOLVING, separation=tuple(means), separation_error=tuple(errors),
         separation_z=float(separation_z), profile_error=profile_error, profile_z=profile_z,
-        bracketed=bool(starts[0] * starts[1] < 0),
+        **sides,
         precise=bool(max(profile_error) <= precision and max(errors) <= separation_precision),
         agree=bool(separation_z <= z_max and profile_z <= profile_z_max),
         inefficiency=float(inefficiency))

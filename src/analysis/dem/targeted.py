@@ -1,0 +1,279 @@
+"""Bracket starts placed near the steady state: a target Δy/ȳ hit exactly (issue 34).
+
+A bracket certifies a steady state by two starts that approach it from opposite sides
+(:mod:`analysis.dem.bracket`).  The time that takes is set by the layer's slowest relaxation
+time τ (480–1310 (d/g)^½ at H = 25) and by how far the starts begin from the steady state:
+the two close as |Δ₀| e^(−t/τ).  Starts built from the prediction shifted 1 d landed 1.9–3.3 d
+from the final Δy (0.4–0.9 d of it from the placement itself), so they needed 2–5 τ.  The
+*targeted* starts aim at the steady state itself, on either side by a small relative offset:
+
+* **The estimate.**  The coordinate is the scaled separation r = Δy/ȳ (Δy = ȳ_L − ȳ_H, ȳ
+  the mean height of all flowing particles), which the early layer's slow dilation after the
+  spin-up (ȳ rises by ~2.7 % over the first few hundred (d/g)^½ at 25°) leaves unchanged.
+  The continuum predictor (§3.3, §4.3: :func:`analysis.continuum.predict` with the
+  campaign's b, c and the rheology fitted to its own base flows) gives r_pred for the case;
+  certified mixtures measured before the run (``target_from``: their fields files, never the
+  case itself) give the predictor's miss ρ_k = r_DEM,k / r_pred,k, and the estimate is
+  r̂ = r_pred ρ̄ (ρ̄ the mean over those mixtures; 1 without any).  Measured on the three
+  certified H = 25 mixtures of ``reference_mixtures`` with the calibrated rheology:
+  ρ = 0.9950, 0.9958, 0.9963 (25°/3/0.5, 28°/3/0.5, 25°/3/0.25).
+* **The targets.**  ``targeted_over`` aims at r̂ (1 + offset), ``targeted_under`` at
+  r̂ (1 − offset): on either side of the estimate by ``target_offset`` (relative).
+* **Hitting a target.**  After the light-only spin-up the particles' heights y_k are known.
+  The heavy set is drawn from the predicted f(y) shifted by s (heights scaled to the
+  prediction's layer: y_k H_pred / (2 ȳ)), exactly n_H particles without replacement with
+  probabilities ∝ f (the Gumbel top-k draw: the n_H largest log f_k + G_k, with one fixed
+  draw G_k of Gumbel noise), and s is found by bisection so that the drawn set's own
+  r = (ȳ_L − ȳ_H)/ȳ at the actual heights equals the target (to one particle's swap).  The
+  placement error of the shifted starts (the prediction's heights against the flowing
+  layer's) is then gone; what remains, the *landing offset* (the first segment's r against
+  the target), is the layer's response to the new masses, and is recorded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: the arrangements of this module: Δy/ȳ aimed above / below the estimate
+TARGETED_ARRANGEMENTS = ("targeted_over", "targeted_under")
+#: default relative offset of the two targets from the estimate
+DEFAULT_TARGET_OFFSET = 0.01
+#: range searched for the shift s of the drawn profile, in layer heights (±)
+SHIFT_RANGE = 0.5
+#: fraction of the prediction's height at either end whose mean slope of logit f extends it
+#: beyond the layer (a shifted profile stays graded instead of turning flat)
+END_SLOPE_SPAN = 0.1
+#: bisection steps on s (the range halves each time: 2⁻⁴⁰ of it, far below one swap)
+BISECTION_STEPS = 40
+
+
+class TargetError(ValueError):
+    """A targeted start cannot be built: a neighbour that is not a certified mixture, a
+    target out of reach."""
+
+
+def scaled_separation(heights: np.ndarray, is_heavy: np.ndarray) -> float:
+    """r = (ȳ_L − ȳ_H)/ȳ of particles at ``heights`` (heavy where ``is_heavy``)."""
+    heights = np.asarray(heights, dtype=float)
+    heavy = np.asarray(is_heavy, dtype=bool)
+    return float((heights[~heavy].mean() - heights[heavy].mean()) / heights.mean())
+
+
+def profile_scaled_separation(y: np.ndarray, heavy_fraction: np.ndarray,
+                              density: np.ndarray) -> float:
+    """r = (ȳ_L − ȳ_H)/ȳ of a profile: heights ``y``, heavy fraction f(y) and number (or
+    packing) density n(y), ȳ_s = ∫ y n_s dy / ∫ n_s dy (trapezoidal)."""
+    y = np.asarray(y, dtype=float)
+    f = np.asarray(heavy_fraction, dtype=float)
+    n = np.asarray(density, dtype=float)
+
+    def mean_height(weights):
+        return np.trapezoid(weights * y, y) / np.trapezoid(weights, y)
+
+    return float((mean_height(n * (1 - f)) - mean_height(n * f)) / mean_height(n))
+
+
+def predicted_layer(theta_deg: float, mass_ratio: float, heavy_fraction: float,
+                    nominal_height: float, nominal_packing_fraction: float, b: float,
+                    c: float, rheology):
+    """The prediction for a layer of the configured particle count: its height is
+    H_pred = H_nominal φ_nominal / φ_pred (φ_pred the predictor's uniform packing fraction
+    at θ), found by one refinement from H_nominal."""
+    from analysis.continuum import predict
+
+    first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=c,
+                    rheology=rheology, n_points=201)
+    phi = float(first["packing_fraction"].mean())
+    height = nominal_height * nominal_packing_fraction / phi
+    return predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=c,
+                   rheology=rheology, n_points=1001)
+
+
+def predicted_ratio(prediction) -> float:
+    """r of a prediction (:func:`profile_scaled_separation`)."""
+    return profile_scaled_separation(prediction["y"].values,
+                                     prediction["heavy_fraction"].values,
+                                     prediction["packing_fraction"].values)
+
+
+@dataclass
+class Neighbour:
+    """A certified mixture measured before the run: its point, its r and the prediction's."""
+
+    path: str
+    theta_deg: float
+    mass_ratio: float
+    heavy_fraction: float
+    measured_ratio: float
+    predicted_ratio: float
+
+    @property
+    def miss(self) -> float:
+        return self.measured_ratio / self.predicted_ratio
+
+
+def read_neighbour(path, b: float, c: float, rheology,
+                   nominal_packing_fraction: float) -> Neighbour:
+    """A certified bracketed mixture's r (the mean over both starts of Δy/ȳ over the last
+    ``bracket_window`` segments, the window its certificate was judged on) and the
+    prediction's r at its point; refused unless it was certified (``steady``)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise TargetError(f"target_from: {path} does not exist")
+    with xr.open_dataset(path) as ds:
+        attrs = dict(ds.attrs)
+        if attrs.get("steady_state_status") != "steady" or "bracket_window" not in attrs:
+            raise TargetError(f"target_from: {path} is not a certified bracketed mixture "
+                              f"(status {attrs.get('steady_state_status')!r}); only certified "
+                              "mixtures measure the predictor's miss")
+        window = int(attrs["bracket_window"])
+        ratios = []
+        for k in range(ds.sizes["start"]):
+            s = ds["bracket_separation"].values[k]
+            h = ds["bracket_mean_height"].values[k]
+            keep = np.isfinite(s) & np.isfinite(h)
+            ratios.append(float(np.mean(s[keep][-window:] / h[keep][-window:])))
+    n_flow = float(attrs["n_flowing_particles"])
+    from analysis.core.contact import PARTICLE_VOLUME
+
+    nominal_height = n_flow * PARTICLE_VOLUME / (
+        nominal_packing_fraction * float(attrs["length_x"]) * float(attrs["length_z"]))
+    prediction = predicted_layer(float(attrs["theta_deg"]), float(attrs["mass_ratio"]),
+                                 float(attrs["heavy_fraction_total"]), nominal_height,
+                                 nominal_packing_fraction, b, c, rheology)
+    return Neighbour(str(path), float(attrs["theta_deg"]), float(attrs["mass_ratio"]),
+                     float(attrs["heavy_fraction_total"]), float(np.mean(ratios)),
+                     predicted_ratio(prediction))
+
+
+@dataclass
+class Estimate:
+    """r̂ = r_pred ρ̄ of a case and what it rests on."""
+
+    predicted_ratio: float
+    miss: float
+    miss_spread: float
+    neighbours: list
+    prediction: object
+
+    @property
+    def ratio(self) -> float:
+        return self.predicted_ratio * self.miss
+
+    def target(self, arrangement: str, offset: float) -> float:
+        sign = {"targeted_over": 1.0, "targeted_under": -1.0}[arrangement]
+        return self.ratio * (1.0 + sign * offset)
+
+    def attributes(self) -> dict:
+        return {"target_predicted_ratio": self.predicted_ratio, "target_miss": self.miss,
+                "target_miss_spread": self.miss_spread, "target_ratio": self.ratio,
+                "target_neighbours": ", ".join(Path(n.path).parent.name or n.path
+                                               for n in self.neighbours),
+                "target_neighbour_misses": np.array([n.miss for n in self.neighbours])}
+
+
+def case_model(case):
+    """(b, c, rheology) of a targeted case's prediction: its ``warm_start_b``; c(φ) of the
+    tracer fit ``warm_start_drag`` (:class:`analysis.fits.drag.DragCoefficientModel`) or
+    ``warm_start_c``; the fitted rheology ``warm_start_rheology`` or table 2 (None)."""
+    from analysis.continuum import read_rheology_file
+
+    c = case.warm_start_c
+    if case.warm_start_drag:
+        from analysis.fits.coefficients import read_coefficients
+        from analysis.fits.drag import DragCoefficientModel
+
+        c = DragCoefficientModel(read_coefficients(case.warm_start_drag))
+    rheology = read_rheology_file(case.warm_start_rheology) if case.warm_start_rheology else None
+    return case.warm_start_b, c, rheology
+
+
+def case_prediction(case):
+    """The prediction of a targeted case (:func:`predicted_layer` with :func:`case_model`)."""
+    b, c, rheology = case_model(case)
+    return predicted_layer(case.theta_deg, case.mass_ratio, case.heavy_fraction, case.height,
+                           case.protocol.nominal_packing_fraction, b, c, rheology)
+
+
+def estimate(case, neighbours: list[str]) -> Estimate:
+    """The estimate r̂ of ``case`` (a :class:`analysis.dem.case.ChuteCase`): its prediction
+    (:func:`case_prediction`) corrected by the predictor's mean miss over the certified
+    ``neighbours`` (their fields files), each predicted with the same b, c and rheology."""
+    b, c, rheology = case_model(case)
+    phi_nominal = case.protocol.nominal_packing_fraction
+    prediction = case_prediction(case)
+    found = [read_neighbour(p, b, c, rheology, phi_nominal) for p in neighbours]
+    misses = np.array([n.miss for n in found])
+    return Estimate(predicted_ratio(prediction), float(misses.mean()) if found else 1.0,
+                    float(misses.std(ddof=1)) if len(found) > 1 else float("nan"), found,
+                    prediction)
+
+
+def extended_logit(y: np.ndarray, heavy_fraction: np.ndarray):
+    """logit f(y) of a profile as a function of height: interpolated inside [y₀, y_end],
+    extended linearly beyond it with the mean slope over :data:`END_SLOPE_SPAN` of the
+    layer at that end (f clipped to [1e-12, 1 − 1e-12])."""
+    y = np.asarray(y, dtype=float)
+    f = np.clip(np.asarray(heavy_fraction, dtype=float), 1e-12, 1 - 1e-12)
+    values = np.log(f) - np.log1p(-f)
+    span = max(END_SLOPE_SPAN * (y[-1] - y[0]), y[1] - y[0])
+    low = y <= y[0] + span
+    high = y >= y[-1] - span
+    slope_low = np.polyfit(y[low], values[low], 1)[0]
+    slope_high = np.polyfit(y[high], values[high], 1)[0]
+
+    def logit(x):
+        x = np.asarray(x, dtype=float)
+        inside = np.interp(x, y, values)
+        return np.where(x < y[0], values[0] + slope_low * (x - y[0]),
+                        np.where(x > y[-1], values[-1] + slope_high * (x - y[-1]), inside))
+
+    return logit
+
+
+def targeted_heavy(heights: np.ndarray, n_heavy: int, prediction, target: float,
+                   rng: np.random.Generator) -> tuple[np.ndarray, float, float]:
+    """Which of the particles at ``heights`` become heavy so that their r equals ``target``.
+
+    The set is the Gumbel top-k draw from the predicted f(y + s) (see the module's
+    docstring), s found by bisection; returns (is_heavy, r of the set, s).  A target beyond
+    what any shift reaches raises :class:`TargetError`."""
+    heights = np.asarray(heights, dtype=float)
+    n = len(heights)
+    if not 0 < n_heavy < n:
+        raise TargetError(f"a targeted start needs both species, got {n_heavy} heavy of {n}")
+    y_pred = prediction["y"].values
+    logit = extended_logit(y_pred, prediction["heavy_fraction"].values)
+    scaled = heights * (float(y_pred[-1]) / (2.0 * heights.mean()))
+    gumbel = -np.log(-np.log(rng.random(n)))
+
+    def drawn(shift):
+        # log f = −log(1 + e^(−logit)), evaluated without overflow
+        keys = -np.logaddexp(0.0, -logit(scaled + shift)) + gumbel
+        is_heavy = np.zeros(n, dtype=bool)
+        is_heavy[np.argpartition(-keys, n_heavy - 1)[:n_heavy]] = True
+        return is_heavy, scaled_separation(heights, is_heavy)
+
+    # f(y + s) falls with y: a larger s puts the heavy particles lower, r larger
+    low, high = -SHIFT_RANGE * y_pred[-1], SHIFT_RANGE * y_pred[-1]
+    r_low, r_high = drawn(low)[1], drawn(high)[1]
+    if not r_low <= target <= r_high:
+        raise TargetError(f"target Δy/ȳ {target:.4f} is outside what the drawn profile "
+                          f"reaches ({r_low:.4f} to {r_high:.4f})")
+    for _ in range(BISECTION_STEPS):
+        middle = 0.5 * (low + high)
+        if drawn(middle)[1] < target:
+            low = middle
+        else:
+            high = middle
+    best = min((low, high), key=lambda s: abs(drawn(s)[1] - target))
+    is_heavy, ratio = drawn(best)
+    if not math.isfinite(ratio):
+        raise TargetError("the drawn set has no scaled separation")
+    return is_heavy, ratio, best
