@@ -225,7 +225,7 @@ scenes:
     description: >
       The validation run of the targeted bracket (issue 34): the canonical H = 25 mixture
       (25 deg, m_H 3, f_T 0.5, 8 d box) of reference_mixtures, its two starts placed at the
-      estimated steady Delta y / y-bar plus and minus 1 % (the calibrated predictor corrected
+      estimated steady Delta y / y-bar plus and minus 2 % (the calibrated predictor corrected
       by its miss on the two other certified m_H 3 mixtures, never the canonical result
       itself), certified by the powered stopping rule. One run, about 1 h 15 of both cores.
     box: {length_x: 8.0, length_z: 8.0}
@@ -257,7 +257,11 @@ scenes:
         bracket:
           starts: [targeted_over, targeted_under]
           rule: power
-          target_offset: 0.01
+          # 2 %: the drift test needs each start to move by ~0.06 d (2 errors) while the
+          # pair closes; a first run at 1 % landed both starts ~0.3 % above their targets
+          # (the layer's response to the new masses) and its under start sat near the steady
+          # state from t = 40 to 320 (d/g)^0.5 (reference_mixtures/validation/README.md)
+          target_offset: 0.02
           # the predictor's miss measured on certified mixtures other than this one
           target_from:
             - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc

@@ -130,9 +130,10 @@ def noise_window(profiles: np.ndarray, minimum: int, precision: float) -> int:
 #: :func:`analysis.fields.steady_state.straddle` over each start's first
 #: ``straddle_segments`` segments, which the test window may not overlap)
 RULES = ("sign", "power")
-#: segments of each start's early mean in the powered straddle test (100 (d/g)^½ at
-#: segments of 10): long enough to average its noise, short against τ ≈ 500–1300 (d/g)^½
-STRADDLE_SEGMENTS = 10
+#: segments of each start's early mean (and at least of its late mean) in the powered
+#: straddle test (200 (d/g)^½ at segments of 10): the drift error σ (2g/20)^½ ≈ 0.028 d at
+#: σ = 0.03 d, g = 9, against τ ≈ 500–1300 (d/g)^½
+STRADDLE_SEGMENTS = 20
 
 
 def bracket_rule(bracket: dict) -> str:
@@ -169,7 +170,7 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
     first_test = math.ceil(protocol["min_equilibration_time"] / protocol["segment_time"])
     power = bracket_rule(bracket) == "power"
     early = int(bracket.get("straddle_segments") or STRADDLE_SEGMENTS) if power else 0
-    if (n < max(first_test, protocol["steady_window"] + early)) and not final:
+    if (n < max(first_test, max(protocol["steady_window"], early) + early)) and not final:
         return steady_state.EVOLVING, {}
     if n - early < 4:
         return (reports[0]["own_status"] if final else steady_state.EVOLVING), {}

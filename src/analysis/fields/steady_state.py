@@ -203,33 +203,41 @@ STRADDLE_Z = 2.0
 
 
 def straddle(scaled_a, scaled_b, window: int, segments: int, inefficiency: float,
-             z_min: float = STRADDLE_Z) -> dict:
+             z_min: float = STRADDLE_Z, span: int = 100) -> dict:
     """The powered straddle test: does the steady state lie between the two starts?
 
-    For each start, its early mean m₀ over its first ``segments`` segments against the
-    common value c = (m_a + m_b)/2 of the two means over the last ``window`` segments: the
-    offset o = m₀ − c and its error σ_o = (σ₁² g/segments + σ_c²)^½, where σ₁ is the
-    per-segment scatter (about a line over the window, :func:`window_mean`), g the
-    statistical inefficiency and σ_c the common value's error.  The steady state is shown
-    to lie between them when one start's o/σ_o ≥ ``z_min`` and the other's ≤ −``z_min``.  The
-    starts approach it monotonically (relaxation), so a start whose early mean lies above the
-    common value by z σ began above the steady state, to within the test's error rate.  The
-    coordinate is the caller's (Δy/ȳ in the bracket: the early layer's dilation cancels).
+    Each start approaches the steady state S monotonically from its own side (relaxation),
+    so a start that began above S descends and one that began below rises, and S lies
+    between their current values.  The test measures each start's own drift: the offset
+    o = m₀ − m of its early mean m₀ (over its first ``segments`` segments) from its mean m
+    over its last n segments (n the larger of ``window`` and ``segments``, not overlapping
+    the early ones), with the error σ_o = σ₁ (g/segments + g/n)^½
+    (σ₁ the per-segment scatter about a line over the last ``span`` segments that the early
+    ones do not overlap, g the statistical inefficiency).  S is shown to lie between the
+    starts when one start's o/σ_o ≥ ``z_min`` (it descended: it began above) and the other's
+    ≤ −``z_min`` (it rose: it began below).  A start that began at S, or on the other side,
+    reads ≥ ``z_min`` or ≤ −``z_min`` the wrong way with probability ≤ 2.3 % (``z_min`` 2).
+
+    Each start is compared with itself, not with the common value (m_a + m_b)/2: while the
+    slower start is still on its way the common value lies off S toward it, and a start that
+    began at S then reads as an offset of half the other's remaining gap (on synthetic pairs
+    with one start at S, half of them "straddled" that way: tests/test_bracket_power.py).
+    The coordinate is the caller's (Δy/ȳ in the bracket: the early layer's dilation cancels).
 
     Returns ``start_offset``, ``start_offset_error``, ``start_offset_z`` (one per start),
     ``bracketed`` and ``missing_start`` ("" when bracketed; else which start the pair lacks:
-    ``"above"`` or ``"below"`` the common value, or ``"both"``)."""
+    ``"above"`` or ``"below"`` the steady state, or ``"both"``)."""
     g = inefficiency if inefficiency == inefficiency and inefficiency > 1 else 1.0
-    series = [np.asarray(scaled_a, dtype=float), np.asarray(scaled_b, dtype=float)]
-    finals = [window_mean(x, window) for x in series]
-    common = 0.5 * (finals[0][0] + finals[1][0])
-    common_error = 0.5 * math.hypot(finals[0][1], finals[1][1]) * math.sqrt(g)
     offsets, errors = [], []
-    for x, (_, error) in zip(series, finals):
+    for x in (np.asarray(scaled_a, dtype=float), np.asarray(scaled_b, dtype=float)):
         k = min(segments, len(x))
-        per_segment = float(error) * math.sqrt(window)
-        offsets.append(float(np.mean(x[:k]) - common))
-        errors.append(math.hypot(per_segment * math.sqrt(g / k), common_error))
+        last = max(4, min(max(window, k), len(x) - k))
+        final, _ = window_mean(x, last)
+        scatter_span = max(4, min(span, len(x) - k))
+        _, error = window_mean(x, scatter_span)
+        per_segment = float(error) * math.sqrt(scatter_span)
+        offsets.append(float(np.mean(x[:k]) - final))
+        errors.append(per_segment * math.sqrt(g / k + g / last))
     z = [o / e if e > 0 else math.copysign(math.inf, o) for o, e in zip(offsets, errors)]
     above, below = max(z) >= z_min, min(z) <= -z_min
     missing = "" if above and below else "both" if not (above or below) else (
@@ -276,8 +284,8 @@ def certify_bracket(profiles_a, separation_a, profiles_b, separation_b, window: 
       uses Δy/ȳ, which a dilated early layer (a spin-up at a steeper angle) does not
       change.  With ``straddle_segments`` the one-segment sign test is replaced by the
       powered test of :func:`straddle` (each start's mean over its first
-      ``straddle_segments`` segments differs from the common value by at least
-      ``straddle_z`` errors, with opposite signs).
+      ``straddle_segments`` segments differs from its own window mean by at least
+      ``straddle_z`` errors, one descending and the other rising).
 
     Successive segments are correlated: with ``inefficiency`` g (the statistical
     inefficiency of the segment series, :func:`analysis.fields.correlation.pooled_inefficiency`)
