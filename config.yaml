@@ -216,6 +216,8 @@ scenes:
           - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
     drag_from: reference/fits/drag.nc
+    # the published mixtures are finished outputs, in a fresh clone too (cases.json)
+    adopt_from: reference_mixtures
     # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
     rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
@@ -260,7 +262,7 @@ scenes:
           # 2 %: the drift test needs each start to move by ~0.06 d (2 errors) while the
           # pair closes; a first run at 1 % landed both starts ~0.3 % above their targets
           # (the layer's response to the new masses) and its under start sat near the steady
-          # state from t = 40 to 320 (d/g)^0.5 (reference_mixtures/validation/README.md)
+          # state from t = 40 to 320 (d/g)^0.5 (reference_mixtures/measurements/bracket_validation/README.md)
           target_offset: 0.02
           # the predictor's miss measured on certified mixtures other than this one
           target_from:

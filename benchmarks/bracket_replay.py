@@ -4,7 +4,7 @@ For each fields file (by default every bracketed mixture of ``reference_mixtures
 validation run of ``reference_mixtures/validation/``), the recorded segment histories of
 both starts (``bracket_separation``, ``bracket_mean_height``, ``bracket_heavy_fraction``)
 are re-decided after every segment exactly as the driver decides
-(:func:`analysis.fields.synthetic_bracket.first_verdict` calls
+(:func:`analysis.dem.synthetic_bracket.first_verdict` calls
 :func:`analysis.dem.bracket.decide`), under each rule of
 :data:`analysis.dem.bracket.RULES`, and the script prints per case and rule the time to the
 verdict, the verdict, its Δy (the two window means) against the final one (the mean of both
@@ -25,10 +25,10 @@ import numpy as np
 import xarray as xr
 
 from analysis.dem.bracket import RULES, bulk_bins
-from analysis.fields.synthetic_bracket import first_verdict
+from analysis.dem.synthetic_bracket import first_verdict
 
 DEFAULT = sorted(glob.glob("reference_mixtures/mixture/*/fields.nc")
-                 + glob.glob("reference_mixtures/validation/mixture/*/fields.nc"))
+                 + glob.glob("reference_mixtures/measurements/bracket_validation/mixture/*/fields.nc"))
 FINAL_SEGMENTS = 10
 
 

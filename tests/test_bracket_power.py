@@ -1,6 +1,6 @@
 """Targeted bracket starts, the powered straddle test and the stopping rule's coverage
 (issue 34): analysis.dem.targeted, analysis.fields.steady_state.straddle,
-analysis.fields.synthetic_bracket."""
+analysis.dem.synthetic_bracket."""
 
 import copy
 import dataclasses
@@ -9,9 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.dem.synthetic_bracket import (
+    SyntheticBracket,
+    certified_interval,
+    coverage,
+    histories,
+    run_rule,
+)
 from analysis.fields import steady_state
-from analysis.fields.synthetic_bracket import (SyntheticBracket, certified_interval, coverage,
-                                               first_verdict, histories, run_rule)
 
 PROJECT = Path(__file__).resolve().parents[1]
 MIXTURES = PROJECT / "reference_mixtures" / "mixture"

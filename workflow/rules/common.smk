@@ -1,10 +1,12 @@
 # Configuration checks, case tables and input functions shared by the rule files.
 import json
+import re
 import sys
 
 import yaml
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
+from analysis.campaign.adopt import adopted_cases
 from analysis.campaign.config import case_configs, checked_config, fmt, get_scene, scene_cases
 from analysis.dem.launch import mpi_launcher, mpiexec_beside
 
@@ -18,6 +20,13 @@ CASES = {study: {case.name: case for case in cases} for study, cases in scene_ca
 #: the configuration slice of every DEM case: all that its trajectory depends on
 CASE_CONFIGS = case_configs(SCENE)
 RESULTS = f"results/{SCENE_NAME}"
+#: published cases taken as finished (the scene's adopt_from, analysis.campaign.adopt): each
+#: keeps the configuration it was run with, and rule adopt_mixture copies its fields file
+ADOPTED = adopted_cases(SCENE, CASE_CONFIGS)
+for _study, _cases in ADOPTED.items():
+    for _case, (_fields, _config) in _cases.items():
+        CASE_CONFIGS[_study][_case] = _config
+ADOPTED_MIXTURES = sorted(ADOPTED.get("mixture", {}))
 
 
 wildcard_constraints:

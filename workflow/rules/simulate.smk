@@ -39,6 +39,24 @@ rule simulate_base:
         f"{DEM_COMMAND} --restart-out {{output.restart:q}} > {{log:q}} 2>&1"
 
 
+# a published mixture of the scene's adopt_from folder is a finished output: copied, not rerun
+# (analysis.campaign.adopt); the rule matches only those cases ("(?!)" matches none)
+ruleorder: adopt_mixture > simulate_mixture
+
+
+rule adopt_mixture:
+    input:
+        published=lambda w: ADOPTED["mixture"][w.case][0],
+    output:
+        fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
+    wildcard_constraints:
+        case="|".join(re.escape(c) for c in ADOPTED_MIXTURES) or "(?!)",
+    log:
+        f"{RESULTS}/logs/mixture/{{case}}.adopted.log",
+    shell:
+        "cp {input.published:q} {output.fields:q} && echo 'adopted from {input.published}' > {log:q}"
+
+
 rule simulate_mixture:
     input:
         base=base_packing_file(),

@@ -56,7 +56,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.campaign.config import CaseSpec, case_configs, fmt, get_scene, scene_cases
+from analysis.campaign.adopt import adopted_cases
+from analysis.campaign.config import PROJECT, CaseSpec, case_configs, fmt, get_scene, scene_cases
 from analysis.core.files import write_text_atomic
 from analysis.dem.base import expected_slab_particles, generate_base, load_base, pile_work
 from analysis.dem.case import (
@@ -357,14 +358,17 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
              "seconds_per_atom_step": per_atom * factor,
              "runs": [{**r, "seconds": r["seconds"] * factor} for r in calib["runs"]]}
     jobs = []
-    for study, cases in case_configs(scene).items():
+    configs = case_configs(scene)
+    adopted = adopted_cases(scene, configs, root=PROJECT)  # copied, not run (adopt_from)
+    for study, cases in configs.items():
         measured = finished_equilibration(results, study)
         for case_name, case in cases.items():
             key = f"{study}/{case_name}"
             if pending is not None:
                 if key not in pending:
                     continue
-            elif not everything and (results / study / case_name / "fields.nc").exists():
+            elif not everything and ((results / study / case_name / "fields.nc").exists()
+                                     or case_name in adopted.get(study, {})):
                 continue
             job = job_budget(case, n_base, measured)
             job.wall_max = calib["job_startup_seconds"] + seconds_for(calib, job.atoms, job.steps_max)

@@ -26,6 +26,7 @@ import subprocess
 from datetime import datetime
 from pathlib import Path
 
+from analysis.campaign.adopt import CASES_FILE, write_record
 from analysis.report.headline import not_measured_line
 
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
@@ -84,11 +85,14 @@ def readme_table(doc: dict) -> str:
 
 
 def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
-            with_fields: bool = False, notes: str = "") -> dict:
+            with_fields: bool = False, notes: str = "", case_configs: dict | None = None) -> dict:
     """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
     ``destination``, replacing it but for its :data:`MEASUREMENTS` folder (measurements
     made beside the scene, by hand or by benchmark scripts, which no rule produces); return
-    the provenance written into its headline.json."""
+    the provenance written into its headline.json.  With the fields and ``case_configs``
+    (the scene's {study: {case: case_config}}), the published cases' configurations are
+    recorded in ``cases.json`` (cases published earlier keep theirs), so that a scene
+    adopting the folder (``adopt_from``, :mod:`analysis.campaign.adopt`) never reruns them."""
     results, destination = Path(results), Path(destination)
     headline = results / "fits" / "headline.json"
     if not headline.is_file():
@@ -108,6 +112,10 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
             target = staging / path.relative_to(results)
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, target)
+    if with_fields and case_configs is not None:
+        if (destination / CASES_FILE).is_file():
+            shutil.copy2(destination / CASES_FILE, staging / CASES_FILE)
+        write_record(staging, case_configs)
     kept = destination / MEASUREMENTS
     if kept.is_dir():  # measurements no scene produces (the ordering runs...): kept as they are
         shutil.copytree(kept, staging / MEASUREMENTS)

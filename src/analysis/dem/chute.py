@@ -147,9 +147,12 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         self.run(0)
         self.state["heavy_assigned"] = True
         self.check_inventory("after the heavy assignment")
+        placed = self.state["assignment"]
+        how = (f"targeted: Δy/ȳ {placed['assigned_ratio']:.4f} for the target "
+               f"{placed['target_ratio']:.4f}" if "target_ratio" in placed else
+               f"{self.case.initial_arrangement}, Δy/ȳ {placed['assigned_ratio']:.4f}")
         LOG.info("%s: heavy masses assigned to %d particles after the light-only spin-up "
-                 "(predicted f(y), shifted %+g d)", self.case.name, self.n_heavy,
-                 -self.case.profile_shift)
+                 "(%s)", self.case.name, self.n_heavy, how)
 
     def expected_inventory(self, tracers: int = 0) -> inventory.Inventory:
         """The configured species of this case now (:func:`.inventory.expected`): a flowing

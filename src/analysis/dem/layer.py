@@ -20,8 +20,12 @@ from analysis.continuum import predict
 from analysis.dem.case import ChuteCase, flowing_particle_count
 from analysis.dem.extract import gather
 from analysis.dem.fragments import render
-from analysis.dem.targeted import (TARGETED_ARRANGEMENTS, case_prediction, scaled_separation,
-                                   targeted_heavy)
+from analysis.dem.targeted import (
+    TARGETED_ARRANGEMENTS,
+    case_prediction,
+    scaled_separation,
+    targeted_heavy,
+)
 
 #: side (d) of the cubic lattice of a new layer: just over one diameter, so no two
 #: particles touch at the start

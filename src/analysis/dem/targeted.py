@@ -37,6 +37,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
+
+from analysis.continuum import predict, read_rheology_file
+from analysis.core.contact import PARTICLE_VOLUME
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel
 
 #: the arrangements of this module: Δy/ȳ aimed above / below the estimate
 TARGETED_ARRANGEMENTS = ("targeted_over", "targeted_under")
@@ -83,8 +89,6 @@ def predicted_layer(theta_deg: float, mass_ratio: float, heavy_fraction: float,
     """The prediction for a layer of the configured particle count: its height is
     H_pred = H_nominal φ_nominal / φ_pred (φ_pred the predictor's uniform packing fraction
     at θ), found by one refinement from H_nominal."""
-    from analysis.continuum import predict
-
     first = predict(theta_deg, mass_ratio, heavy_fraction, nominal_height, b=b, c=c,
                     rheology=rheology, n_points=201)
     phi = float(first["packing_fraction"].mean())
@@ -121,8 +125,6 @@ def read_neighbour(path, b: float, c: float, rheology,
     """A certified bracketed mixture's r (the mean over both starts of Δy/ȳ over the last
     ``bracket_window`` segments, the window its certificate was judged on) and the
     prediction's r at its point; refused unless it was certified (``steady``)."""
-    import xarray as xr
-
     path = Path(path)
     if not path.exists():
         raise TargetError(f"target_from: {path} does not exist")
@@ -140,8 +142,6 @@ def read_neighbour(path, b: float, c: float, rheology,
             keep = np.isfinite(s) & np.isfinite(h)
             ratios.append(float(np.mean(s[keep][-window:] / h[keep][-window:])))
     n_flow = float(attrs["n_flowing_particles"])
-    from analysis.core.contact import PARTICLE_VOLUME
-
     nominal_height = n_flow * PARTICLE_VOLUME / (
         nominal_packing_fraction * float(attrs["length_x"]) * float(attrs["length_z"]))
     prediction = predicted_layer(float(attrs["theta_deg"]), float(attrs["mass_ratio"]),
@@ -182,13 +182,8 @@ def case_model(case):
     """(b, c, rheology) of a targeted case's prediction: its ``warm_start_b``; c(φ) of the
     tracer fit ``warm_start_drag`` (:class:`analysis.fits.drag.DragCoefficientModel`) or
     ``warm_start_c``; the fitted rheology ``warm_start_rheology`` or table 2 (None)."""
-    from analysis.continuum import read_rheology_file
-
     c = case.warm_start_c
     if case.warm_start_drag:
-        from analysis.fits.coefficients import read_coefficients
-        from analysis.fits.drag import DragCoefficientModel
-
         c = DragCoefficientModel(read_coefficients(case.warm_start_drag))
     rheology = read_rheology_file(case.warm_start_rheology) if case.warm_start_rheology else None
     return case.warm_start_b, c, rheology

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from analysis.dem.bracket import decide
 from analysis.fields import steady_state
 
 #: half-width of the certified interval about each start's window mean, in its errors
@@ -142,8 +143,6 @@ def first_verdict(starts: list[dict], protocol: dict, bracket: dict, bulk: np.nd
     verdict that is not ``evolving``; the last segment (``max_segments``, by default the
     histories' length) is final, and a pair still uncertified there ends ``not_converged``
     (the starts' own drift tests, which would label it, are not replayed)."""
-    from analysis.dem.bracket import decide
-
     n_all = min(len(s["separations"]) for s in starts)
     last = n_all if max_segments is None else min(max_segments, n_all)
     for n in range(1, last + 1):

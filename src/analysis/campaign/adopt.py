@@ -1,0 +1,109 @@
+"""Published cases adopted as finished outputs: a published scene grows in a fresh clone.
+
+A scene with ``adopt_from: <folder>`` (a folder it was published to, e.g.
+``reference_mixtures``) takes every mixture published there as finished: in a fresh clone,
+or after the protocol's own parameters changed, its ``results/<scene>/mixture/<case>/fields.nc``
+is a copy of the published ``<folder>/mixture/<case>/fields.nc`` (rule ``adopt_mixture``)
+instead of a new DEM run, and the case keeps the configuration it was run with (recorded at
+publishing in ``<folder>/cases.json``), so that only a new case and the rules below it run.
+
+The record is checked against each fields file (its case name and point, its seed, its
+protocol and, for a bracket, its starts and precisions): a record that does not describe
+the file it sits beside is refused before any job is scheduled.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import xarray as xr
+
+#: the record of the published cases' configurations, in the published folder
+CASES_FILE = "cases.json"
+#: studies whose published cases are adopted (the expensive ones: hours per mixture)
+ADOPTED_STUDIES = ("mixture",)
+
+
+class AdoptionError(ValueError):
+    """A published case cannot be adopted: its record is missing or does not describe it."""
+
+
+def published_fields(folder: Path, study: str, case: str) -> Path:
+    return Path(folder) / study / case / "fields.nc"
+
+
+def write_record(folder, configs: dict[str, dict[str, dict]]) -> Path:
+    """``<folder>/cases.json``: the configuration of every case of ``configs`` ({study:
+    {case: case_config}}) whose fields file the folder holds, merged into what the record
+    already holds (a case published earlier keeps its record)."""
+    folder = Path(folder)
+    path = folder / CASES_FILE
+    record = json.loads(path.read_text()) if path.exists() else {}
+    for study in ADOPTED_STUDIES:
+        for case, config in (configs.get(study) or {}).items():
+            if published_fields(folder, study, case).exists():
+                record.setdefault(study, {}).setdefault(case, config)
+    path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+    return path
+
+
+def _close(a, b) -> bool:
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+    except (TypeError, ValueError):
+        return str(a) == str(b)
+
+
+def record_problems(config: dict, attrs: dict) -> list[str]:
+    """Where a recorded case configuration disagrees with its fields file's attributes."""
+    point = config["case"]
+    expected = {"case": config["name"], "theta_deg": point["theta_deg"],
+                "mass_ratio": point.get("mass_ratio", 1.0),
+                "heavy_fraction_total": point.get("heavy_fraction", 0.0),
+                "seed": config["seed"], "length_x": config["box"]["length_x"],
+                "length_z": config["box"]["length_z"], "friction": config["contact"]["friction"],
+                **{f"protocol_{k}": v for k, v in config["protocol"].items()}}
+    bracket = config.get("bracket") or {}
+    if bracket:
+        expected.update(bracket_starts=", ".join(bracket["starts"]),
+                        bracket_precision=bracket["precision"],
+                        bracket_separation_precision=bracket["separation_precision"])
+    return [f"{key}: recorded {value!r}, the fields file holds {attrs[key]!r}"
+            for key, value in expected.items()
+            if key in attrs and not _close(value, attrs[key])] + [
+        f"{key}: recorded, but the fields file has no such attribute"
+        for key in ("case", "theta_deg", "seed") if key not in attrs]
+
+
+def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=".") -> dict:
+    """{study: {case: (published fields path, recorded configuration)}} of the scene's cases
+    that its ``adopt_from`` folder holds; :class:`AdoptionError` for a published case without
+    a record, or one whose record does not describe its fields file."""
+    folder = scene.get("adopt_from")
+    if not folder:
+        return {}
+    base = Path(root) / folder
+    record_path = base / CASES_FILE
+    record = json.loads(record_path.read_text()) if record_path.exists() else {}
+    adopted = {}
+    for study in ADOPTED_STUDIES:
+        for case in configs.get(study) or {}:
+            fields = published_fields(base, study, case)
+            if not fields.exists():
+                continue
+            config = (record.get(study) or {}).get(case)
+            if config is None:
+                raise AdoptionError(f"adopt_from: {fields} is published but {record_path} holds "
+                                    f"no configuration for {study} case {case}; publish it "
+                                    "again (python -m analysis.campaign publish --with-fields)")
+            with xr.open_dataset(fields) as ds:
+                problems = record_problems(config, dict(ds.attrs))
+            if problems:
+                raise AdoptionError(f"adopt_from: the record of {study} case {case} in "
+                                    f"{record_path} does not describe {fields}: "
+                                    + "; ".join(problems))
+            adopted.setdefault(study, {})[case] = (str(Path(folder) / study / case / "fields.nc"),
+                                                   config)
+    return adopted

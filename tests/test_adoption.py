@@ -1,0 +1,85 @@
+"""A published scene grows in a fresh clone (issue 34, point 5): the mixtures published in
+the scene's ``adopt_from`` folder are finished outputs (analysis.campaign.adopt)."""
+
+import copy
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+import yaml
+from conftest import PROJECT
+
+from analysis.campaign.adopt import AdoptionError, adopted_cases, record_problems
+from analysis.campaign.config import case_configs, load_config
+
+SCENE = "reference_mixtures"
+
+
+def _dry_run(tmp_path, edit=None) -> dict[str, int]:
+    """Jobs per rule of a dry run of the scene in a fresh working directory (no results)
+    whose published folders are the repository's."""
+    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
+    if edit is not None:
+        edit(config["scenes"][SCENE])
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    for folder in ("reference", "reference_mixtures"):
+        (tmp_path / folder).symlink_to(PROJECT / folder)
+    result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
+                             "--directory", str(tmp_path), "--cores", "2", "-n",
+                             "--config", f"scene={SCENE}"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(
+        r"^(\w+)\s+(\d+)\s*$", result.stdout + result.stderr, flags=re.MULTILINE)
+        if m.group(1) != "total"}
+
+
+def _add_mixture(scene):
+    scene["studies"]["mixture"]["sweeps"].append(
+        {"theta_deg": [26.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
+
+
+@pytest.mark.slow
+def test_adding_a_mixture_to_the_published_scene_runs_only_it(tmp_path):
+    jobs = _dry_run(tmp_path, _add_mixture)
+    assert jobs.get("simulate_mixture") == 1
+    assert jobs.get("adopt_mixture") == 4
+
+
+@pytest.mark.slow
+def test_a_changed_protocol_reruns_no_published_mixture(tmp_path):
+    """The published cases keep the configuration they ran with."""
+    def edit(scene):
+        _add_mixture(scene)
+        scene["protocol"]["max_equilibration_time"] = 2000.0
+        scene["studies"]["mixture"]["bracket"]["rule"] = "power"
+    jobs = _dry_run(tmp_path, edit)
+    assert jobs.get("simulate_mixture") == 1 and jobs.get("adopt_mixture") == 4
+
+
+def test_every_published_mixture_has_a_record_that_describes_it():
+    scene = load_config(PROJECT / "config.yaml")["scenes"][SCENE]
+    adopted = adopted_cases(scene, case_configs(scene), root=PROJECT)
+    assert sorted(adopted["mixture"]) == sorted(
+        p.parent.name for p in (PROJECT / SCENE / "mixture").glob("*/fields.nc"))
+
+
+def test_a_record_that_does_not_describe_its_fields_file_is_refused(tmp_path):
+    scene = load_config(PROJECT / "config.yaml")["scenes"][SCENE]
+    record = json.loads((PROJECT / SCENE / "cases.json").read_text())
+    case = "theta25_mH3_fT0.5"
+    wrong = copy.deepcopy(record["mixture"][case])
+    wrong["seed"] = 7
+    import xarray as xr
+    with xr.open_dataset(PROJECT / SCENE / "mixture" / case / "fields.nc") as ds:
+        attrs = dict(ds.attrs)
+    assert record_problems(record["mixture"][case], attrs) == []
+    assert any(p.startswith("seed:") for p in record_problems(wrong, attrs))
+    # a published case without a record
+    (tmp_path / SCENE / "mixture" / case).mkdir(parents=True)
+    (tmp_path / SCENE / "mixture" / case / "fields.nc").symlink_to(
+        PROJECT / SCENE / "mixture" / case / "fields.nc")
+    (tmp_path / SCENE / "cases.json").write_text("{}")
+    with pytest.raises(AdoptionError, match="holds no configuration"):
+        adopted_cases(scene, case_configs(scene), root=tmp_path)
