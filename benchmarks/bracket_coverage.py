@@ -8,15 +8,18 @@ applies the driver's rule (:func:`analysis.dem.bracket.decide`) after every segm
 (d/g)^½ up to 1500 (d/g)^½.  It prints, per family and rule: the fraction certified, the
 fraction of certificates whose interval [min(m − 2e), max(m + 2e)] holds the true Δy*
 (:func:`analysis.dem.synthetic_bracket.certified_interval`), whose midpoint lies within
-δ = 0.05 and 0.1 d of it, the median RMS miss of the certified f(y), and the stopping times
-(5–95 % quantiles).  Families:
+δ = 0.05 and 0.1 d of it, whose f(y) lies within 0.02 (RMS) of f*, the promise (both
+margins, 0.1 d and 0.02: ``promise_coverage``), the median RMS miss of the certified f(y),
+and the stopping times (5–95 % quantiles).  Families:
 
 * ``targeted 2 %``: the validation run's starts as they stood after their fast transient
   (t ≈ 100–550 (d/g)^½: Δy/ȳ 0.965–0.968 and 0.945–0.946 against a steady value near 0.951,
   i.e. +0.20 / −0.08 d);
 * ``targeted 1 %``: the first attempt's (0.9645–0.970 and 0.950–0.952: +0.20 / −0.01 d);
 * ``old starts``: heavy_on_bottom_flowing against predicted_above (+0.3 / −2.6 d);
-* ``same side``: one start above (+0.3 d), the other at Δy* (0): a certificate is false.
+* ``same side``: one start above (+0.3 d), the other at Δy* (0): a straddle is false;
+* ``both above``: +0.4 and +0.15 d: a certificate is false, and its value may miss by more
+  than the margin.
 
     python benchmarks/bracket_coverage.py [brackets per family, default 200] [seed]
 
@@ -37,7 +40,7 @@ PROTOCOL = {"min_equilibration_time": 100.0, "segment_time": 10.0, "steady_windo
 BRACKET = {"precision": 0.02, "separation_precision": 0.05}
 MAX_SEGMENTS = 150
 FAMILIES = {"targeted 2 %": (0.20, -0.08), "targeted 1 %": (0.20, -0.01),
-            "old starts": (0.3, -2.6), "same side": (0.3, 0.0)}
+            "old starts": (0.3, -2.6), "same side": (0.3, 0.0), "both above": (0.4, 0.15)}
 
 
 def draw(rng: np.random.Generator, offsets) -> SyntheticBracket:
@@ -58,7 +61,7 @@ def main(n: int, seed: int) -> dict:
                                  MAX_SEGMENTS, rng) for _ in range(n)]
             summary = coverage(outcomes)
             summary["seconds"] = time.perf_counter() - start
-            if family == "same side":
+            if family in ("same side", "both above"):
                 summary["false_certificates"] = sum(o.status == steady_state.STEADY
                                                     for o in outcomes)
             results[f"{family} / {rule}"] = summary

@@ -11,7 +11,9 @@ certified Δy (the two window means, errors, the interval
 :func:`analysis.dem.synthetic_bracket.certified_interval`); and, against the committed
 bracket of the same mixture (default ``reference_mixtures/mixture/theta25_mH3_fT0.5``): its
 two window means and whether the two certified intervals overlap.  "How close to the floor":
-the verdict's time in relaxation times of the slower start and the wall per (d/g)^½.
+the verdict's time in relaxation times of the slower start of the committed bracket (the
+validation's own histories are too short for a fit) and the wall per (d/g)^½; and the RMS z
+of the two production f(y) over the bins both hold.
 """
 
 import argparse
@@ -67,7 +69,23 @@ def summary(path: str, committed: str = COMMITTED) -> dict:
     records = [start_record(ds, k, s) for k, s in enumerate(starts)]
     verdict_time = float(a["simulated_time_to_verdict"])
     wall = float(a["wall_seconds"])
-    slower = max(r["relaxation_time"] for r in records)
+    # the relaxation times of the committed bracket (its long histories), in which the
+    # verdict's time is counted: the validation's own histories are too short to fit one
+    committed_ds = xr.open_dataset(committed)
+    committed_taus = [start_record(committed_ds, k, s)["relaxation_time"] for k, s in enumerate(
+        s.strip() for s in str(old["bracket_starts"]).split(","))]
+    slower = max(committed_taus)
+    # the production f(y) of both over the bins where both have it: RMS of the difference
+    # in combined errors
+    f_new, e_new = ds["heavy_fraction"].values, ds["heavy_fraction_stderr"].values
+    f_old = committed_ds["heavy_fraction"].values
+    e_old_f = committed_ds["heavy_fraction_stderr"].values
+    n = min(len(f_new), len(f_old))
+    keep = (np.isfinite(f_new[:n]) & np.isfinite(f_old[:n]) & (np.hypot(e_new[:n], e_old_f[:n]) > 0))
+    z_f = (f_new[:n] - f_old[:n])[keep] / np.hypot(e_new[:n], e_old_f[:n])[keep]
+    # the mixed zone (0.02 < f < 0.98 in both): the bins near the base, all heavy, carry
+    # block errors of 0.001 that a 1-2 % light admixture exceeds by 10 sigma
+    mixed = ((f_new[:n] > 0.02) & (f_new[:n] < 0.98) & (f_old[:n] > 0.02) & (f_old[:n] < 0.98))[keep]
     mid, mid_old = float(m.mean()), float(m_old.mean())
     return {
         "fields": path, "status": a["steady_state_status"], "rule": a.get("bracket_rule"),
@@ -80,7 +98,14 @@ def summary(path: str, committed: str = COMMITTED) -> dict:
         "equilibration_time": float(a.get("equilibration_time", math.nan)),
         "wall_seconds": wall, "wall_seconds_partner": float(a.get("wall_seconds_partner", math.nan)),
         "wall_per_unit_time": wall / (float(a.get("simulated_time", verdict_time))),
+        "committed_relaxation_times": committed_taus,
         "verdict_in_relaxation_times": float(a.get("equilibration_time", math.nan)) / slower,
+        "production_profile_rms_z": float(np.sqrt(np.mean(z_f ** 2))),
+        "production_profile_bins": int(keep.sum()),
+        "production_profile_rms_z_mixed_zone": float(np.sqrt(np.mean(z_f[mixed] ** 2))),
+        "production_profile_mixed_zone_bins": int(mixed.sum()),
+        "production_profile_max_difference": float(np.max(np.abs((f_new[:n] - f_old[:n])[keep]))),
+        "ordering_status": a.get("ordering_status", ""),
         "window": int(a.get("bracket_window", -1)),
         "separation": m.tolist(), "separation_error": e.tolist(),
         "certified_interval": [low, high],

@@ -120,10 +120,11 @@ def test_the_one_segment_sign_test_certifies_the_same_side_pair_the_powered_one_
     benchmarks/bracket_coverage.py)."""
     model = SyntheticBracket(offsets=(0.3, 0.0), relaxation_times=(200.0, 200.0))
     rng = np.random.default_rng(12)
-    sign = [run_rule(model, PROTOCOL, {**POWER, "rule": "sign"}, 100, rng) for _ in range(6)]
-    power = [run_rule(model, PROTOCOL, POWER, 100, rng) for _ in range(6)]
-    assert sum(o.status == steady_state.STEADY for o in sign) >= 4
-    assert sum(o.status == steady_state.STEADY for o in power) <= 1
+    sign = [run_rule(model, PROTOCOL, {**POWER, "rule": "sign"}, 100, rng) for _ in range(30)]
+    power = [run_rule(model, PROTOCOL, POWER, 100, rng) for _ in range(30)]
+    # benchmarks/bracket_coverage.py ("same side", 150 brackets): 97 % against 8.7 %
+    assert np.mean([o.status == steady_state.STEADY for o in sign]) >= 0.8
+    assert np.mean([o.status == steady_state.STEADY for o in power]) <= 0.25
     assert all(o.missing_start == "below" for o in power if o.status != steady_state.STEADY)
 
 

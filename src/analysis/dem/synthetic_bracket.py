@@ -19,9 +19,12 @@ The stopping rule is applied after every segment exactly as the driver does
 both certifying branches, ``converged`` included); the starts' own drift tests are not
 simulated (they only label a bracket that ends uncertified).
 
-The certificate's promise (:func:`certified_interval`): the steady Δy* lies in
-[min_i(m_i − 2 e_i), max_i(m_i + 2 e_i)], m_i and e_i the two window means of Δy and their
-errors (inflated by √g); and, stated as a margin, |Δy* − (m_a + m_b)/2| ≤ δ.
+The certificate's promise, stated as margins: |Δy* − (m_a + m_b)/2| ≤ δ =
+:data:`SEPARATION_MARGIN` (m_a, m_b the two window means of Δy) and the RMS over the bulk of
+the certified f(y) (the mean of the two window profiles) minus f* ≤ :data:`PROFILE_MARGIN`.
+The interval [min_i(m_i − 2 e_i), max_i(m_i + 2 e_i)] (:func:`certified_interval`, e_i the
+window errors inflated by √g) is measured too: it is not a valid promise where one start
+begins near the steady state (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -36,6 +39,12 @@ from analysis.fields import steady_state
 
 #: half-width of the certified interval about each start's window mean, in its errors
 INTERVAL_ERRORS = 2.0
+#: the certificate's promise (measured by benchmarks/bracket_coverage.py): the steady Δy
+#: lies within SEPARATION_MARGIN (d) of the certified value (the mean of the two window
+#: means), and the certified f(y) (the mean of the two window profiles) within
+#: PROFILE_MARGIN (RMS over the bulk) of the steady f(y)
+SEPARATION_MARGIN = 0.1
+PROFILE_MARGIN = 0.02
 
 
 def certified_interval(separation, separation_error,
@@ -196,5 +205,10 @@ def coverage(outcomes: list[Outcome], margins=(0.05, 0.1)) -> dict:
             result[f"margin_{delta:g}_coverage"] = float(np.mean(misses <= delta))
         result["time_quantiles"] = {q: float(np.quantile(times, q))
                                     for q in (0.05, 0.25, 0.5, 0.75, 0.95)}
-        result["profile_miss_median"] = float(np.median([o.profile_miss for o in certified]))
+        profile_misses = np.array([o.profile_miss for o in certified])
+        result["profile_miss_median"] = float(np.median(profile_misses))
+        result[f"profile_margin_{PROFILE_MARGIN:g}_coverage"] = float(
+            np.mean(profile_misses <= PROFILE_MARGIN))
+        result["promise_coverage"] = float(np.mean(
+            (misses <= SEPARATION_MARGIN) & (profile_misses <= PROFILE_MARGIN)))
     return result
