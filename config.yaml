@@ -205,7 +205,19 @@ scenes:
       mixture:
         height: 25.0
         certification: bracket
-        bracket: {starts: [heavy_on_bottom_flowing, predicted_above], shift: 1.0, shift_above: 1.0}
+        # the four published mixtures ran with heavy_on_bottom_flowing / predicted_above
+        # (shift 1 d) under the sign rule and keep it (adopt_from, cases.json); a mixture added
+        # now starts targeted at the estimate +- 2 % under the powered rule (issue 34,
+        # reference_mixtures/measurements/bracket_validation/), its estimate corrected by the
+        # certified ones
+        bracket:
+          starts: [targeted_over, targeted_under]
+          rule: power
+          target_offset: 0.02
+          target_from:
+            - reference_mixtures/mixture/theta25_mH3_fT0.5/fields.nc
+            - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc
+            - reference_mixtures/mixture/theta25_mH3_fT0.25/fields.nc
         # one mixture at a time (each about 4 h of both cores, across sessions with the
         # scene's pack, packs/README.md): the list grows by one once the last is published,
         # in this order: 25/3/0.5 (canonical), then theta 28 (m_H 3, f_T 0.5), m_H 2 (25,

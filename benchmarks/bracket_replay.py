@@ -84,7 +84,7 @@ def line(row: dict) -> str:
             f"(mid − final {0.5 * (m[0] + m[1]) - row['final']:+.3f} d)")
     if row["rule"] == "power":
         text += f"  straddle z {row['z'][0]:+.1f} / {row['z'][1]:+.1f}"
-        if row["missing"]:
+        if row["missing"] not in ("", "none", "not tested"):
             text += f", lacks the start {row['missing']}"
     if row["rule"] == row["recorded_rule"]:
         text += (f"  [recorded: {row['recorded']} at {row['recorded_time']:.0f}; "

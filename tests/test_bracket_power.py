@@ -82,6 +82,7 @@ def test_the_estimate_of_the_canonical_mixture_from_its_neighbours():
     """The calibrated predictor with c(φ) misses the two other certified m_H 3 mixtures by
     under 0.5 % in Δy/ȳ, and its corrected estimate for the canonical one lies within 1 %
     of that mixture's own certified value (which the estimate does not use)."""
+    from analysis.campaign.config import drag_law
     from analysis.core.contact import ContactModel
     from analysis.dem.case import ChuteCase, Protocol
     from analysis.dem.targeted import case_model, estimate, read_neighbour
@@ -91,7 +92,7 @@ def test_the_estimate_of_the_canonical_mixture_from_its_neighbours():
                      contact=ContactModel(), protocol=Protocol(),
                      initial_arrangement="targeted_over", warm_start_b=0.041, warm_start_c=3.0,
                      warm_start_rheology=str(PROJECT / "reference/fits/rheology.json"),
-                     warm_start_drag=str(PROJECT / "reference/fits/coefficients.json"))
+                     warm_start_c_of_phi=drag_law(PROJECT / "reference/fits/coefficients.json"))
     neighbours = [MIXTURES / "theta28_mH3_fT0.5" / "fields.nc",
                   MIXTURES / "theta25_mH3_fT0.25" / "fields.nc"]
     result = estimate(case, neighbours)
@@ -134,7 +135,7 @@ def test_straddle_offsets_and_errors_on_a_noiseless_pair():
     t = 10.0 * np.arange(1, 61)
     a, b = 1.0 + 0.2 * np.exp(-t / 100), 1.0 - 0.2 * np.exp(-t / 100)
     result = steady_state.straddle(a, b, window=10, segments=10, inefficiency=float("nan"))
-    assert result["bracketed"] and result["missing_start"] == ""
+    assert result["bracketed"] and result["missing_start"] == "none"
     assert result["start_offset"][0] == pytest.approx(np.mean(a[:10]) - np.mean(a[-10:]))
     assert result["start_offset"][0] > 0 > result["start_offset"][1]
 
@@ -204,10 +205,16 @@ def test_a_targeted_case_configuration_names_its_model_files():
     scene = load_config(PROJECT / "config.yaml")["scenes"]["bracket_validation"]
     config = case_config(scene, CaseSpec("mixture", 25.0, 0.5, 3.0, 0.5))
     assert config["continuum"]["rheology"] == "reference/fits/rheology.json"
-    assert config["continuum"]["drag"] == "reference/fits/coefficients.json"
+    # the c(φ) of the tracer fit as numbers: a refit reruns the case
+    from analysis.fits.coefficients import read_coefficients
+    fit = read_coefficients(PROJECT / "reference/fits/coefficients.json")["c_of_phi"]
+    assert config["continuum"]["c_of_phi"]["slope"] == pytest.approx(fit["slope"])
     assert config["bracket"]["rule"] == "power"
-    # the published scene's case configuration is unchanged (no new key set)
-    published = case_config(load_config(PROJECT / "config.yaml")["scenes"]["reference_mixtures"],
-                            CaseSpec("mixture", 25.0, 0.5, 3.0, 0.5))
-    assert not {"rule", "target_from", "target_offset"} & set(published["bracket"])
-    assert "rheology" not in published["continuum"]
+    # the published mixtures keep the configuration they ran with (adopt_from): none of the
+    # new keys, the old starts
+    import json
+    published = json.loads((PROJECT / "reference_mixtures" / "cases.json").read_text())
+    for recorded in published["mixture"].values():
+        assert not {"rule", "target_from", "target_offset"} & set(recorded["bracket"])
+        assert "rheology" not in recorded["continuum"]
+        assert recorded["bracket"]["starts"] == ["heavy_on_bottom_flowing", "predicted_above"]

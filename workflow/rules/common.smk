@@ -83,11 +83,11 @@ def dem_params(study):
 
 def mixture_start_files(wildcards):
     """Files a mixture's starts are built from (targeted starts, analysis.dem.targeted): the
-    fitted rheology, the tracer fit of c(phi) and the certified mixtures whose miss corrects
-    the estimate; none for the other starts."""
+    fitted rheology and the certified mixtures whose miss corrects the estimate (the c(phi)
+    law is in the case configuration itself); none for the other starts."""
     config = CASE_CONFIGS["mixture"][wildcards.case]
     continuum = config.get("continuum") or {}
-    files = [continuum[k] for k in ("rheology", "drag") if continuum.get(k)]
+    files = [continuum["rheology"]] if continuum.get("rheology") else []
     return files + list((config.get("bracket") or {}).get("target_from") or [])
 
 

@@ -53,6 +53,8 @@ rule adopt_mixture:
         case="|".join(re.escape(c) for c in ADOPTED_MIXTURES) or "(?!)",
     log:
         f"{RESULTS}/logs/mixture/{{case}}.adopted.log",
+    conda:
+        "../envs/campaign.yaml"
     shell:
         "cp {input.published:q} {output.fields:q} && echo 'adopted from {input.published}' > {log:q}"
 

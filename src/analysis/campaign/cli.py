@@ -11,9 +11,18 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
-from analysis.campaign.config import STUDIES, SceneError, case_configs, get_scene, load_config
+from analysis.campaign.adopt import adopted_cases
+from analysis.campaign.config import (
+    PROJECT,
+    STUDIES,
+    SceneError,
+    case_configs,
+    get_scene,
+    load_config,
+)
 from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
 from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.progress import format_forecasts, scene_forecasts
@@ -106,6 +115,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.case not in cases:
             parser.exit(2, f"scene {name} has no {args.study} case {args.case!r}; its "
                            f"{args.study} cases are {', '.join(cases) or '(none)'}\n")
+        adopted = adopted_cases(scene, case_configs(scene), root=PROJECT).get(args.study, {})
+        if args.case in adopted:  # a published case keeps what it ran with (adopt_from)
+            print(f"# {args.study} case {args.case} is adopted from {adopted[args.case][0]}: "
+                  "the configuration it ran with", file=sys.stderr)
+            print(json.dumps(adopted[args.case][1], indent=1, sort_keys=True))
+            return 0
         print(json.dumps(cases[args.case], indent=1, sort_keys=True))
         return 0
     result = estimate(config, name, args.cores, Path(args.results), everything=args.all,

@@ -36,6 +36,8 @@ from pathlib import Path, PurePosixPath
 from analysis.continuum import RheologyFileError, flowing_range, read_rheology_file
 from analysis.core import paper
 from analysis.dem.case import start_shift
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel
 
 STUDIES = ("base", "mixture", "tracer")
 PROJECT = Path(__file__).resolve().parents[3]
@@ -182,9 +184,18 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
             if scene.get("rheology_from"):
                 config["continuum"]["rheology"] = scene["rheology_from"]
             if scene.get("drag_from"):
-                config["continuum"]["drag"] = str(
-                    PurePosixPath(scene["drag_from"]).parent / "coefficients.json")
+                law = drag_law(PROJECT / PurePosixPath(scene["drag_from"]).parent
+                               / "coefficients.json")
+                if law is not None:
+                    config["continuum"]["c_of_phi"] = law
     return copy.deepcopy(config)
+
+
+def drag_law(coefficients_file) -> dict | None:
+    """The fitted c(φ) of a tracer fit's ``coefficients.json`` as plain numbers
+    (:meth:`analysis.fits.drag.DragCoefficientModel.law`), None where it is a constant."""
+    law = DragCoefficientModel(read_coefficients(coefficients_file)).law()
+    return None if law is None else law.as_dict()
 
 
 def case_configs(scene: dict) -> dict[str, dict[str, dict]]:

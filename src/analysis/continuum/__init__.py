@@ -66,6 +66,7 @@ import math
 
 import numpy as np
 
+from analysis.continuum._drag_law import ClippedLinearDrag
 from analysis.continuum._evolve import PAPER_C, evolve
 from analysis.continuum._predict import predict
 from analysis.continuum._rheology import (
@@ -78,6 +79,7 @@ from analysis.continuum._rheology import (
 )
 
 __all__ = [
+    "ClippedLinearDrag",
     "predict",
     "evolve",
     "segregation_flux",

@@ -110,9 +110,9 @@ class ChuteCase:
     #: table 2); and, for "targeted_over" / "targeted_under" (:mod:`analysis.dem.targeted`),
     #: the scaled separation Δy/ȳ the heavy assignment hits
     warm_start_rheology: str | None = None
-    #: the tracer fit (``coefficients.json``) whose c(φ) the targeted starts' prediction
-    #: uses (None: ``warm_start_c``)
-    warm_start_drag: str | None = None
+    #: the fitted c(φ) law the targeted starts' prediction uses
+    #: (:class:`analysis.continuum.ClippedLinearDrag` numbers; None: ``warm_start_c``)
+    warm_start_c_of_phi: dict | None = None
     target_ratio: float | None = None
 
     def __post_init__(self):
@@ -169,8 +169,9 @@ class ChuteCase:
             attrs.update(warm_start_shift=self.profile_shift)
         if self.warm_start_rheology:
             attrs.update(warm_start_rheology=self.warm_start_rheology)
-        if self.warm_start_drag:
-            attrs.update(warm_start_drag=self.warm_start_drag)
+        if self.warm_start_c_of_phi:
+            attrs.update({f"warm_start_c_of_phi_{k}": float(v)
+                          for k, v in self.warm_start_c_of_phi.items()})
         if self.target_ratio is not None:
             attrs.update(target_ratio_start=self.target_ratio)
         attrs.update({f"protocol_{k}": v for k, v in asdict(self.protocol).items()})
@@ -268,4 +269,4 @@ def chute_case(config: dict) -> ChuteCase:
         initial_arrangement=config.get("initial_arrangement", "heavy_on_top"),
         warm_start_b=warm_start.get("b"), warm_start_c=warm_start.get("c"),
         warm_start_shift=float(config.get("warm_start_shift", 0.0)),
-        warm_start_rheology=warm_start.get("rheology"), warm_start_drag=warm_start.get("drag"))
+        warm_start_rheology=warm_start.get("rheology"), warm_start_c_of_phi=warm_start.get("c_of_phi"))

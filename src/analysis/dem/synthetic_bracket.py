@@ -141,7 +141,7 @@ class Outcome:
     covered: bool = False
     midpoint_miss: float = math.nan
     profile_miss: float = math.nan
-    missing_start: str = ""
+    missing_start: str = "not tested"
     details: dict = field(default_factory=dict)
 
 
@@ -174,7 +174,7 @@ def run_rule(model: SyntheticBracket, protocol: dict, bracket: dict, max_segment
     n, status, details = first_verdict(starts, protocol, bracket,
                                        np.ones(model.n_bulk, dtype=bool))
     outcome = Outcome(status, n, n * model.segment_time,
-                      missing_start=str(details.get("bracket_missing_start", "")),
+                      missing_start=str(details.get("bracket_missing_start", "not tested")),
                       details=details)
     if status == steady_state.STEADY:
         m = tuple(details["bracket_separation"])

@@ -39,10 +39,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.continuum import predict, read_rheology_file
+from analysis.continuum import ClippedLinearDrag, predict, read_rheology_file
 from analysis.core.contact import PARTICLE_VOLUME
-from analysis.fits.coefficients import read_coefficients
-from analysis.fits.drag import DragCoefficientModel
 
 #: the arrangements of this module: Δy/ȳ aimed above / below the estimate
 TARGETED_ARRANGEMENTS = ("targeted_over", "targeted_under")
@@ -179,12 +177,12 @@ class Estimate:
 
 
 def case_model(case):
-    """(b, c, rheology) of a targeted case's prediction: its ``warm_start_b``; c(φ) of the
-    tracer fit ``warm_start_drag`` (:class:`analysis.fits.drag.DragCoefficientModel`) or
+    """(b, c, rheology) of a targeted case's prediction: its ``warm_start_b``; the fitted
+    c(φ) ``warm_start_c_of_phi`` (:class:`analysis.continuum.ClippedLinearDrag`) or
     ``warm_start_c``; the fitted rheology ``warm_start_rheology`` or table 2 (None)."""
     c = case.warm_start_c
-    if case.warm_start_drag:
-        c = DragCoefficientModel(read_coefficients(case.warm_start_drag))
+    if case.warm_start_c_of_phi:
+        c = ClippedLinearDrag(**case.warm_start_c_of_phi)
     rheology = read_rheology_file(case.warm_start_rheology) if case.warm_start_rheology else None
     return case.warm_start_b, c, rheology
 

@@ -189,11 +189,12 @@ class BracketVerdict:
     agree: bool = False
     converged: bool = False
     inefficiency: float = float("nan")
-    #: the powered straddle test (:func:`straddle`; NaN / "" under the one-segment sign test)
+    #: the powered straddle test (:func:`straddle`; NaN / "not tested" under the one-segment
+    #: sign test)
     start_offset: tuple = (float("nan"), float("nan"))
     start_offset_error: tuple = (float("nan"), float("nan"))
     start_offset_z: tuple = (float("nan"), float("nan"))
-    missing_start: str = ""
+    missing_start: str = "not tested"
 
 
 #: z a start's early offset from the common value must reach, with the sign opposite to the
@@ -225,8 +226,8 @@ def straddle(scaled_a, scaled_b, window: int, segments: int, inefficiency: float
     The coordinate is the caller's (Δy/ȳ in the bracket: the early layer's dilation cancels).
 
     Returns ``start_offset``, ``start_offset_error``, ``start_offset_z`` (one per start),
-    ``bracketed`` and ``missing_start`` ("" when bracketed; else which start the pair lacks:
-    ``"above"`` or ``"below"`` the steady state, or ``"both"``)."""
+    ``bracketed`` and ``missing_start`` (``"none"`` when bracketed; else which start the pair
+    lacks: ``"above"`` or ``"below"`` the steady state, or ``"both"``)."""
     g = inefficiency if inefficiency == inefficiency and inefficiency > 1 else 1.0
     offsets, errors = [], []
     for x in (np.asarray(scaled_a, dtype=float), np.asarray(scaled_b, dtype=float)):
@@ -240,7 +241,7 @@ def straddle(scaled_a, scaled_b, window: int, segments: int, inefficiency: float
         errors.append(per_segment * math.sqrt(g / k + g / last))
     z = [o / e if e > 0 else math.copysign(math.inf, o) for o, e in zip(offsets, errors)]
     above, below = max(z) >= z_min, min(z) <= -z_min
-    missing = "" if above and below else "both" if not (above or below) else (
+    missing = "none" if above and below else "both" if not (above or below) else (
         "below" if above else "above")
     return {"start_offset": tuple(offsets), "start_offset_error": tuple(errors),
             "start_offset_z": tuple(float(v) for v in z), "bracketed": bool(above and below),

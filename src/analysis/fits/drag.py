@@ -82,6 +82,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from analysis.continuum import ClippedLinearDrag
 from analysis.core import paper
 from analysis.core.contact import PARTICLE_VOLUME
 from analysis.core.formatting import plus_minus
@@ -554,12 +555,16 @@ class DragCoefficientModel:
             self.description = (f"configured c = {self.constant:g} ("
                                 + coefficients.get("c_source", "no tracer fit") + ")")
 
+    def law(self) -> ClippedLinearDrag | None:
+        """The fitted c(φ) as plain numbers (None when c is a constant)."""
+        if self.intercept is None:
+            return None
+        return ClippedLinearDrag(float(self.intercept), float(self.slope), *map(float, self.phi_range))
+
     def __call__(self, phi):
         if self.intercept is None:
             return np.full(np.shape(phi), self.constant) if np.ndim(phi) else self.constant
-        phi = np.clip(phi, *self.phi_range)
-        value = self.intercept + self.slope * phi
-        return value if np.ndim(value) else float(value)
+        return self.law()(phi)
 
 
 def drag_model_replicates(coefficients: dict) -> list[DragCoefficientModel]:
