@@ -18,14 +18,12 @@ SCENE = "reference_mixtures"
 
 
 def _dry_run(tmp_path, edit=None) -> dict[str, int]:
-    """Jobs per rule of a dry run of the scene in a fresh working directory (no results)
-    whose published folders are the repository's."""
+    """Jobs per rule of a dry run of the scene in a fresh working directory (no results);
+    the published folders are the repository's (scene paths are from its root)."""
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
     if edit is not None:
         edit(config["scenes"][SCENE])
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    for folder in ("reference", "reference_mixtures"):
-        (tmp_path / folder).symlink_to(PROJECT / folder)
     result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
                              "--directory", str(tmp_path), "--cores", "2", "-n",
                              "--config", f"scene={SCENE}"], capture_output=True, text=True)
@@ -60,7 +58,7 @@ def test_a_changed_protocol_reruns_no_published_mixture(tmp_path):
 
 def test_every_published_mixture_has_a_record_that_describes_it():
     scene = load_config(PROJECT / "config.yaml")["scenes"][SCENE]
-    adopted = adopted_cases(scene, case_configs(scene), root=PROJECT)
+    adopted = adopted_cases(scene, case_configs(scene))
     assert sorted(adopted["mixture"]) == sorted(
         p.parent.name for p in (PROJECT / SCENE / "mixture").glob("*/fields.nc"))
 

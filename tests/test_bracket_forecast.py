@@ -229,12 +229,14 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     mixture scene, from checkpoints laid out as its DEM job writes them."""
     from pathlib import Path
 
+    from analysis.campaign.adopt import effective_case_configs
     from analysis.campaign.cli import main
-    from analysis.campaign.config import case_configs, get_scene, load_config
+    from analysis.campaign.config import get_scene, load_config
 
     config_file = Path(__file__).resolve().parents[1] / "config.yaml"
     _, scene = get_scene(load_config(config_file), "reference_mixtures")
-    name, case = next(iter(case_configs(scene)["mixture"].items()))
+    # a published (adopted) mixture: its checkpoints are those of the starts it ran with
+    name, case = next(iter(effective_case_configs(scene)[0]["mixture"].items()))
     args = ["--config", str(config_file), "forecast", "--scene", "reference_mixtures",
             "--results", str(tmp_path)]
     assert main(args) == 0

@@ -94,12 +94,13 @@ def test_every_scene_builds_its_dag(tmp_path, scene):
 
 
 def test_the_mixture_scene_takes_c_from_the_committed_reference(tmp_path):
-    """reference_mixtures runs mixtures only; its coefficients read the committed
-    reference's drag fit (drag_from), so T_E and the predictor use the fitted c(phi)."""
+    """reference_mixtures runs mixtures only (here adopted from the published folder); its
+    coefficients read the committed reference's drag fit (drag_from), so T_E and the
+    predictor use the fitted c(phi)."""
     shutil.copy(PROJECT / "config.yaml", tmp_path / "config.yaml")
     result = run_snakemake(tmp_path, "--config", "scene=reference_mixtures", "-n", "-p",
                            "--forcerun", "coefficients")
-    assert "simulate_mixture" in result.stdout
+    assert "adopt_mixture" in result.stdout
     assert "simulate_base" not in result.stdout and "simulate_tracer" not in result.stdout
     coefficients = result.stdout[result.stdout.index("rule coefficients:"):]
     coefficients = coefficients[:coefficients.index("\n\n")]

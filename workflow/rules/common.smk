@@ -6,8 +6,8 @@ import sys
 import yaml
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
-from analysis.campaign.adopt import adopted_cases
-from analysis.campaign.config import case_configs, checked_config, fmt, get_scene, scene_cases
+from analysis.campaign.adopt import effective_case_configs
+from analysis.campaign.config import PROJECT, checked_config, fmt, get_scene, scene_cases
 from analysis.dem.launch import mpi_launcher, mpiexec_beside
 
 # every problem at once (schema and semantics) before any job is scheduled; then the
@@ -18,14 +18,10 @@ with open(_SCHEMA) as _schema:
 SCENE_NAME, SCENE = get_scene(config)
 CASES = {study: {case.name: case for case in cases} for study, cases in scene_cases(SCENE).items()}
 #: the configuration slice of every DEM case: all that its trajectory depends on
-CASE_CONFIGS = case_configs(SCENE)
+#: published cases taken as finished (the scene's adopt_from, analysis.campaign.adopt) keep
+#: the configuration they were run with, and rule adopt_mixture copies their fields files
+CASE_CONFIGS, ADOPTED = effective_case_configs(SCENE)
 RESULTS = f"results/{SCENE_NAME}"
-#: published cases taken as finished (the scene's adopt_from, analysis.campaign.adopt): each
-#: keeps the configuration it was run with, and rule adopt_mixture copies its fields file
-ADOPTED = adopted_cases(SCENE, CASE_CONFIGS)
-for _study, _cases in ADOPTED.items():
-    for _case, (_fields, _config) in _cases.items():
-        CASE_CONFIGS[_study][_case] = _config
 ADOPTED_MIXTURES = sorted(ADOPTED.get("mixture", {}))
 
 
@@ -88,7 +84,8 @@ def mixture_start_files(wildcards):
     config = CASE_CONFIGS["mixture"][wildcards.case]
     continuum = config.get("continuum") or {}
     files = [continuum["rheology"]] if continuum.get("rheology") else []
-    return files + list((config.get("bracket") or {}).get("target_from") or [])
+    files += list((config.get("bracket") or {}).get("target_from") or [])
+    return [str(PROJECT / path) for path in files]  # scene paths are from the repository root
 
 
 def dem_processes(study, case):

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from analysis.campaign.config import PROJECT, case_configs
+
 #: the record of the published cases' configurations, in the published folder
 CASES_FILE = "cases.json"
 #: studies whose published cases are adopted (the expensive ones: hours per mixture)
@@ -77,10 +79,11 @@ def record_problems(config: dict, attrs: dict) -> list[str]:
         for key in ("case", "theta_deg", "seed") if key not in attrs]
 
 
-def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=".") -> dict:
+def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=PROJECT) -> dict:
     """{study: {case: (published fields path, recorded configuration)}} of the scene's cases
-    that its ``adopt_from`` folder holds; :class:`AdoptionError` for a published case without
-    a record, or one whose record does not describe its fields file."""
+    that its ``adopt_from`` folder (from the repository root, like every path of a scene)
+    holds; :class:`AdoptionError` for a published case without a record, or one whose record
+    does not describe its fields file."""
     folder = scene.get("adopt_from")
     if not folder:
         return {}
@@ -104,6 +107,16 @@ def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=".") ->
                 raise AdoptionError(f"adopt_from: the record of {study} case {case} in "
                                     f"{record_path} does not describe {fields}: "
                                     + "; ".join(problems))
-            adopted.setdefault(study, {})[case] = (str(Path(folder) / study / case / "fields.nc"),
-                                                   config)
+            adopted.setdefault(study, {})[case] = (str(fields), config)
     return adopted
+
+
+def effective_case_configs(scene: dict, root=PROJECT) -> tuple[dict, dict]:
+    """The scene's case configurations with every adopted case's recorded one in its place,
+    and the adopted cases (:func:`adopted_cases`): what the workflow's jobs receive."""
+    configs = case_configs(scene)
+    adopted = adopted_cases(scene, configs, root=root)
+    for study, cases in adopted.items():
+        for case, (_, config) in cases.items():
+            configs[study][case] = config
+    return configs, adopted

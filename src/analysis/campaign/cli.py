@@ -14,9 +14,8 @@ import os
 import sys
 from pathlib import Path
 
-from analysis.campaign.adopt import adopted_cases
+from analysis.campaign.adopt import effective_case_configs
 from analysis.campaign.config import (
-    PROJECT,
     STUDIES,
     SceneError,
     case_configs,
@@ -115,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.case not in cases:
             parser.exit(2, f"scene {name} has no {args.study} case {args.case!r}; its "
                            f"{args.study} cases are {', '.join(cases) or '(none)'}\n")
-        adopted = adopted_cases(scene, case_configs(scene), root=PROJECT).get(args.study, {})
+        adopted = effective_case_configs(scene)[1].get(args.study, {})
         if args.case in adopted:  # a published case keeps what it ran with (adopt_from)
             print(f"# {args.study} case {args.case} is adopted from {adopted[args.case][0]}: "
                   "the configuration it ran with", file=sys.stderr)

@@ -56,8 +56,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.campaign.adopt import adopted_cases
-from analysis.campaign.config import PROJECT, CaseSpec, case_configs, fmt, get_scene, scene_cases
+from analysis.campaign.adopt import effective_case_configs
+from analysis.campaign.config import CaseSpec, fmt, get_scene, scene_cases
 from analysis.core.files import write_text_atomic
 from analysis.dem.base import expected_slab_particles, generate_base, load_base, pile_work
 from analysis.dem.case import (
@@ -358,8 +358,7 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
              "seconds_per_atom_step": per_atom * factor,
              "runs": [{**r, "seconds": r["seconds"] * factor} for r in calib["runs"]]}
     jobs = []
-    configs = case_configs(scene)
-    adopted = adopted_cases(scene, configs, root=PROJECT)  # copied, not run (adopt_from)
+    configs, adopted = effective_case_configs(scene)  # adopted: copied, not run (adopt_from)
     for study, cases in configs.items():
         measured = finished_equilibration(results, study)
         for case_name, case in cases.items():

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.campaign.config import case_configs
+from analysis.campaign.adopt import effective_case_configs
 from analysis.dem.checkpoint import read_committed_state
 from analysis.fields.bracket_forecast import BracketForecast, forecast
 from analysis.fields.ordering import LAYERING_THRESHOLD, NOT_MEASURED, ordering_status
@@ -91,7 +91,7 @@ def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple[BracketForeca
     bracketed mixture of the scene with checkpoints under ``results`` (the scene's results
     folder); the forecast None for one not far enough yet."""
     out = {}
-    for name, config in case_configs(scene).get("mixture", {}).items():
+    for name, config in effective_case_configs(scene)[0].get("mixture", {}).items():
         directory = Path(results) / "checkpoints" / "mixture" / name
         if config.get("certification") == "bracket" and directory.is_dir():
             out[name] = (checkpoint_forecast(directory, config),

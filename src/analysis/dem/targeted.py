@@ -42,6 +42,8 @@ import xarray as xr
 from analysis.continuum import ClippedLinearDrag, predict, read_rheology_file
 from analysis.core.contact import PARTICLE_VOLUME
 
+#: the repository root: a scene's paths (``target_from``, ``rheology_from``) are relative to it
+REPOSITORY = Path(__file__).resolve().parents[3]
 #: the arrangements of this module: Δy/ȳ aimed above / below the estimate
 TARGETED_ARRANGEMENTS = ("targeted_over", "targeted_under")
 #: default relative offset of the two targets from the estimate
@@ -53,6 +55,12 @@ SHIFT_RANGE = 0.5
 END_SLOPE_SPAN = 0.1
 #: bisection steps on s (the range halves each time: 2⁻⁴⁰ of it, far below one swap)
 BISECTION_STEPS = 40
+
+
+def repository_path(path) -> Path:
+    """``path`` itself when absolute, else under :data:`REPOSITORY`."""
+    path = Path(path)
+    return path if path.is_absolute() else REPOSITORY / path
 
 
 class TargetError(ValueError):
@@ -123,7 +131,7 @@ def read_neighbour(path, b: float, c: float, rheology,
     """A certified bracketed mixture's r (the mean over both starts of Δy/ȳ over the last
     ``bracket_window`` segments, the window its certificate was judged on) and the
     prediction's r at its point; refused unless it was certified (``steady``)."""
-    path = Path(path)
+    path = repository_path(path)
     if not path.exists():
         raise TargetError(f"target_from: {path} does not exist")
     with xr.open_dataset(path) as ds:
@@ -183,7 +191,8 @@ def case_model(case):
     c = case.warm_start_c
     if case.warm_start_c_of_phi:
         c = ClippedLinearDrag(**case.warm_start_c_of_phi)
-    rheology = read_rheology_file(case.warm_start_rheology) if case.warm_start_rheology else None
+    rheology = (read_rheology_file(repository_path(case.warm_start_rheology))
+                if case.warm_start_rheology else None)
     return case.warm_start_b, c, rheology
 
 
