@@ -47,8 +47,9 @@ scenes:
       mixture:
         height: 6.0
         certification: bracket
-        # the under-segregated start relaxes 2-3 times slower: it starts nearer
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
+        # the under-segregated start relaxes 2-3 times slower: it starts nearer; the powered
+        # stopping rule (issue 34) certified it after 685 (d/g)^0.5 against 850 (sign rule)
+        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5, rule: power}
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
       tracer:
