@@ -228,6 +228,8 @@ scenes:
           - {theta_deg: [28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
+          # issue 35, one at a time with the new protocol: theta 26 (packed between sessions)
+          - {theta_deg: [26.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
     drag_from: reference/fits/drag.nc
     # the published mixtures are finished outputs, in a fresh clone too (cases.json)
     adopt_from: reference_mixtures

@@ -23,6 +23,7 @@ def _dry_run(tmp_path, edit=None) -> dict[str, int]:
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
     if edit is not None:
         edit(config["scenes"][SCENE])
+    tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
                              "--directory", str(tmp_path), "--cores", "2", "-n",
@@ -35,14 +36,16 @@ def _dry_run(tmp_path, edit=None) -> dict[str, int]:
 
 def _add_mixture(scene):
     scene["studies"]["mixture"]["sweeps"].append(
-        {"theta_deg": [26.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
+        {"theta_deg": [24.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
 
 
 @pytest.mark.slow
 def test_adding_a_mixture_to_the_published_scene_runs_only_it(tmp_path):
-    jobs = _dry_run(tmp_path, _add_mixture)
-    assert jobs.get("simulate_mixture") == 1
-    assert jobs.get("adopt_mixture") == 4
+    without = _dry_run(tmp_path / "without")
+    jobs = _dry_run(tmp_path / "with", _add_mixture)
+    # one more DEM job than the scene as committed (which may hold one unpublished mixture)
+    assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
+    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") == 4
 
 
 @pytest.mark.slow
@@ -52,8 +55,10 @@ def test_a_changed_protocol_reruns_no_published_mixture(tmp_path):
         _add_mixture(scene)
         scene["protocol"]["max_equilibration_time"] = 2000.0
         scene["studies"]["mixture"]["bracket"]["rule"] = "power"
-    jobs = _dry_run(tmp_path, edit)
-    assert jobs.get("simulate_mixture") == 1 and jobs.get("adopt_mixture") == 4
+    without = _dry_run(tmp_path / "without")
+    jobs = _dry_run(tmp_path / "with", edit)
+    assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
+    assert jobs.get("adopt_mixture") == 4
 
 
 def test_every_published_mixture_has_a_record_that_describes_it():
