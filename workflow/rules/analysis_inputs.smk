@@ -150,7 +150,7 @@ def figure_files():
     if HAS["mixture"]:
         files += [f"{FIGURES}/{name}.png" for name in MIXTURE_FIGURES]
         files += [f"{FIGURES}/{name}.png" for name in PREDICTION_FIGURES]
-        files.append(f"{FIGURES}/fig18_segregation_transient.png")
+        files += [f"{FIGURES}/fig18_segregation_transient.png", f"{FIGURES}/mixture_layers.png"]
     return files
 
 

@@ -36,6 +36,7 @@ LABELS = {
     "fig15_prediction_inclination": {"paper": "fig 15", "shows": "predictor against DEM", "sweep": "theta", "kind": "figure"},
     "fig16_prediction_mass_ratio": {"paper": "fig 16", "shows": "predictor against DEM", "sweep": "m_H", "kind": "figure"},
     "fig17_prediction_heavy_fraction": {"paper": "fig 17", "shows": "predictor against DEM", "sweep": "f_T", "kind": "figure"},
+    "mixture_layers": {"paper": "-", "shows": "final configuration of each mixture, side view", "sweep": "-", "kind": "figure"},
     "fig18_segregation_transient": {"paper": "section 4.2", "shows": "approach to segregation, DEM against eq. 3.21", "sweep": "-", "kind": "figure"},
     "error_against_simulated_time": {"paper": "-", "shows": "field errors against run time", "sweep": "-", "kind": "figure"},
     "error_against_wall_time": {"paper": "-", "shows": "b, c errors against wall time", "sweep": "-", "kind": "figure"},
@@ -173,6 +174,28 @@ rule plot_mixtures:
         runtime=10,
     script:
         "../scripts/plot_mixtures.py"
+
+
+rule draw_layers:
+    """Each mixture's final configuration: a side view in the report, an OVITO file per case."""
+    input:
+        fields=fields_files("mixture"),
+    output:
+        figure=report(f"{FIGURES}/mixture_layers.png", caption="../report/mixture_layers.rst",
+                      category=CATEGORY["mixture"], labels=LABELS["mixture_layers"]),
+        layers=directory(f"{RESULTS}/layers"),
+    log:
+        f"{RESULTS}/logs/report/layers.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/layers.tsv"
+    threads: 1
+    conda:
+        "../envs/campaign.yaml"
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/draw_layers.py"
 
 
 rule plot_prediction:

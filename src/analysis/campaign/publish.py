@@ -31,7 +31,8 @@ from analysis.report.headline import not_measured_line
 
 #: what is copied, as glob patterns relative to results/<scene>/ (fields only on request)
 SMALL_OUTPUTS = ("fits/*.json", "fits/*.nc", "continuum/*/comparison*.nc", "figures/*.png",
-                 "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv")
+                 "figures/*.html", "stability/stability.csv", "benchmarks/**/*.tsv",
+                 "layers/*.xyz", "layers/README.md")
 #: (a tracer case's own fields.nc, ~1 MB of flow between its runs, stays behind)
 FIELDS = ("base/*/fields.nc", "mixture/*/fields.nc", "tracer/*/tracers.nc")
 #: a timestamp line of a Snakemake log: [Tue Dec 15 09:58:55 2026]
@@ -133,7 +134,8 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
     readme += [readme_table(doc), "## Files", "",
                "`headline.json` (the table above, read by every other scene's headline), "
                "`fits/` (coefficients and fit summaries), `continuum/*/comparison.nc` (predictor "
-               "against DEM; `comparison_calibrated.nc`: with the rheology fit), `figures/` (the report's figures and tables), `stability/`, "
+               "against DEM; `comparison_calibrated.nc`: with the rheology fit), `figures/` (the report's figures and tables), `layers/` (each mixture's final "
+               "configuration for OVITO), `stability/`, "
                "`benchmarks/` (wall time of every job)"
                + (", and the base flows' and mixtures' `fields.nc`, the tracer cases' `tracers.nc`"
                   if with_fields else "") + ".", ""]

@@ -177,6 +177,17 @@ CATALOGUE: dict[str, Variable] = {
     "bracket_separation": _reduced(LENGTH, "segregation order parameter (light minus heavy centre-of-mass height), segment mean during equilibration, of each start of the bracket"),
     "bracket_mean_height": _reduced(LENGTH, "mean height of the flowing particles, segment mean during equilibration, of each start of the bracket"),
     "bracket_heavy_fraction": _number("heavy number fraction f(y), segment mean during equilibration, of each start of the bracket"),
+    # the final configuration of each start of a mixture (analysis.fields.snapshot)
+    "snapshot": _label("start of the mixture whose final configuration this is"),
+    "particle": _number("LAMMPS atom ID"),
+    "component": _label("Cartesian component: x flow direction, y normal to the base, z spanwise"),
+    "layer_type": _number("particle species at the end of the start: 1 light, 2 heavy, 3 base (frozen)"),
+    "layer_position": _reduced(LENGTH, "particle position at the end of the start (wrapped into the periodic box)"),
+    "layer_velocity": _reduced(VELOCITY, "particle velocity at the end of the start"),
+    "layer_radius": _reduced(LENGTH, "particle radius"),
+    "layer_time": _reduced(TIME, "simulated time of the start's final configuration, from the start of its spin-up"),
+    "layer_box_low": _reduced(LENGTH, "lower corner of the simulation box of the final configuration"),
+    "layer_box_high": _reduced(LENGTH, "upper corner of the simulation box of the final configuration"),
     # tracers (section 4.1)
     "atom_id": _number("LAMMPS atom ID of the tracer"),
     "initial_height": _reduced(LENGTH, "tracer height at the start of the recording"),

@@ -71,6 +71,7 @@ from analysis.fields import steady_state
 from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
 from analysis.fields.bulk_region import bulk_bins as bulk_region_bins
 from analysis.fields.correlation import pooled_inefficiency
+from analysis.fields.snapshot import snapshot_dataset
 
 LOG = logging.getLogger(__name__)
 
@@ -360,7 +361,7 @@ def _side(index: int, config: dict, base_file: str, lammps_log, checkpoint_dir,
         link.send("done", {"equilibration": equilibration, "fields": dataset,
                            "steps": sim.steps_done, "timestep": sim.timestep,
                            "wall_seconds": sim.state["wall_seconds"],
-                           "inventory": sim.run_attributes()})
+                           "inventory": sim.run_attributes(), "snapshot": sim.snapshot()})
         if link.await_reply("waiting for the coordinator to write the fields",
                             checkpoint=False)[0] == "discard":
             sim.discard_checkpoints()
@@ -778,4 +779,7 @@ def bracket_dataset(results: list[dict], config: dict):
             attrs[key] = (np.asarray(value, dtype=float) if isinstance(value, (list, tuple))
                           else int(value) if isinstance(value, bool) else value)
     ds.attrs.update(attrs)
+    if all(r.get("snapshot") is not None for r in results):  # each start's final layer
+        ds = ds.merge(snapshot_dataset([r["snapshot"] for r in results], starts),
+                      combine_attrs="override")
     return describe(ds)

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from analysis.dem import extract, inventory, layer, output
+from analysis.dem import extract, inventory, layer, output, snapshot
 from analysis.dem.case import (
     ChuteCase,
     production_plan,
@@ -276,6 +276,10 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         """The fields Dataset of the case (:func:`.output.fields_dataset`)."""
         return output.fields_dataset(self.case, production, equilibration,
                                      self.run_attributes())
+
+    def snapshot(self) -> dict:
+        """The layer's configuration now (:func:`.snapshot.capture`)."""
+        return snapshot.capture(self.lmp, self.steps_done * self.timestep)
 
     def write_restart(self, path: str):
         self.lmp.command(f"write_restart {path}")

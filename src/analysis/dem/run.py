@@ -22,6 +22,7 @@ from analysis.dem.base import load_base
 from analysis.dem.bracket import Bracket, bracket_dataset
 from analysis.dem.case import ChuteCase, chute_case
 from analysis.dem.chute import ChuteSimulation
+from analysis.fields.snapshot import snapshot_dataset
 
 LOG = logging.getLogger(__name__)
 
@@ -77,6 +78,9 @@ def run_case(config: dict, base_file: str, fields_out: str,
                     if k in base_ds.attrs}
             equilibration["steady_state_source"] = f"base case {Path(base_fields).parent.name}"
         ds = sim.fields_dataset(production, equilibration)
+        if study == "mixture":  # the layer's final configuration (analysis.fields.snapshot)
+            ds = ds.merge(snapshot_dataset([sim.snapshot()], [case.initial_arrangement or "single"]),
+                          combine_attrs="override")
         ds.attrs["base_file"] = os.path.basename(base_file)
         ds.attrs["base_packing_fraction"] = float(base["pile_packing_fraction"])
         if restart_out:
