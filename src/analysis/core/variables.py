@@ -182,7 +182,7 @@ CATALOGUE: dict[str, Variable] = {
     "particle": _number("LAMMPS atom ID"),
     "component": _label("Cartesian component: x flow direction, y normal to the base, z spanwise"),
     "layer_type": _number("particle species at the end of the start: 1 light, 2 heavy, 3 base (frozen)"),
-    "layer_position": _reduced(LENGTH, "particle position at the end of the start (wrapped into the periodic box)"),
+    "layer_position": _reduced(LENGTH, "particle position at the end of the start"),
     "layer_velocity": _reduced(VELOCITY, "particle velocity at the end of the start"),
     "layer_radius": _reduced(LENGTH, "particle radius"),
     "layer_time": _reduced(TIME, "simulated time of the start's final configuration, from the start of its spin-up"),

@@ -78,13 +78,18 @@ def frames(ds: xr.Dataset, case: str = "") -> list[Frame]:
     out = []
     for k, start in enumerate(ds["snapshot"].values):
         types = ds["layer_type"].values[k].astype(int)
+        low, high = ds["layer_box_low"].values[k], ds["layer_box_high"].values[k]
+        position = ds["layer_position"].values[k].astype(float)
+        for axis in (0, 2):  # periodic: into the box (a no-op for positions wrapped at capture)
+            position[:, axis] = low[axis] + np.mod(position[:, axis] - low[axis],
+                                                   high[axis] - low[axis])
         out.append(Frame(
             species=np.array([SPECIES[t] for t in types]),
-            position=ds["layer_position"].values[k].astype(float),
+            position=position,
             velocity=ds["layer_velocity"].values[k].astype(float),
             radius=ds["layer_radius"].values[k].astype(float),
             ids=ds["particle"].values.astype(int),
-            box_low=ds["layer_box_low"].values[k], box_high=ds["layer_box_high"].values[k],
+            box_low=low, box_high=high,
             periodic=(True, False, True), time=float(ds["layer_time"].values[k]),
             info={"case": case or str(ds.attrs.get("case", "")), "start": str(start),
                   "theta_deg": f"{float(ds.attrs.get('theta_deg', np.nan)):g}",
