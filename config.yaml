@@ -1,6 +1,6 @@
 # Campaign configuration (validated against workflow/schemas/config.schema.yaml).
 # Units: mass m_L, length d, time (d/g)^0.5.  Pick a scene with
-#   snakemake --cores 2 --config scene=medium
+#   snakemake --cores 2 --config scene=reference
 scene: quick
 
 scenes:
@@ -172,14 +172,14 @@ scenes:
   # ---------------------------------------------------------------------------------
   reference_mixtures:
     description: >
-      The paper's second half, mixture by mixture (issue 20): the 50:50 m_H = 3 mixture at
-      25 degrees and one point off it in each sweep of figs 15-17 (theta = 28, m_H = 2,
-      f_T = 0.25), H = 25, each certified by a bracket whose starts lie on either side of
-      the steady state by construction (heavy particles lowest in the spun-up flowing layer;
-      the prediction shifted 1 d up, more than its measured miss of 0.9 d); c(phi) from the
-      reference scene's tracer study. About 4 h of both cores per mixture: run across
-      sessions with `python -m analysis.campaign pack` / `unpack` (packs/README.md), and
-      published mixture by mixture into reference_mixtures/.
+      The paper's second half at H = 25 in an 8 d box: its three mixture sweeps through the
+      50:50 m_H = 3 mixture at 25 degrees (theta 22-28, m_H 1.5-3, f_T 0.25-0.75; figs 6-18),
+      each mixture certified by a bracket of two starts on either side of the steady state
+      (issue 34: targeted at the calibrated estimate +- 2 %, the powered stopping rule);
+      c(phi) and the rheology from the reference scene. About one to two hours of both cores
+      per mixture (python -m analysis.campaign estimate --figure-set): run across sessions
+      with `python -m analysis.campaign pack` / `unpack` (packs/README.md), and published
+      mixture by mixture into reference_mixtures/.
     box: {length_x: 8.0, length_z: 8.0}
     bin_width: 1.0
     seed: 2013
@@ -219,17 +219,16 @@ scenes:
             - reference_mixtures/mixture/theta25_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta25_mH3_fT0.25/fields.nc
-        # one mixture at a time (each about 4 h of both cores, across sessions with the
-        # scene's pack, packs/README.md): the list grows by one once the last is published,
-        # in this order: 25/3/0.5 (canonical), then theta 28 (m_H 3, f_T 0.5), m_H 2 (25,
-        # 0.5), f_T 0.25 (25, 3).  Adding a mixture reruns no finished one.
+        # the paper's three sweeps through 25/3/0.5 (figs 6-17; issue 35). The published
+        # mixtures are adopted (adopt_from, cases.json); each other one is about one
+        # relaxation time with the new protocol (python -m analysis.campaign estimate
+        # --scene reference_mixtures): run them one at a time, packed between sessions
+        # (packs/README.md), e.g. snakemake --cores 2 --config scene=reference_mixtures
+        # results/reference_mixtures/mixture/theta24_mH3_fT0.5/fields.nc
         sweeps:
-          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [2.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25]}
-          # issue 35, one at a time with the new protocol: theta 26 (packed between sessions)
-          - {theta_deg: [26.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
+          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25, 0.5, 0.75]}
     drag_from: reference/fits/drag.nc
     # the published mixtures are finished outputs, in a fresh clone too (cases.json)
     adopt_from: reference_mixtures
@@ -289,65 +288,6 @@ scenes:
     # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
     rheology_from: reference/fits/rheology.json
     continuum: {b: 0.041, c: 3.0}
-    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
-
-  # ---------------------------------------------------------------------------------
-  medium:
-    description: >
-      10d x 10d box at the paper's heights, run lengths for a quantitative comparison and a
-      reduced sweep with at least three points for every trend. Hours on 2 cores; mixtures
-      start warm, from the continuum prediction (see studies.mixture).
-    box: {length_x: 10.0, length_z: 10.0}
-    bin_width: 1.0
-    seed: 2013
-    contact: *paper_contact
-    protocol:
-      spinup_time: 50.0
-      segment_time: 25.0
-      steady_window: 8
-      min_equilibration_time: 200.0
-      max_equilibration_time: 2500.0
-      production_time: 200.0
-      n_blocks: 8
-      sample_interval: 0.1
-      msd_max_lag: 4.0
-      msd_fit_start: 1.0
-      msd_origin_interval: 1.0
-    stability:
-      normal_stiffness: [200000.0, 2000000.0, 20000000.0]
-      timestep_fraction: [0.04, 0.02, 0.01]
-      mass_ratios: [3.0, 20.0, 50.0]
-      gas: {n_atoms: 100, packing_fraction: 0.3, speed: 10.0, collisions_per_particle: 1000.0}
-      chute: {height: 6.0, duration: 2.0}
-    studies:
-      base:
-        height: 20.0
-        sweeps:
-          - {theta_deg: [23.0, 25.0, 27.0]}
-          - {theta_deg: [25.0], friction: [1.0, 2.0]}
-      mixture:
-        height: 25.0
-        # heavy-on-top (the paper's start) needs ~3000 (d/g)^0.5 to segregate at H = 25:
-        # certified instead by a bracket of two flowing warm starts, heavy particles drawn
-        # from the continuum f(y) shifted 1 d down and 0.5 d up (2 cores per mixture); the
-        # model needs ~2400 (d/g)^0.5 for the slower, under-segregated start to come within
-        # 0.05 d of steady (3160 from 1 d), hence up to 2500 of equilibration
-        certification: bracket
-        bracket: {starts: [predicted_below, predicted_above], shift: 1.0, shift_above: 0.5}
-        sweeps:
-          - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [1.5, 2.0, 3.0], heavy_fraction: [0.5]}
-          - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.25, 0.5, 0.75]}
-      tracer:
-        runs: 16
-        sweeps:
-          - {theta_deg: [23.0, 25.0, 27.0], mass_ratio: [2.0, 5.0, 10.0], tracer_height: [10.0, 14.0]}
-    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
-    rheology_from: reference/fits/rheology.json
-    continuum: {b: 0.041, c: 3.0}
-    # D fitted per bin over the lags of strain 0.5-1.5 (a window of fixed strain, not of
-    # time: at 22 deg a time window of lags 1-4 gives b 24 % above lags 0.25-1, at 28 deg
-    # 6 % below; README "MSD fit window")
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
   # ---------------------------------------------------------------------------------

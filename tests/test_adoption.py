@@ -36,7 +36,7 @@ def _dry_run(tmp_path, edit=None) -> dict[str, int]:
 
 def _add_mixture(scene):
     scene["studies"]["mixture"]["sweeps"].append(
-        {"theta_deg": [24.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
+        {"theta_deg": [27.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
 
 
 @pytest.mark.slow

@@ -40,7 +40,7 @@ def test_case_tables():
 
 
 def test_unknown_scene():
-    with pytest.raises(SceneError, match="unknown scene 'nope'.*medium"):
+    with pytest.raises(SceneError, match="unknown scene 'nope'.*reference_mixtures"):
         get_scene(CONFIG, "nope")
 
 

@@ -261,7 +261,7 @@ def _mixture(theta, m, f):
 
 
 def test_figures_group_the_configured_sweeps():
-    """The medium scene's three one-parameter sweeps, around a reference point other than
+    """Three one-parameter sweeps, around a reference point other than
     the paper's (θ = 27°, m_H = 2), with an unrelated two-parameter block."""
     from analysis.report.sweeps import reference_case, sweep_groups
 

@@ -85,7 +85,7 @@ def test_lint_is_clean():
     assert "Congratulations" in result.stdout + result.stderr
 
 
-@pytest.mark.parametrize("scene", ["quick", "reference", "medium", "paper", "test"])
+@pytest.mark.parametrize("scene", ["quick", "reference", "extreme", "paper", "test"])
 def test_every_scene_builds_its_dag(tmp_path, scene):
     shutil.copy(PROJECT / "config.yaml", tmp_path / "config.yaml")
     result = run_snakemake(tmp_path, "--config", f"scene={scene}", "-n")

@@ -1,7 +1,7 @@
 # Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm, a dependency of the
 # project).  From the project directory, on a login node:
 #
-#   snakemake --profile profiles/slurm --config scene=medium
+#   snakemake --profile profiles/slurm --config scene=reference_mixtures
 #
 # Every rule becomes one SLURM job (sbatch) with the rule's resources: mem_mb, runtime
 # (minutes), cpus_per_task, and for DEM cases on several MPI ranks (a scene's `mpi_ranks`)

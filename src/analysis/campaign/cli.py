@@ -22,7 +22,13 @@ from analysis.campaign.config import (
     get_scene,
     load_config,
 )
-from analysis.campaign.cost_estimate import calibration, estimate, format_estimate
+from analysis.campaign.cost_estimate import (
+    calibration,
+    estimate,
+    figure_set_estimate,
+    format_estimate,
+    format_figure_set,
+)
 from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.progress import format_forecasts, scene_forecasts
 from analysis.campaign.publish import PublishError, publish
@@ -45,6 +51,13 @@ def main(argv: list[str] | None = None) -> int:
                      help="every case of the scene, finished or not")
     est.add_argument("--recalibrate", action="store_true",
                      help="measure this machine's throughput again")
+    est.add_argument("--figure-set", action="store_true",
+                     help="the price of the paper's figure set (the reference scene, then "
+                          "every mixture of reference_mixtures, as configured) on --cores "
+                          "and on --cluster-cores")
+    est.add_argument("--cluster-cores", type=int, default=64,
+                     help="with --figure-set: the cores of a cluster allocation (SLURM "
+                          "profile; default 64)")
     pub = sub.add_parser("publish", help="copy a finished scene's small outputs (headline, "
                                          "coefficients, summaries, figures) into a folder")
     pub.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
@@ -72,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     one.add_argument("--study", required=True, choices=STUDIES)
     one.add_argument("--case", required=True, help="case name, e.g. theta25_mu0.5")
     args = parser.parse_args(argv)
-    if args.command == "estimate" and args.cores < 1:
+    if args.command == "estimate" and min(args.cores, args.cluster_cores) < 1:
         parser.error(f"--cores must be at least 1, got {args.cores}")
     if args.command == "unpack":  # needs no scene: the pack names its own folders
         try:
@@ -121,6 +134,11 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(adopted[args.case][1], indent=1, sort_keys=True))
             return 0
         print(json.dumps(cases[args.case], indent=1, sort_keys=True))
+        return 0
+    if args.figure_set:
+        print(format_figure_set(figure_set_estimate(
+            config, sorted({args.cores, args.cluster_cores}),
+            calibration(refresh=args.recalibrate))))
         return 0
     result = estimate(config, name, args.cores, Path(args.results), everything=args.all,
                       calib=calibration(refresh=args.recalibrate))

@@ -17,8 +17,11 @@ and friends):
 
 * spin-up: ``spinup_time / dt`` (not for tracer cases, which start from the base flow);
 * equilibration: *upper bound* = every segment up to ``max_equilibration_time``; *expected*
-  = the median equilibration time of the same study's finished cases of the scene (their
-  ``fields.nc``), where there are any, else the upper bound;
+  = for a bracketed mixture, the strain to the verdict of the certified mixtures of its
+  protocol (starts and stopping rule) over the bulk shear rate at its θ
+  (:mod:`analysis.campaign.bracket_cost`); otherwise the median equilibration time of the
+  same study's finished cases of the scene (their ``fields.nc``, in ``results/`` and in the
+  folder the scene is published to), where there are any, else the upper bound;
 * production: ``n_blocks`` blocks (with ``target_error``: up to ``max_blocks``, the upper
   bound) plus the MSD tail; tracer cases: ``runs`` × (separation + discard + record).
 * a bracketed mixture runs these steps in each of its two starts at once (two cores; the
@@ -56,8 +59,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from analysis.campaign import bracket_cost
 from analysis.campaign.adopt import effective_case_configs
-from analysis.campaign.config import CaseSpec, fmt, get_scene, scene_cases
+from analysis.campaign.config import CaseSpec, case_configs, fmt, get_scene, scene_cases
 from analysis.core.files import write_text_atomic
 from analysis.dem.base import expected_slab_particles, generate_base, load_base, pile_work
 from analysis.dem.case import (
@@ -275,8 +279,10 @@ def base_particle_count(scene: dict, base_file: Path) -> int:
     return expected_slab_particles(box["length_x"], box["length_z"], scene["base_thickness"])
 
 
-def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
-    """Steps by phase of one DEM case (its :func:`analysis.campaign.config.case_config`)."""
+def job_budget(config: dict, n_base: int, measured: dict,
+               expectation: bracket_cost.Expectation | None = None) -> JobEstimate:
+    """Steps by phase of one DEM case (its :func:`analysis.campaign.config.case_config`);
+    ``expectation``: its expected equilibration, where known from cases like it."""
 
     case = chute_case(config)
     dt = case.timestep
@@ -296,7 +302,10 @@ def job_budget(config: dict, n_base: int, measured: dict) -> JobEstimate:
         eq_max = max_segments * seg
         eq_min = max(first_test, p.steady_window) * seg
         times = measured.get("equilibration_time") or []
-        if times:
+        if expectation is not None:
+            eq_expected = min(eq_max, max(eq_min, int(round(expectation.time / dt))))
+            expected_from = expectation.source
+        elif times:
             eq_expected = min(eq_max, max(eq_min, int(round(statistics.median(times) / dt))))
             expected_from = f"median equilibration of {len(times)} finished {case.study} case(s)"
         else:
@@ -337,11 +346,15 @@ def schedule(durations: dict[str, float], after: dict[str, str | None], cores: i
 
 def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Path("results"),
              pending: set[str] | None = None, calib: dict | None = None,
-             everything: bool = False) -> dict:
+             everything: bool = False, published: str | None = None,
+             as_configured: bool = False) -> dict:
     """The estimate of a scene: a row per pending DEM job and the campaign totals.
 
     ``pending``: names ``study/case`` of the DEM jobs that will run (from Snakemake's
     DAG); by default the cases without a ``fields.nc`` (all of them with ``everything``).
+    ``published``: the folder the scene was published to (its finished cases' times count
+    as measured); ``as_configured``: every case as the scene configures it now, the
+    adopted ones too (the price of running the whole scene afresh with today's protocol).
     """
 
     name, scene = get_scene(config, scene_name)
@@ -358,9 +371,18 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
              "seconds_per_atom_step": per_atom * factor,
              "runs": [{**r, "seconds": r["seconds"] * factor} for r in calib["runs"]]}
     jobs = []
-    configs, adopted = effective_case_configs(scene)  # adopted: copied, not run (adopt_from)
+    if as_configured:
+        configs, adopted, everything = case_configs(scene), {}, True
+    else:
+        configs, adopted = effective_case_configs(scene)  # adopted: copied, not run
+    folders = bracket_cost.search_folders(scene, results)
+    rates = None
     for study, cases in configs.items():
         measured = finished_equilibration(results, study)
+        if published is not None:
+            for key, values in finished_equilibration(
+                    bracket_cost.repository_path(published), study).items():
+                measured[key] = measured[key] + values
         for case_name, case in cases.items():
             key = f"{study}/{case_name}"
             if pending is not None:
@@ -369,7 +391,11 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
             elif not everything and ((results / study / case_name / "fields.nc").exists()
                                      or case_name in adopted.get(study, {})):
                 continue
-            job = job_budget(case, n_base, measured)
+            expectation = None
+            if case.get("certification") == "bracket":
+                rates = bracket_cost.bulk_shear_rates() if rates is None else rates
+                expectation = bracket_cost.expected_equilibration(case, folders, rates)
+            job = job_budget(case, n_base, measured, expectation)
             job.wall_max = calib["job_startup_seconds"] + seconds_for(calib, job.atoms, job.steps_max)
             job.wall_expected = calib["job_startup_seconds"] + seconds_for(
                 calib, job.atoms, job.steps_expected)
@@ -411,6 +437,52 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
                                  + stability_seconds + analysis_seconds),
             "calibration": calib, "throughput_correction": factor,
             "corrected_from_cases": n_measured}
+
+
+#: the scenes whose reports make the paper's figure set (figs 3-18, tables 2-4), in the order
+#: they run (the mixtures take c(φ) and the rheology from the reference scene's fits), with
+#: the folders they are published to
+FIGURE_SET = (("reference", "reference"), ("reference_mixtures", "reference_mixtures"))
+
+
+def figure_set_estimate(config: dict, cores: list[int], calib: dict | None = None) -> dict:
+    """The price of the paper's figure set run afresh with today's protocol: every case of
+    the :data:`FIGURE_SET` scenes as configured, each scene after the one before it, on
+    each number of ``cores``; {"scenes": {scene: {cores: estimate}}, "totals": {cores:
+    (expected, at most) seconds}}."""
+    calib = calib or calibration()
+    scenes, totals = {}, {}
+    for n in cores:
+        expected = most = 0.0
+        for scene, folder in FIGURE_SET:
+            result = estimate(config, scene, n, calib=calib, published=folder,
+                              as_configured=True)
+            scenes.setdefault(scene, {})[n] = result
+            expected += result["total_seconds_expected"]
+            most += result["total_seconds_max"]
+        totals[n] = (expected, most)
+    return {"scenes": scenes, "totals": totals}
+
+
+def format_figure_set(result: dict) -> str:
+    """The figure set's price as a table: scene by scene, then the total, per core count."""
+    cores = list(result["totals"])
+    header = f"  {'scene':22s} {'DEM jobs':>8s} " + " ".join(
+        f"{f'{n} cores: expected / at most':>32s}" for n in cores)
+    lines = ["Price of the paper's figure set (every case as configured, today's protocol; "
+             "the scenes one after the other):", header, "  " + "-" * (len(header) - 2)]
+    for scene, by_cores in result["scenes"].items():
+        first = by_cores[cores[0]]
+        lines.append(f"  {scene:22s} {len(first['jobs']):8d} " + " ".join(
+            f"{_duration(by_cores[n]['total_seconds_expected']) + ' / ' + _duration(by_cores[n]['total_seconds_max']):>32s}"
+            for n in cores))
+    lines.append(f"  {'total':22s} {'':8s} " + " ".join(
+        f"{_duration(result['totals'][n][0]) + ' / ' + _duration(result['totals'][n][1]):>32s}"
+        for n in cores))
+    for scene, by_cores in result["scenes"].items():
+        sources = sorted({j.expected_from for j in by_cores[cores[0]]["jobs"]})
+        lines.append(f"  {scene}: expected equilibration from " + "; ".join(sources))
+    return "\n".join(lines)
 
 
 def analysis_job_count(scene: dict) -> int:

@@ -1,0 +1,127 @@
+"""The expected time to the verdict of a bracketed mixture, from the mixtures certified with
+the same protocol, scaled by the bulk shear rate (issue 35, point 4).
+
+A bracket's starts relax towards the steady segregated state with a time τ set by the
+diffusive mixing across the layer, D = b γ̇ d² (eq. 3.32): τ ∝ H² / (b γ̇ d²), so at one
+layer height a mixture needs about the same *strain* γ̇ t to its verdict at every
+inclination.  The expected equilibration of a pending mixture at θ is therefore
+
+    t_expected(θ) = median_i [ t_i γ̇(θ_i) ] / γ̇(θ),
+
+over the certified mixtures i that ran with the same starts and stopping rule (their
+``equilibration_time`` to the verdict, from their fields files), with γ̇(θ) the bulk shear
+rate of the published base flows (``reference/base``, H = 20, linear in θ between them;
+a mixture's bulk shear rate at H = 25 is larger by about (25/20)^½ at every θ, which
+cancels in the ratio).  The mass ratio and composition are not scaled (their effect on τ
+is through c and the contrast of f, not modelled here); a θ outside the base flows' range,
+or no certified mixture of the protocol, gives no expectation (the caller then uses the
+upper bound).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from analysis.dem.targeted import repository_path
+from analysis.fields.bulk_region import bulk_mask
+from analysis.fields.steady_state import STEADY
+
+#: the published base flows whose bulk shear rate scales the expectation (reference scene)
+SHEAR_RATE_FLOWS = "reference/base"
+#: bins within this distance (d) of the base and of the free surface are not bulk (paper ~3 d)
+BULK_EXCLUSION = 3.0
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """The expected equilibration time (d/g)^½ of a pending bracket and where it comes from."""
+
+    time: float
+    source: str
+
+
+@functools.lru_cache(maxsize=4)
+def bulk_shear_rates(folder=SHEAR_RATE_FLOWS, friction: float = 0.5) -> dict[float, float]:
+    """{θ: mean bulk shear rate} of the base flows (fields files) under ``folder`` (read
+    once per process; do not modify the returned dict)."""
+    rates = {}
+    for path in sorted(repository_path(folder).glob("*/fields.nc")):
+        with xr.open_dataset(path) as ds:
+            if not math.isclose(float(ds.attrs.get("friction", friction)), friction):
+                continue
+            mask = bulk_mask(ds, BULK_EXCLUSION)
+            rates[float(ds.attrs["theta_deg"])] = float(np.nanmean(ds["shear_rate"].values[mask]))
+    return rates
+
+
+def shear_rate_at(theta_deg: float, rates: dict[float, float]) -> float | None:
+    """γ̇ at ``theta_deg``, linear between the measured inclinations (None outside them)."""
+    thetas = sorted(rates)
+    if not thetas or not thetas[0] <= theta_deg <= thetas[-1]:
+        return None
+    return float(np.interp(theta_deg, thetas, [rates[t] for t in thetas]))
+
+
+def protocol_key(bracket: dict) -> tuple[str, str]:
+    """What makes two brackets comparable: their starts and their stopping rule."""
+    return (", ".join(bracket.get("starts", [])), bracket.get("rule", "sign"))
+
+
+def certified_brackets(folders, key: tuple[str, str]) -> list[tuple[str, float, float]]:
+    """(file, θ, equilibration time to the verdict) of every certified bracketed mixture
+    run with ``key`` (:func:`protocol_key`) whose fields file lies under ``folders``
+    (searched recursively: published mixtures and kept measurements alike), each file once."""
+    found, seen = [], set()
+    for folder in folders:
+        root = repository_path(folder)
+        if not root.is_dir():
+            continue
+        for path in sorted(root.glob("**/mixture/*/fields.nc")):
+            real = path.resolve()
+            if real in seen:
+                continue
+            seen.add(real)
+            with xr.open_dataset(path) as ds:
+                a = ds.attrs
+                if (a.get("certification") != "bracket" or a.get("steady_state_status") != STEADY
+                        or (a.get("bracket_starts"), a.get("bracket_rule", "sign")) != key):
+                    continue
+                found.append((str(path), float(a["theta_deg"]), float(a["equilibration_time"])))
+    return found
+
+
+def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> Expectation | None:
+    """The expected equilibration of the bracketed mixture ``config`` (its case
+    configuration) from the certified mixtures of its protocol under ``folders``; None
+    without any, or where γ̇ is not known at its θ or theirs."""
+    bracket = config.get("bracket") or {}
+    theta = float(config["case"]["theta_deg"])
+    own = shear_rate_at(theta, rates)
+    if config.get("certification") != "bracket" or own is None:
+        return None
+    strains = []
+    for _path, theta_i, time_i in certified_brackets(folders, protocol_key(bracket)):
+        rate_i = shear_rate_at(theta_i, rates)
+        if rate_i is not None:
+            strains.append(time_i * rate_i)
+    if not strains:
+        return None
+    time = statistics.median(strains) / own
+    return Expectation(time, f"{len(strains)} certified mixture(s) of its protocol, median "
+                             f"strain {statistics.median(strains):.0f} over bulk shear rate "
+                             f"{own:.3f} at {theta:g} deg")
+
+
+def search_folders(scene: dict, results: Path) -> list:
+    """Where a scene's certified mixtures are: its results and its adopt_from folder."""
+    folders = [Path(results)]
+    if scene.get("adopt_from"):
+        folders.append(scene["adopt_from"])
+    return folders

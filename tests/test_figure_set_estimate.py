@@ -1,0 +1,90 @@
+"""The price of the paper's figure set (issue 35, point 4): the expected time to a bracket's
+verdict from the certified mixtures of its protocol, scaled by the bulk shear rate."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis.campaign import bracket_cost
+from analysis.campaign.config import load_config
+from analysis.campaign.cost_estimate import figure_set_estimate, format_figure_set
+
+PROJECT = Path(__file__).resolve().parents[1]
+CALIBRATION = {"host": "test", "measured": "now", "seconds_per_step": 1e-5,
+               "seconds_per_atom_step": 1e-7, "job_startup_seconds": 1.0,
+               "analysis_job_seconds": 1.0, "pile_seconds_per_atom_step": 1e-7,
+               "runs": [{"atoms": 100, "steps": 1000, "seconds": 0.02},
+                        {"atoms": 1000, "steps": 1000, "seconds": 0.11}]}
+POWER = ("targeted_over, targeted_under", "power")
+
+
+def _mixture(folder: Path, case: str, theta: float, time: float, status="steady",
+             starts=POWER[0], rule="power") -> None:
+    path = folder / "mixture" / case / "fields.nc"
+    path.parent.mkdir(parents=True)
+    xr.Dataset(attrs={"certification": "bracket", "steady_state_status": status,
+                      "bracket_starts": starts, "bracket_rule": rule, "theta_deg": theta,
+                      "equilibration_time": time}).to_netcdf(path)
+
+
+def _config(theta: float) -> dict:
+    return {"certification": "bracket", "case": {"theta_deg": theta},
+            "bracket": {"starts": ["targeted_over", "targeted_under"], "rule": "power"}}
+
+
+def test_the_expectation_is_the_certified_strain_over_the_shear_rate(tmp_path):
+    rates = {22.0: 0.1, 25.0: 0.4, 28.0: 0.8}
+    _mixture(tmp_path, "a", 25.0, 800.0)            # strain 320
+    _mixture(tmp_path, "b", 28.0, 500.0)            # strain 400
+    _mixture(tmp_path, "c", 26.5, 600.0)            # γ̇ 0.6 (linear): strain 360
+    # not comparable: another protocol, not certified, θ outside the base flows
+    _mixture(tmp_path, "d", 25.0, 10.0, starts="heavy_on_bottom_flowing, predicted_above",
+             rule="sign")
+    _mixture(tmp_path, "e", 25.0, 10.0, status="steady_one_sided")
+    _mixture(tmp_path, "f", 31.0, 10.0)
+    found = bracket_cost.certified_brackets([tmp_path, tmp_path], POWER)
+    assert sorted(Path(p).parent.name for p, _, _ in found) == ["a", "b", "c", "f"]  # each once
+    expected = bracket_cost.expected_equilibration(_config(22.0), [tmp_path], rates)
+    assert expected.time == pytest.approx(360.0 / 0.1)  # median strain over γ̇(22°)
+    assert "3 certified mixture(s)" in expected.source
+    assert bracket_cost.expected_equilibration(_config(22.0), [tmp_path / "none"], rates) is None
+    assert bracket_cost.expected_equilibration(_config(20.0), [tmp_path], rates) is None
+    assert bracket_cost.shear_rate_at(23.5, rates) == pytest.approx(0.25)
+
+
+def test_the_published_base_flows_shear_faster_on_steeper_slopes():
+    rates = bracket_cost.bulk_shear_rates()
+    thetas = sorted(rates)
+    assert thetas[0] <= 22.0 and thetas[-1] >= 28.0
+    assert np.all(np.diff([rates[t] for t in thetas]) > 0)
+    # Bagnold: γ̇ grows with I(θ); from near the stopping angle it grows several-fold
+    assert rates[28.0] / rates[22.0] > 3
+
+
+def test_the_figure_set_prices_every_configured_mixture(monkeypatch):
+    monkeypatch.chdir(PROJECT)
+    config = load_config(PROJECT / "config.yaml")
+    result = figure_set_estimate(config, [2, 64], CALIBRATION)
+    mixtures = result["scenes"]["reference_mixtures"][2]["jobs"]
+    names = {j.case for j in mixtures}
+    assert {"theta22_mH3_fT0.5", "theta24_mH3_fT0.5", "theta26_mH3_fT0.5", "theta25_mH1.5_fT0.5",
+            "theta25_mH3_fT0.75", "theta25_mH3_fT0.5"} <= names
+    by_name = {j.case: j for j in mixtures}
+    for job in mixtures:  # the new protocol's expectation, never above the upper bound
+        assert "certified mixture(s) of its protocol" in job.expected_from
+        assert job.equilibration_steps_expected <= job.equilibration_steps_max
+    # a slower flow needs longer to the same strain
+    assert (by_name["theta22_mH3_fT0.5"].equilibration_steps_expected
+            > by_name["theta25_mH3_fT0.5"].equilibration_steps_expected
+            > by_name["theta28_mH3_fT0.5"].equilibration_steps_expected)
+    for cores in (2, 64):
+        total = sum(result["scenes"][s][cores]["total_seconds_expected"] for s in result["scenes"])
+        assert result["totals"][cores][0] == pytest.approx(total)
+        assert result["totals"][cores][0] <= result["totals"][cores][1]
+    assert result["totals"][64][0] < result["totals"][2][0]
+    text = format_figure_set(result)
+    assert "reference_mixtures" in text and "64 cores" in text
