@@ -61,6 +61,7 @@ rule headline_table:
     params:
         scene=SCENE_NAME,
         analysis=ANALYSIS["headline"],
+        sweeps=MIXTURE_SWEEPS,
     threads: 1
     conda:
         "../envs/campaign.yaml"

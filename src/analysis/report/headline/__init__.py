@@ -109,6 +109,7 @@ from analysis.report.headline.tracers import (
     linearity_rows,
     window_rows,
 )
+from analysis.report.headline.trends import trend_rows
 
 __all__ = [
     "AGREE",
@@ -147,6 +148,7 @@ __all__ = [
     "sign_verdict",
     "split_measured",
     "temperature_rows",
+    "trend_rows",
     "verdict",
     "window_rows",
 ]
@@ -154,7 +156,7 @@ __all__ = [
 
 def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diffusivity=None,
                   temperatures=None, segregation=None, comparisons=(), error_against_run_time=None,
-                  rheology=None, calibrated_comparisons=()) -> list[dict]:
+                  rheology=None, calibrated_comparisons=(), sweeps=None) -> list[dict]:
     rows = []
     rows += rheology_rows(rheology)
     rows += buoyancy_rows(buoyancy)
@@ -164,6 +166,7 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     rows += packing_rows(fields, settings)
     rows += temperature_rows(temperatures)
     rows += segregation_rows(segregation)
+    rows += trend_rows(fields, temperatures, settings, sweeps)
     rows += comparison_rows(comparisons)
     rows += calibrated_comparison_rows(calibrated_comparisons)
     rows += error_against_run_time_rows(error_against_run_time)
