@@ -105,3 +105,43 @@ def test_unchanged_with_the_mass_ratio_agrees_within_errors_and_not_beyond():
     assert rows["trend/mass_ratio/viscosity"]["verdict"] == AGREE  # rises with m_H
     changing = [mixture(25, m, 1.0, 0.56, 0.01 * m, 2.0) for m in (1.5, 2.0, 3.0)]
     assert rows_by_key(changing)["trend/mass_ratio/diffusivity"]["verdict"] == DISAGREE
+
+
+def test_temperature_ratio_per_case_both_ways():
+    """T_E/T_K of each certified mixture against 'one to two orders of magnitude': the
+    3-component T_K gives the verdict, the per-component one (3 times the ratio) is stated."""
+    from analysis.report.headline.mixtures import temperature_case_rows
+
+    ratio = np.array([[6.0, 6.0, 6.0, np.nan], [20.0, 20.0, 20.0, 20.0], [50.0, 50.0, 50.0, 50.0]])
+    table = xr.Dataset(
+        {"temperature_ratio": (("case", "y"), ratio),
+         "in_bulk": (("case", "y"), np.array([[1, 1, 1, 1], [0, 1, 1, 0], [1, 1, 1, 1]], float)),
+         "steady_state_status": ("case", ["steady", "steady", "steady_one_sided"])},
+        coords={"case": ["fast", "slow", "uncertified"], "y": [0.5, 1.5, 2.5, 3.5]})
+    rows = {r["key"]: r for r in temperature_case_rows(table)}
+    assert set(rows) == {"temperature_ratio/fast", "temperature_ratio/slow"}
+    assert rows["temperature_ratio/fast"]["verdict"] == DISAGREE  # 6 < 10
+    assert "per component 18" in rows["temperature_ratio/fast"]["measured"]
+    assert rows["temperature_ratio/fast"]["note"].endswith("with T_K per component: agree")
+    assert rows["temperature_ratio/slow"]["verdict"] == AGREE
+    assert "2 bulk bins" in rows["temperature_ratio/slow"]["note"]
+
+
+def test_species_ratio_per_inclination_recovers_each_slope():
+    from analysis.fits.diffusivity_fit import species_ratio_by_inclination
+
+    rng = np.random.default_rng(5)
+    light = rng.uniform(0.01, 0.04, 12)
+    ratio = np.r_[np.ones(6), np.full(6, 1.2)]
+    table = xr.Dataset({
+        "pair_diffusivity_light": ("pair", light),
+        "pair_diffusivity_light_stderr": ("pair", 1e-4 * np.ones(12)),
+        "pair_diffusivity_heavy": ("pair", ratio * light),
+        "pair_diffusivity_heavy_stderr": ("pair", 1e-4 * np.ones(12)),
+        "pair_case": ("pair", ["a"] * 6 + ["b"] * 6),
+        "pair_theta_deg": ("pair", [25.0] * 6 + [28.0] * 6)})
+    by_theta = species_ratio_by_inclination(table)
+    assert [e["theta_deg"] for e in by_theta] == [25.0, 28.0]
+    assert by_theta[0]["ratio"] == pytest.approx(1.0) and by_theta[1]["ratio"] == pytest.approx(1.2)
+    assert by_theta[1]["cases"] == "b: 6" and by_theta[1]["n_points"] == 6
+    assert species_ratio_by_inclination(table.drop_vars("pair_theta_deg")) == []

@@ -232,6 +232,8 @@ CATALOGUE: dict[str, Variable] = {
     "c_of_phi_slope_replicate": _number("slope dc/dphi refitted with one tracer run left out (jackknife replicate)"),
     # diffusivity fit (fig 12)
     "pair_diffusivity_light": _reduced(DIFFUSIVITY, "D_L of a bin where both species diffuse"),
+    "pair_case": _label("mixture case of a bin where both species diffuse"),
+    "pair_theta_deg": _degrees("inclination of the mixture of a bin where both species diffuse"),
     "pair_diffusivity_heavy": _reduced(DIFFUSIVITY, "D_H of the same bin"),
     "in_paper_subset": _number("1 for a point of the paper's fig-12 cases (theta = 25 deg, m_H 1.5-3, 50:50 mixture)"),
     "b_replicate": _number("pooled b of D = b shear rate refitted with one block left out (jackknife replicate)"),

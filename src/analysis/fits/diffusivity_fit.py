@@ -219,6 +219,28 @@ def species_comparison(points: xr.Dataset, settings: AnalysisSettings):
     return fit, (d[li], e[li], d[hi], e[hi], points["case"].values[hi])
 
 
+def species_ratio_by_inclination(diffusivity: xr.Dataset, error_floor: float = 0.0) -> list[dict]:
+    """D_H = k D_L fitted over the paired bins of each inclination (§4.2: "D_H is equal to
+    D_L, except at higher inclination angles"): [{theta_deg, ratio, stderr, n_points,
+    cases}] in order of θ; the error is the fit's, Birge-inflated (bins of a layer are
+    correlated: it understates)."""
+    if "pair_theta_deg" not in diffusivity:
+        return []
+    theta = diffusivity["pair_theta_deg"].values
+    out = []
+    for value in np.unique(theta[np.isfinite(theta)]):
+        pick = theta == value
+        fit = fit_proportional(diffusivity["pair_diffusivity_light"].values[pick],
+                               diffusivity["pair_diffusivity_heavy"].values[pick],
+                               diffusivity["pair_diffusivity_heavy_stderr"].values[pick],
+                               x_err=diffusivity["pair_diffusivity_light_stderr"].values[pick],
+                               error_floor=error_floor)
+        out.append({"theta_deg": float(value), "ratio": fit.slope, "stderr": fit.slope_stderr,
+                    "n_points": fit.n_points,
+                    "cases": bins_per_case(diffusivity["pair_case"].values[pick])})
+    return out
+
+
 def bins_per_case(cases) -> str:
     """"case: n, case: n" of the paired bins' cases (which mixture supplies how many bins
     holding both species), in order of the cases' names; "none" without a pair.
@@ -256,6 +278,9 @@ def diffusivity_fit_dataset(datasets, settings: AnalysisSettings, replicates=Non
     out["pair_diffusivity_light_stderr"] = ("pair", dl_err)
     out["pair_diffusivity_heavy"] = ("pair", dh)
     out["pair_diffusivity_heavy_stderr"] = ("pair", dh_err)
+    theta_of = dict(zip(points["case"].values.tolist(), points["theta_deg"].values.tolist()))
+    out["pair_case"] = ("pair", np.asarray(pair_cases, dtype=str))
+    out["pair_theta_deg"] = ("pair", np.array([theta_of[c] for c in pair_cases], dtype=float))
     flagged = diffusivity_points([ds for ds in datasets if not is_steady(ds)], settings, steady_only=False)
     one_sided = one_sided_subset_fit(datasets, settings)
     for name in ("shear_rate", "diffusivity", "species", "case"):

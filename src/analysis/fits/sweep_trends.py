@@ -11,7 +11,7 @@ sweep, of one bulk observable of each mixture:
   both edges lie inside the layer;
 * ``packing_fraction`` — mean φ of the bulk bins;
 * ``diffusivity`` — mean over the bulk bins of D = f D_H + (1 − f) D_L (§4.2, the weighted
-  mean the paper uses for T_E), a species absent from a bin contributing nothing;
+  mean the paper uses for T_E; :func:`analysis.fits.effective_temperature.mean_diffusivity`);
 * ``viscosity`` — mean η = |τ_xy| / γ̇ of the bulk bins;
 * ``effective_temperature`` and ``granular_temperature`` — mean T_E = c π η D (eq. 4.2) and
   T_K (eq. 4.1) of the bulk bins of the effective-temperature table.
@@ -30,6 +30,7 @@ import xarray as xr
 
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
 from analysis.fields.mixed_zone import dataset_mixed_zone
+from analysis.fits.effective_temperature import mean_diffusivity
 from analysis.fits.regression import LineFit, fit_line
 
 #: the observables of :func:`case_observables`, with their long names
@@ -51,24 +52,6 @@ def _bulk_mean(values, errors, mask) -> tuple[float, float]:
     return float(values[ok].mean()), float(np.sqrt(np.nansum(errors[ok] ** 2)) / ok.sum())
 
 
-def mixture_diffusivity(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
-    """D = f D_H + (1 − f) D_L per bin and its error (a species absent from a bin — its D
-    NaN — contributes nothing)."""
-    f = ds["heavy_fraction"].values
-    total = np.zeros_like(f, dtype=float)
-    variance = np.zeros_like(f, dtype=float)
-    present = np.zeros(f.shape, dtype=bool)
-    for weight, name in ((f, "diffusivity_heavy"), (1 - f, "diffusivity_light")):
-        d = ds[name].values
-        err = ds[f"{name}_stderr"].values if f"{name}_stderr" in ds else np.zeros_like(d)
-        ok = np.isfinite(d) & np.isfinite(weight)
-        total[ok] += weight[ok] * d[ok]
-        variance[ok] += (weight[ok] * np.nan_to_num(err[ok])) ** 2
-        present |= ok
-    total[~present] = np.nan
-    return total, np.sqrt(variance)
-
-
 def case_observables(ds: xr.Dataset, temperatures: xr.Dataset | None, exclusion: float,
                      surface_ratio: float) -> dict[str, tuple[float, float]]:
     """{observable: (value, error)} of one mixture (its fields ``ds``; T_E and T_K from
@@ -78,7 +61,7 @@ def case_observables(ds: xr.Dataset, temperatures: xr.Dataset | None, exclusion:
     zone = dataset_mixed_zone(ds)
     out["mixed_zone_thickness"] = ((zone.thickness, zone.stderr) if zone.bounded
                                    else (math.nan, math.nan))
-    d, d_err = mixture_diffusivity(ds)
+    d, d_err = mean_diffusivity(ds)
     out["diffusivity"] = _bulk_mean(d, d_err, mask)
     out["viscosity"] = _bulk_mean(ds["viscosity"].values, ds["viscosity_stderr"].values, mask)
     case = str(ds.attrs.get("case", ""))

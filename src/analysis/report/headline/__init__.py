@@ -86,6 +86,7 @@ from analysis.report.headline.mixtures import (
     diffusivity_rows,
     one_sided_temperature_ratio,
     segregation_rows,
+    temperature_case_rows,
     temperature_rows,
 )
 from analysis.report.headline.prediction import (
@@ -147,6 +148,7 @@ __all__ = [
     "segregation_rows",
     "sign_verdict",
     "split_measured",
+    "temperature_case_rows",
     "temperature_rows",
     "trend_rows",
     "verdict",
@@ -165,6 +167,7 @@ def headline_rows(coefficients, settings, fields, buoyancy=None, drag=None, diff
     rows += diffusivity_rows(diffusivity)
     rows += packing_rows(fields, settings)
     rows += temperature_rows(temperatures)
+    rows += temperature_case_rows(temperatures)
     rows += segregation_rows(segregation)
     rows += trend_rows(fields, temperatures, settings, sweeps)
     rows += comparison_rows(comparisons)

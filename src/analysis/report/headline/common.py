@@ -30,9 +30,14 @@ NOT_SIMULATED = "not simulated"  # measured value of a row whose parameters the 
 
 
 #: T_K as computed (eq. 4.1; see the module docstring), for the notes
-GRANULAR_TEMPERATURE_DEFINITION = ("T_K = ½[f m_H u_H² + (1 − f) u_L²] (eq. 4.1) with u² the mean square of "
-                                   "the full 3-component fluctuation velocity; per-component u² would make "
-                                   "T_E/T_K 3 times larger")
+GRANULAR_TEMPERATURE_DEFINITION = (
+    "T_K = ½[f m_H u_H² + (1 − f) u_L²] (eq. 4.1) with u² the mean square of the full "
+    "3-component fluctuation velocity: §4.2 calls u_H, u_L 'the root mean square (r.m.s.) "
+    "fluctuation velocities' of the particles, and ½ m u² is then their fluctuation kinetic "
+    "energy; per component (u² averaged over x, y, z) T_K would be 3 times smaller and T_E/T_K "
+    "3 times larger")
+#: T_E/T_K with T_K per component over T_E/T_K with the 3-component T_K of eq. 4.1
+PER_COMPONENT_FACTOR = 3.0
 
 
 def verdict(measured, measured_err, reference, reference_err, k: float = 2.0) -> str:

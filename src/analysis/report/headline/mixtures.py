@@ -13,6 +13,7 @@ from analysis.core.formatting import is_finite_number, plus_minus
 from analysis.fields.bracket_forecast import dataset_forecast
 from analysis.fields.finished_cases import steady_state_status
 from analysis.fields.steady_state import ONE_SIDED, STEADY
+from analysis.fits.diffusivity_fit import species_ratio_by_inclination
 from analysis.report.headline.common import (
     AGREE,
     CERTIFIED,
@@ -20,6 +21,7 @@ from analysis.report.headline.common import (
     GRANULAR_TEMPERATURE_DEFINITION,
     INSUFFICIENT,
     NOT_CERTIFIED,
+    PER_COMPONENT_FACTOR,
     _row,
     one_sided_note,
     verdict,
@@ -83,6 +85,15 @@ def diffusivity_rows(diffusivity: xr.Dataset | None) -> list[dict]:
                      + (f" ({a['species_ratio_bins_per_case']})" if a.get("species_ratio_bins_per_case") else ""),
                      section,
                      "diffusivity_species_ratio"))
+    for entry in species_ratio_by_inclination(diffusivity, a.get("error_floor", 0.0)):
+        theta = entry["theta_deg"]
+        rows.append(_row(f"D_H / D_L at θ = {theta:g}°", f"{ratio_ref.value:g} (equal, except at "
+                         "the steepest θ)", plus_minus(entry["ratio"], entry["stderr"]),
+                         verdict(entry["ratio"], entry["stderr"], ratio_ref.value,
+                                 ratio_ref.uncertainty),
+                         f"{entry['n_points']} bins holding both species ({entry['cases']}); "
+                         "error: the fit's, Birge-inflated (correlated bins: it understates)",
+                         section, f"diffusivity_species_ratio/theta{theta:g}"))
     return rows
 
 
@@ -129,6 +140,34 @@ def temperature_rows(temperatures: xr.Dataset | None) -> list[dict]:
                   if a.get("bulk_temperature_ratio_per_case") else "")
                  + f"c: {a.get('drag_coefficient_model', '')}; {GRANULAR_TEMPERATURE_DEFINITION}", section,
                  "temperature_ratio")]
+
+
+def temperature_case_rows(temperatures: xr.Dataset | None) -> list[dict]:
+    """T_E/T_K of each certified mixture (median over its bulk bins) against the paper's "one
+    to two orders of magnitude", with T_K of eq. 4.1 both ways: 3-component u² (the verdict;
+    :data:`GRANULAR_TEMPERATURE_DEFINITION` argues the choice) and per component."""
+    if temperatures is None:
+        return []
+    lo, hi = paper.TEMPERATURE_RATIO_RANGE.value
+    rows = []
+    for case in temperatures["case"].values:
+        row = temperatures.sel(case=case)
+        if str(row["steady_state_status"].values) != STEADY:
+            continue
+        ratio = row["temperature_ratio"].values
+        in_bulk = (np.nan_to_num(row["in_bulk"].values) == 1) & np.isfinite(ratio) & (ratio > 0)
+        if not in_bulk.any():
+            continue
+        median = float(np.median(ratio[in_bulk]))
+        per_component = PER_COMPONENT_FACTOR * median
+        would_be = AGREE if lo <= per_component <= hi else DISAGREE
+        rows.append(_row(f"T_E / T_K, {case} (median over its bulk bins)", f"{lo:g}-{hi:g}",
+                         f"{median:.3g} (3-component u²; per component {per_component:.3g})",
+                         AGREE if lo <= median <= hi else DISAGREE,
+                         f"{int(in_bulk.sum())} bulk bins, range {ratio[in_bulk].min():.3g}-"
+                         f"{ratio[in_bulk].max():.3g}; with T_K per component: {would_be}",
+                         "section 4.2, figs 9, 11", f"temperature_ratio/{case}"))
+    return rows
 
 
 def segregation_rows(check: xr.Dataset | None) -> list[dict]:
