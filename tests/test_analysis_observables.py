@@ -346,3 +346,21 @@ def test_a_layer_ordered_into_planes_is_flagged_in_the_case_table_and_the_headli
     page = headline_html("s", [], {"b_used": 0.041, "b_source": "x", "c_model": "y"},
                          [case("smooth", smooth), case("layered", layered)])
     assert "Layered (ordered) flow suspected:</b> mixture/layered" in page and "mixture/smooth" not in page
+
+
+def test_the_segregation_check_gives_the_c_that_puts_a_mixture_on_the_line():
+    """T_E computed with a c 25 % too large (1/T_E 25 % too small, the slope ratio 1.25):
+    the implied c is the true one, c_used / 1.25, with the slope ratio's relative error."""
+    profile, _ = _segregated_profile()
+    true_c = 2.4
+    used = np.full(profile["y"].size, true_c * 1.25)
+    scaled = profile.assign(drag_coefficient=("y", used),
+                            effective_temperature=profile["effective_temperature"] * 1.25,
+                            effective_temperature_stderr=profile["effective_temperature_stderr"] * 1.25)
+    check = case_check(scaled, AnalysisSettings())
+    assert float(check["slope_ratio"]) == pytest.approx(1.25, rel=0.03)
+    assert float(check["drag_coefficient_used"]) == pytest.approx(3.0)
+    assert float(check["drag_coefficient_implied"]) == pytest.approx(true_c * 1.25 / float(check["slope_ratio"]))
+    assert float(check["drag_coefficient_implied"]) == pytest.approx(true_c, rel=0.03)
+    rel = float(check["slope_ratio_stderr"]) / float(check["slope_ratio"])
+    assert float(check["drag_coefficient_implied_stderr"]) / float(check["drag_coefficient_implied"]) == pytest.approx(rel)

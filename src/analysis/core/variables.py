@@ -252,6 +252,8 @@ CATALOGUE: dict[str, Variable] = {
     "heavy_fraction_gradient_stderr": _reduced("d^-1", "standard error of df/dy of the production mean, from the equilibration segments' gradients"),
     "slope_ratio_drag_stderr": _number("part of the standard error of the slope ratio from the uncertainty of c (slope refitted with each jackknife replicate of the tracer fit)"),
     "slope_ratio_total_stderr": _number("standard error of the slope ratio, statistical and from c in quadrature"),
+    "drag_coefficient_used": _number("c(phi) of the tracer fit averaged over the bins of the segregation check"),
+    "drag_coefficient_implied": _number("c that puts the mixture on the theory's line: c_used / slope ratio"),
     "fit_chi2_reduced": _number("reduced chi-square of the slope fit"),
     "n_points": _number("bins in the slope fit"),
     # buoyancy (tables 3-4)

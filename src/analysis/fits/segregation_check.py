@@ -23,6 +23,10 @@ tracer fit (``drag_coefficient_replicate``), the slope is refitted with each (1/
 by c/c_j in every bin) and the jackknife error of those slopes is the slope ratio's error
 from c (``slope_ratio_drag_stderr``).  ``slope_ratio_stderr`` is the statistical error of the
 fit alone; ``slope_ratio_total_stderr`` both in quadrature, which the headline's verdict uses.
+
+``drag_coefficient_implied`` = c_used / r is the c for which the mixture would lie on the
+theory's line (c_used: the tracers' c(φ) averaged over the fitted bins), with the error of r
+(both parts) propagated: c as the mixture itself measures it.
 """
 
 from __future__ import annotations
@@ -102,6 +106,14 @@ def case_check(profile: xr.Dataset, settings: AnalysisSettings) -> xr.Dataset:
         out["slope_ratio_total_stderr"] = ((), math.hypot(statistical, float(out["slope_ratio_drag_stderr"])))
     out["fit_chi2_reduced"] = ((), fit.chi2_reduced)
     out["n_points"] = ((), fit.n_points)
+    # the c that would put this mixture on the theory's line: 1/T_E ∝ 1/c, so the slope
+    # ratio r is c_used / c_implied (issue 33: c where the mixtures need it)
+    c_used = (float(np.mean(profile["drag_coefficient"].values[used]))
+              if "drag_coefficient" in profile and used.any() else math.nan)
+    ratio_err = float(out["slope_ratio_total_stderr"]) if "slope_ratio_total_stderr" in out else statistical
+    out["drag_coefficient_used"] = ((), c_used)
+    out["drag_coefficient_implied"] = ((), c_used / ratio if ratio else math.nan)
+    out["drag_coefficient_implied_stderr"] = ((), abs(c_used * ratio_err / ratio**2) if ratio else math.nan)
     return describe(out)
 
 

@@ -195,6 +195,19 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
         rows.append(_row(f"slope of [f(1-f)]⁻¹df/dy vs 1/T_E over -(m_H-1)cosθ, {case}",
                          f"{ref.value:g} (no fitted parameter)",
                          text, v, note, section, f"segregation_slope/{case}"))
+        implied = float(r["drag_coefficient_implied"]) if "drag_coefficient_implied" in r else math.nan
+        if is_finite_number(implied) and status == STEADY:
+            used = float(r["drag_coefficient_used"])
+            implied_err = float(r["drag_coefficient_implied_stderr"])
+            rows.append(_row(f"c implied by the segregation check, {case}",
+                             f"c(φ) of the tracers there: {used:.3g}",
+                             plus_minus(implied, implied_err), v,
+                             f"c_used / slope ratio ({plus_minus(ratio, err)}); the verdict is "
+                             "the slope ratio's (the same test; c_used/r propagated to first "
+                             "order reads 2σ differently away from r = 1); the error includes "
+                             "the tracer fit's: a c that fits this mixture, for the predictor "
+                             "and for c's dependence on m_H", section,
+                             f"drag_from_segregation/{case}"))
     return rows
 
 
