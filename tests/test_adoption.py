@@ -17,7 +17,7 @@ from analysis.campaign.config import case_configs, load_config
 SCENE = "reference_mixtures"
 
 
-def _dry_run(tmp_path, edit=None) -> dict[str, int]:
+def _dry_run(tmp_path, edit=None, *extra) -> dict[str, int]:
     """Jobs per rule of a dry run of the scene in a fresh working directory (no results);
     the published folders are the repository's (scene paths are from its root)."""
     config = yaml.safe_load((PROJECT / "config.yaml").read_text())
@@ -27,7 +27,8 @@ def _dry_run(tmp_path, edit=None) -> dict[str, int]:
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(PROJECT / "Snakefile"),
                              "--directory", str(tmp_path), "--cores", "2", "-n",
-                             "--config", f"scene={SCENE}"], capture_output=True, text=True)
+                             "--config", f"scene={SCENE}", *extra], capture_output=True,
+                            text=True)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return {m.group(1): int(m.group(2)) for m in re.finditer(
         r"^(\w+)\s+(\d+)\s*$", result.stdout + result.stderr, flags=re.MULTILINE)
@@ -86,3 +87,15 @@ def test_a_record_that_does_not_describe_its_fields_file_is_refused(tmp_path):
     (tmp_path / SCENE / "cases.json").write_text("{}")
     with pytest.raises(AdoptionError, match="holds no configuration"):
         adopted_cases(scene, case_configs(scene), root=tmp_path)
+
+
+@pytest.mark.slow
+def test_finished_only_analyses_the_published_mixtures_and_runs_no_new_one(tmp_path):
+    """`--config finished_only=true`: the scene's analysis over its finished cases (here the
+    published ones, adopted), no chute case, whatever the sweeps list besides."""
+    configured = _dry_run(tmp_path / "all")
+    jobs = _dry_run(tmp_path / "finished", None, "finished_only=true")
+    assert configured.get("simulate_mixture", 0) > 0
+    assert jobs.get("simulate_mixture", 0) == 0
+    assert jobs.get("adopt_mixture") == 4 and jobs.get("predict_continuum") == 4
+    assert jobs.get("headline_table") == 1 and jobs.get("draw_layers") == 1

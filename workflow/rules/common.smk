@@ -6,7 +6,7 @@ import sys
 import yaml
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
-from analysis.campaign.adopt import effective_case_configs
+from analysis.campaign.adopt import effective_case_configs, finished_cases
 from analysis.campaign.config import PROJECT, checked_config, fmt, get_scene, scene_cases
 from analysis.dem.launch import mpi_launcher, mpiexec_beside
 
@@ -22,6 +22,8 @@ CASES = {study: {case.name: case for case in cases} for study, cases in scene_ca
 #: the configuration they were run with, and rule adopt_mixture copies their fields files
 CASE_CONFIGS, ADOPTED = effective_case_configs(SCENE)
 RESULTS = f"results/{SCENE_NAME}"
+if str(config.get("finished_only")).lower() == "true":  # the finished cases' analysis only
+    CASES = finished_cases(CASES, ADOPTED, RESULTS)
 ADOPTED_MIXTURES = sorted(ADOPTED.get("mixture", {}))
 
 

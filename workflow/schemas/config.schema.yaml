@@ -10,6 +10,14 @@ properties:
     type: string
     default: quick
     description: name of the scene to run (a key of `scenes`); `--config scene=NAME`
+  finished_only:
+    enum: [true, false, "true", "false"]
+    default: false
+    description: >
+      `--config finished_only=true`: the analysis and report of the scene's cases finished
+      so far (their fields.nc under results/<scene>/, or adopted from the scene's adopt_from
+      folder), no new chute case: an interim report of a scene still running, or the publication of
+      a scene whose cases finish one at a time (reference_mixtures)
   scenes:
     type: object
     minProperties: 1

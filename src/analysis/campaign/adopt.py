@@ -120,3 +120,17 @@ def effective_case_configs(scene: dict, root=PROJECT) -> tuple[dict, dict]:
         for case, (_, config) in cases.items():
             configs[study][case] = config
     return configs, adopted
+
+
+def finished_cases(cases: dict, adopted: dict, results) -> dict:
+    """``cases`` ({study: {case: spec}}) restricted to those finished: adopted, or with a
+    fields file under ``results`` (a scene's ``results/<scene>``); a tracer case also needs
+    its base flow finished (``--config finished_only=true``)."""
+    done = {study: {name: spec for name, spec in specs.items()
+                    if name in adopted.get(study, {})
+                    or (Path(results) / study / name / "fields.nc").exists()}
+            for study, specs in cases.items()}
+    if "tracer" in done:
+        done["tracer"] = {name: spec for name, spec in done["tracer"].items()
+                          if spec.base_case in done.get("base", {})}
+    return done
