@@ -99,3 +99,40 @@ def test_finished_only_analyses_the_published_mixtures_and_runs_no_new_one(tmp_p
     assert jobs.get("simulate_mixture", 0) == 0
     assert jobs.get("adopt_mixture") == 4 and jobs.get("predict_continuum") == 4
     assert jobs.get("headline_table") == 1 and jobs.get("draw_layers") == 1
+
+
+@pytest.mark.slow
+def test_rerun_published_runs_a_published_mixture_again(tmp_path):
+    """A published mixture named in rerun_published is not adopted but simulated again."""
+    without = _dry_run(tmp_path / "without")
+    jobs = _dry_run(tmp_path / "with", lambda scene: scene.update(
+        rerun_published=["theta25_mH2_fT0.5"]))
+    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") - 1 == 3
+    assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
+
+
+def test_rerun_published_names_cases_of_the_scene():
+    from analysis.campaign.config import validate_scene
+
+    config = yaml.safe_load((PROJECT / "config.yaml").read_text())
+    scene = config["scenes"][SCENE]
+    scene["rerun_published"] = ["theta25_mH2_fT0.5", "theta99_mH3_fT0.5"]
+    problems = validate_scene(SCENE, scene)
+    assert any("rerun_published: theta99_mH3_fT0.5 not among the scene's cases" in p
+               for p in problems)
+    scene["rerun_published"] = ["theta25_mH2_fT0.5"]
+    assert not any("rerun_published" in p for p in validate_scene(SCENE, scene))
+
+
+def test_a_rerun_replaces_its_record_and_the_others_keep_theirs(tmp_path):
+    import json
+
+    from analysis.campaign.adopt import CASES_FILE, write_record
+
+    for case in ("a", "b"):
+        (tmp_path / "mixture" / case).mkdir(parents=True)
+        (tmp_path / "mixture" / case / "fields.nc").write_text("")
+    write_record(tmp_path, {"mixture": {"a": {"v": 1}, "b": {"v": 1}}})
+    write_record(tmp_path, {"mixture": {"a": {"v": 2}, "b": {"v": 2}}}, replace={"b"})
+    record = json.loads((tmp_path / CASES_FILE).read_text())
+    assert record["mixture"] == {"a": {"v": 1}, "b": {"v": 2}}

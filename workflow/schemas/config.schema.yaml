@@ -76,6 +76,10 @@ $defs:
       progress_seconds: {type: number, exclusiveMinimum: 0, default: 30, description: "wall seconds between progress lines (step, simulated time, ETA) in a case's log; changing it reruns nothing"}
       drag_from: {type: string, description: "a scene without a tracer study takes c and c(phi) from this drag fit of another scene (e.g. reference/fits/drag.nc, the committed reference's tracer study) instead of the configured continuum.c; a path from the repository root"}
       rheology_from: {type: string, description: "a scene without its own rheology fit (fewer than four base flows of its friction) runs the continuum predictor a second time, beside the paper's table 2, with the mu(I), phi(I) and a of this fit file of another scene (e.g. reference/fits/rheology.json, this DEM's rheology); a path from the repository root"}
+      rerun_published:
+        type: array
+        items: {type: string}
+        description: "cases published in the adopt_from folder that are not adopted but run again with the scene's configuration (e.g. a mixture that did not certify there under an older protocol); publishing the new run replaces its record in cases.json"
       adopt_from: {type: string, description: "a folder this scene was published to (e.g. reference_mixtures): every mixture published there, with its configuration recorded in its cases.json, is a finished output (copied by rule adopt_mixture, never rerun; analysis.campaign.adopt), so that adding a mixture runs only it; a path from the repository root"}
       mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec); changing it reruns nothing"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}

@@ -36,17 +36,21 @@ def published_fields(folder: Path, study: str, case: str) -> Path:
     return Path(folder) / study / case / "fields.nc"
 
 
-def write_record(folder, configs: dict[str, dict[str, dict]]) -> Path:
+def write_record(folder, configs: dict[str, dict[str, dict]], replace=()) -> Path:
     """``<folder>/cases.json``: the configuration of every case of ``configs`` ({study:
     {case: case_config}}) whose fields file the folder holds, merged into what the record
-    already holds (a case published earlier keeps its record)."""
+    already holds (a case published earlier keeps its record, but for the cases named in
+    ``replace``: run again, their new configuration replaces the old)."""
     folder = Path(folder)
     path = folder / CASES_FILE
     record = json.loads(path.read_text()) if path.exists() else {}
     for study in ADOPTED_STUDIES:
         for case, config in (configs.get(study) or {}).items():
             if published_fields(folder, study, case).exists():
-                record.setdefault(study, {}).setdefault(case, config)
+                if case in replace:
+                    record.setdefault(study, {})[case] = config
+                else:
+                    record.setdefault(study, {}).setdefault(case, config)
     path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
     return path
 
@@ -90,11 +94,11 @@ def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=PROJECT
     base = Path(root) / folder
     record_path = base / CASES_FILE
     record = json.loads(record_path.read_text()) if record_path.exists() else {}
-    adopted = {}
+    adopted, rerun = {}, set(scene.get("rerun_published") or [])
     for study in ADOPTED_STUDIES:
         for case in configs.get(study) or {}:
             fields = published_fields(base, study, case)
-            if not fields.exists():
+            if not fields.exists() or case in rerun:  # rerun_published: runs again
                 continue
             config = (record.get(study) or {}).get(case)
             if config is None:

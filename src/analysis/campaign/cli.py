@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         try:
             provenance = publish(Path(args.results) / name, args.to, args.snakemake_log,
                                  args.with_fields, args.notes.read_text() if args.notes else "",
-                                 case_configs=case_configs(scene))
+                                 case_configs=case_configs(scene),
+                                 replace=set(scene.get("rerun_published") or []))
         except (PublishError, OSError) as error:
             parser.exit(2, f"{error}\n")
         print(json.dumps(provenance, indent=1))

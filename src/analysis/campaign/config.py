@@ -393,6 +393,16 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 read_rheology_file(path)
             except RheologyFileError as error:
                 problems.append(f"{where}.rheology_from: {error}")
+    rerun = scene.get("rerun_published") or []
+    if rerun:
+        names = {c.name for cases in scene_cases(scene).values() for c in cases}
+        unknown = [c for c in rerun if c not in names]
+        if not scene.get("adopt_from"):
+            problems.append(f"{where}.rerun_published: set, but the scene adopts nothing "
+                            "(no adopt_from)")
+        if unknown:
+            problems.append(f"{where}.rerun_published: {', '.join(unknown)} not among the "
+                            f"scene's cases ({', '.join(sorted(names))})")
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")

@@ -86,14 +86,16 @@ def readme_table(doc: dict) -> str:
 
 
 def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
-            with_fields: bool = False, notes: str = "", case_configs: dict | None = None) -> dict:
+            with_fields: bool = False, notes: str = "", case_configs: dict | None = None,
+            replace=()) -> dict:
     """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
     ``destination``, replacing it but for its :data:`MEASUREMENTS` folder (measurements
     made beside the scene, by hand or by benchmark scripts, which no rule produces); return
     the provenance written into its headline.json.  With the fields and ``case_configs``
     (the scene's {study: {case: case_config}}), the published cases' configurations are
     recorded in ``cases.json`` (cases published earlier keep theirs), so that a scene
-    adopting the folder (``adopt_from``, :mod:`analysis.campaign.adopt`) never reruns them."""
+    adopting the folder (``adopt_from``, :mod:`analysis.campaign.adopt`) never reruns them;
+    the cases of ``replace`` (the scene's ``rerun_published``) get their new record."""
     results, destination = Path(results), Path(destination)
     headline = results / "fits" / "headline.json"
     if not headline.is_file():
@@ -116,7 +118,7 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
     if with_fields and case_configs is not None:
         if (destination / CASES_FILE).is_file():
             shutil.copy2(destination / CASES_FILE, staging / CASES_FILE)
-        write_record(staging, case_configs)
+        write_record(staging, case_configs, replace=replace)
     kept = destination / MEASUREMENTS
     if kept.is_dir():  # measurements no scene produces (the ordering runs...): kept as they are
         shutil.copytree(kept, staging / MEASUREMENTS)
