@@ -236,7 +236,9 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     config_file = Path(__file__).resolve().parents[1] / "config.yaml"
     _, scene = get_scene(load_config(config_file), "reference_mixtures")
     # a published (adopted) mixture: its checkpoints are those of the starts it ran with
-    name, case = next(iter(effective_case_configs(scene)[0]["mixture"].items()))
+    configs, adopted = effective_case_configs(scene)
+    name = sorted(adopted["mixture"])[0]
+    case = configs["mixture"][name]
     args = ["--config", str(config_file), "forecast", "--scene", "reference_mixtures",
             "--results", str(tmp_path)]
     assert main(args) == 0
