@@ -191,3 +191,20 @@ def test_the_two_reference_scenes_are_read_as_one(tmp_path):
     assert doc["files"] == ["reference/headline.json", "reference_mixtures/headline.json"]
     assert read_references(paths[2:]) is None and read_references([]) is None
     assert read_references(paths[0])["provenance"] == {"commit": "reference-commit"}
+
+
+def test_republishing_keeps_the_job_benchmarks_of_adopted_cases(tmp_path):
+    """A case adopted from the folder (copied into results, not run there) has no job
+    benchmark under results: its published one (the run's wall time) stays; a case run here
+    gets its new benchmark; a dropped case's benchmark goes with its fields."""
+    results = _finished_scene(tmp_path)
+    out = tmp_path / "reference"
+    publish(results, out, with_fields=True)
+    (results / "benchmarks/base/theta25_mu0.5.tsv").unlink()  # as if adopted this time
+    (out / "benchmarks/base/theta99_mu0.5.tsv").write_text("gone\n")  # no fields: dropped
+    publish(results, out, with_fields=True)
+    assert (out / "benchmarks/base/theta25_mu0.5.tsv").read_text() == "s\n1\n"
+    assert not (out / "benchmarks/base/theta99_mu0.5.tsv").exists()
+    (results / "benchmarks/base/theta25_mu0.5.tsv").write_text("s\n2\n")  # run again here
+    publish(results, out, with_fields=True)
+    assert (out / "benchmarks/base/theta25_mu0.5.tsv").read_text() == "s\n2\n"

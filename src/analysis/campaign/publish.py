@@ -119,6 +119,14 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
         if (destination / CASES_FILE).is_file():
             shutil.copy2(destination / CASES_FILE, staging / CASES_FILE)
         write_record(staging, case_configs, replace=replace)
+    # a case adopted from the destination (copied, not run here) has no job benchmark under
+    # results: its published one, the wall time of the run that made it, stays
+    for kept_benchmark in sorted(destination.glob("benchmarks/*/*.tsv")):
+        target = staging / kept_benchmark.relative_to(destination)
+        study, case = kept_benchmark.parent.name, kept_benchmark.stem
+        if not target.exists() and (staging / study / case / "fields.nc").exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(kept_benchmark, target)
     kept = destination / MEASUREMENTS
     if kept.is_dir():  # measurements no scene produces (the ordering runs...): kept as they are
         shutil.copytree(kept, staging / MEASUREMENTS)
