@@ -159,3 +159,10 @@ def test_every_problem_is_reported_in_one_run(tmp_path):
     problems = config_problems(config, SCHEMA)
     text = "\n".join(problems)
     assert "mass_ratio: -1.0" in text and "heavy_fraction: 2.0" in text and "length_z" in text
+
+
+def test_paths_in_outputs_are_from_the_repository_root():
+    from analysis.campaign.config import PROJECT, repository_relative
+
+    assert repository_relative(PROJECT / "reference" / "fits" / "rheology.json") == "reference/fits/rheology.json"
+    assert repository_relative("/elsewhere/fit.json") == "/elsewhere/fit.json"

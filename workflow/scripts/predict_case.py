@@ -4,6 +4,7 @@ and c, and its comparison with the DEM fields."""
 import logging
 import sys
 
+from analysis.campaign.config import repository_relative
 from analysis.comparison.steady import compare, predict_with_band
 from analysis.continuum import read_rheology_file
 from analysis.core.netcdf import write_netcdf_atomic
@@ -24,7 +25,7 @@ prediction = predict_with_band(dem, coefficients["b_used"], drag_model, settings
                                b_replicates=coefficients.get("b_used_replicates") or [],
                                drag_replicates=drag_model_replicates(coefficients),
                                rheology=rheology)
-source = f"fit file {fit_file}" if fit_file else "table 2 of the paper"
+source = f"fit file {repository_relative(fit_file)}" if fit_file else "table 2 of the paper"
 prediction.attrs.update(b_source=coefficients["b_source"], rheology_source=source)
 comparison = compare(dem, prediction, settings)
 comparison.attrs.update(b_source=coefficients["b_source"], rheology_source=source)

@@ -59,6 +59,15 @@ class SceneError(ValueError):
         super().__init__("invalid configuration:\n  - " + "\n  - ".join(self.problems))
 
 
+
+def repository_relative(path) -> str:
+    """``path`` from the repository root where it lies inside it (a file's name in an output
+    must not depend on where the clone is), else as given."""
+    try:
+        return str(Path(path).resolve().relative_to(PROJECT.resolve()))
+    except ValueError:
+        return str(path)
+
 def fmt(value: float) -> str:
     """Compact number for case names: 25.0 -> '25', 0.5 -> '0.5'."""
     return f"{float(value):g}"
