@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.collections import EllipseCollection
 
 from analysis.fields.snapshot import frames, has_snapshot, separation
-from analysis.report.figures.common import no_data, save_figure
+from analysis.report.figures.common import save_figure
 
 #: fill colour of each species
 SPECIES_COLOUR = {"light": "#f2c94c", "heavy": "#1f4e9c", "base": "#8c8c8c"}
@@ -45,11 +45,13 @@ def draw_layers(cases: dict, path) -> str:
     None when it could not be read); one panel each, left to right."""
     names = list(cases)
     fig, axes = plt.subplots(1, max(1, len(names)), figsize=(1.6 * max(1, len(names)) + 0.6, 6.0),
-                             squeeze=False, sharey=True)
+                             squeeze=False)
     for ax, name in zip(axes[0], names):
         ds = cases[name]
         if ds is None or not has_snapshot(ds):
-            no_data(ax, "picture not\navailable\n(run before\nthe snapshot\nwas recorded)")
+            ax.text(0.5, 0.5, "picture not\navailable\n(run before\nthe snapshot\nwas recorded)",
+                    ha="center", va="center", transform=ax.transAxes, fontsize=8, color="0.3")
+            ax.set_axis_off()
             ax.set_title(name.replace("_", "\n"), fontsize=7)
             continue
         frame = frames(ds, name)[0]
@@ -59,7 +61,15 @@ def draw_layers(cases: dict, path) -> str:
                      fontsize=7)
     for ax in axes[0, len(names):]:
         ax.set_visible(False)
-    axes[0, 0].set_ylabel(r"$y$ [$d$]")
+    drawn = [ax for ax in axes[0, :len(names)] if ax.axison]
+    if drawn:  # one height scale for every layer drawn, labelled on the first
+        low = min(ax.get_ylim()[0] for ax in drawn)
+        high = max(ax.get_ylim()[1] for ax in drawn)
+        for ax in drawn:
+            ax.set_ylim(low, high)
+        drawn[0].set_ylabel(r"$y$ [$d$]")
+        for ax in drawn[1:]:
+            ax.tick_params(labelleft=False)
     handles = [plt.Line2D([], [], ls="", marker="o", mfc=c, mec="black", label=s)
                for s, c in SPECIES_COLOUR.items()]
     fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False,
