@@ -35,6 +35,15 @@ def _dry_run(tmp_path, edit=None, *extra) -> dict[str, int]:
         if m.group(1) != "total"}
 
 
+def published_mixtures() -> int:
+    """The mixtures published in reference_mixtures/ (each with its record)."""
+    import json
+
+    record = json.loads((PROJECT / "reference_mixtures" / "cases.json").read_text())
+    return len([c for c in record["mixture"]
+                if (PROJECT / "reference_mixtures" / "mixture" / c / "fields.nc").exists()])
+
+
 def _add_mixture(scene):
     scene["studies"]["mixture"]["sweeps"].append(
         {"theta_deg": [27.0], "mass_ratio": [3.0], "heavy_fraction": [0.5]})
@@ -46,7 +55,7 @@ def test_adding_a_mixture_to_the_published_scene_runs_only_it(tmp_path):
     jobs = _dry_run(tmp_path / "with", _add_mixture)
     # one more DEM job than the scene as committed (which may hold one unpublished mixture)
     assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
-    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") == 4
+    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") == published_mixtures()
 
 
 @pytest.mark.slow
@@ -59,7 +68,7 @@ def test_a_changed_protocol_reruns_no_published_mixture(tmp_path):
     without = _dry_run(tmp_path / "without")
     jobs = _dry_run(tmp_path / "with", edit)
     assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
-    assert jobs.get("adopt_mixture") == 4
+    assert jobs.get("adopt_mixture") == published_mixtures()
 
 
 def test_every_published_mixture_has_a_record_that_describes_it():
@@ -97,7 +106,8 @@ def test_finished_only_analyses_the_published_mixtures_and_runs_no_new_one(tmp_p
     jobs = _dry_run(tmp_path / "finished", None, "finished_only=true")
     assert configured.get("simulate_mixture", 0) > 0
     assert jobs.get("simulate_mixture", 0) == 0
-    assert jobs.get("adopt_mixture") == 4 and jobs.get("predict_continuum") == 4
+    n = published_mixtures()
+    assert jobs.get("adopt_mixture") == n and jobs.get("predict_continuum") == n
     assert jobs.get("headline_table") == 1 and jobs.get("draw_layers") == 1
 
 
@@ -107,7 +117,7 @@ def test_rerun_published_runs_a_published_mixture_again(tmp_path):
     without = _dry_run(tmp_path / "without")
     jobs = _dry_run(tmp_path / "with", lambda scene: scene.update(
         rerun_published=["theta25_mH2_fT0.5"]))
-    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") - 1 == 3
+    assert jobs.get("adopt_mixture") == without.get("adopt_mixture") - 1 == published_mixtures() - 1
     assert jobs.get("simulate_mixture", 0) == without.get("simulate_mixture", 0) + 1
 
 

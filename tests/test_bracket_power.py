@@ -210,11 +210,19 @@ def test_a_targeted_case_configuration_names_its_model_files():
     fit = read_coefficients(PROJECT / "reference/fits/coefficients.json")["c_of_phi"]
     assert config["continuum"]["c_of_phi"]["slope"] == pytest.approx(fit["slope"])
     assert config["bracket"]["rule"] == "power"
-    # the published mixtures keep the configuration they ran with (adopt_from): none of the
-    # new keys, the old starts
+    # the published mixtures keep the configuration they ran with (adopt_from): those run
+    # before issue 34 none of the new keys and the old starts, those after the new protocol
     import json
     published = json.loads((PROJECT / "reference_mixtures" / "cases.json").read_text())
+    kinds = set()
     for recorded in published["mixture"].values():
-        assert not {"rule", "target_from", "target_offset"} & set(recorded["bracket"])
-        assert "rheology" not in recorded["continuum"]
-        assert recorded["bracket"]["starts"] == ["heavy_on_bottom_flowing", "predicted_above"]
+        if recorded["bracket"]["starts"] == ["heavy_on_bottom_flowing", "predicted_above"]:
+            assert not {"rule", "target_from", "target_offset"} & set(recorded["bracket"])
+            assert "rheology" not in recorded["continuum"]
+            kinds.add("old")
+        else:
+            assert recorded["bracket"]["starts"] == ["targeted_over", "targeted_under"]
+            assert recorded["bracket"]["rule"] == "power" and recorded["bracket"]["target_from"]
+            assert recorded["continuum"]["rheology"] == "reference/fits/rheology.json"
+            kinds.add("targeted")
+    assert "old" in kinds
