@@ -51,13 +51,23 @@ def test_a_targeted_assignment_hits_its_scaled_separation_to_one_swap(target):
     assert heights[is_heavy].mean() < heights[~is_heavy].mean()
 
 
-def test_a_target_beyond_what_the_profile_reaches_is_refused():
-    from analysis.dem.targeted import TargetError, targeted_heavy
+def test_a_target_beyond_what_the_profile_reaches_takes_the_extreme_arrangement():
+    """A dense, nearly fully segregated flow puts the upper target above what the drawn
+    profile reaches (θ = 24°: 0.9794 against at most 0.9780): the start is then the most
+    segregated arrangement, the heavy particles lowest, which lies above every steady state
+    with a mixed zone; a target below the reach takes the heavy particles highest."""
+    from analysis.dem.targeted import scaled_separation, targeted_heavy
 
     rng = np.random.default_rng(4)
-    heights = np.sort(rng.uniform(0.5, 26.0, 1000))
-    with pytest.raises(TargetError, match="outside what the drawn profile reaches"):
-        targeted_heavy(heights, 500, _logistic_prediction(), 1.2, rng)
+    heights = rng.uniform(0.5, 26.0, 1000)
+    lowest = heights <= np.sort(heights)[499]
+    is_heavy, ratio, _ = targeted_heavy(heights, 500, _logistic_prediction(), 1.2, rng)
+    assert np.array_equal(is_heavy, lowest)
+    assert ratio == pytest.approx(scaled_separation(heights, lowest))
+    _, reachable, _ = targeted_heavy(heights, 500, _logistic_prediction(), 0.5, rng)
+    assert ratio > reachable
+    is_heavy, ratio, _ = targeted_heavy(heights, 500, _logistic_prediction(), -2.0, rng)
+    assert np.array_equal(is_heavy, ~lowest) and ratio < 0
 
 
 def test_the_profile_separation_of_complete_segregation_is_one():

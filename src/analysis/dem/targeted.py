@@ -32,6 +32,7 @@ from the final Δy (0.4–0.9 d of it from the placement itself), so they needed
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +44,7 @@ from analysis.continuum import ClippedLinearDrag, predict, read_rheology_file
 from analysis.core.contact import PARTICLE_VOLUME
 
 #: the repository root: a scene's paths (``target_from``, ``rheology_from``) are relative to it
+LOG = logging.getLogger(__name__)
 REPOSITORY = Path(__file__).resolve().parents[3]
 #: the arrangements of this module: Δy/ȳ aimed above / below the estimate
 TARGETED_ARRANGEMENTS = ("targeted_over", "targeted_under")
@@ -266,8 +268,22 @@ def targeted_heavy(heights: np.ndarray, n_heavy: int, prediction, target: float,
     low, high = -SHIFT_RANGE * y_pred[-1], SHIFT_RANGE * y_pred[-1]
     r_low, r_high = drawn(low)[1], drawn(high)[1]
     if not r_low <= target <= r_high:
-        raise TargetError(f"target Δy/ȳ {target:.4f} is outside what the drawn profile "
-                          f"reaches ({r_low:.4f} to {r_high:.4f})")
+        # beyond the draw's reach (a dense, nearly fully segregated flow: the upper target
+        # above what even the shifted profile gives): the extreme arrangement itself, the
+        # heavy particles lowest (or highest), which lies beyond every steady state with a
+        # mixed zone, so the start still lies on its side of the steady state
+        order = np.argsort(heights)
+        is_heavy = np.zeros(n, dtype=bool)
+        is_heavy[order[:n_heavy] if target > r_high else order[-n_heavy:]] = True
+        ratio = scaled_separation(heights, is_heavy)
+        if (target > r_high and ratio < r_high) or (target < r_low and ratio > r_low):
+            raise TargetError(f"target Δy/ȳ {target:.4f} is outside what the drawn profile "
+                              f"reaches ({r_low:.4f} to {r_high:.4f}) and the sorted "
+                              f"arrangement ({ratio:.4f}) is no further")
+        LOG.warning("target Δy/ȳ %.4f is outside what the drawn profile reaches (%.4f to %.4f):"
+                    " the extreme arrangement (heavy particles %s), Δy/ȳ %.4f", target, r_low,
+                    r_high, "lowest" if target > r_high else "highest", ratio)
+        return is_heavy, ratio, (high if target > r_high else low)
     for _ in range(BISECTION_STEPS):
         middle = 0.5 * (low + high)
         if drawn(middle)[1] < target:
