@@ -235,8 +235,10 @@ scenes:
     drag_from: reference/fits/drag.nc
     # the published mixtures are finished outputs, in a fresh clone too (cases.json)
     adopt_from: reference_mixtures
-    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json) and
+    # the boundary layers of the reference's H = 20 base flow at each mixture's theta
     rheology_from: reference/fits/rheology.json
+    boundary_layers_from: reference/base
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 
@@ -288,8 +290,10 @@ scenes:
         sweeps:
           - {theta_deg: [25.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
     drag_from: reference/fits/drag.nc
-    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json)
+    # the predictor a second time with this DEM's rheology (reference/fits/rheology.json) and
+    # the boundary layers of the reference's H = 20 base flow at 25 degrees
     rheology_from: reference/fits/rheology.json
+    boundary_layers_from: reference/base
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 

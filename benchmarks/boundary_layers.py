@@ -18,22 +18,33 @@ For each committed base flow (reference/base, H = 20, 21–30°) and certified m
   over the bulk (:func:`analysis.comparison.steady.fit_velocity_offset`; > 0: the model's
   plane lies above the DEM's y = 0), and the same for the table-2 predictor.
 
-Prints a Markdown table and writes benchmarks/output/boundary_layers.json.
+Then the effect of giving the calibrated predictor these layers (issue 33, point 2;
+:mod:`analysis.continuum._boundary`, the shapes of the H = 20 base flow at the mixture's θ):
+for each committed mixture, with the committed coefficients and the rheology fit, the
+calibrated prediction with a uniform layer and with the layers: RMS/σ of f, v_x, γ̇ and φ over
+the bulk, the heavy centre of mass against the DEM's (d, with the combined error), the
+no-slip offset δ and the RMS of the weight fraction above at equal heights.
+
+Prints two Markdown tables and writes benchmarks/output/boundary_layers.json.
 """
 
 from __future__ import annotations
 
 import glob
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from analysis.comparison.steady import fit_velocity_offset
-from analysis.continuum import predict
+from analysis.comparison.steady import compare, fit_velocity_offset, predict_with_band
+from analysis.continuum import predict, read_rheology_file
+from analysis.fields.boundary_layers import measure_boundary_layers
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
-from analysis.fields.finished_cases import is_steady
+from analysis.fields.finished_cases import AnalysisSettings, is_steady, open_fields
+from analysis.fits.coefficients import read_coefficients
+from analysis.fits.drag import DragCoefficientModel, drag_model_replicates
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,6 +83,36 @@ def measure(ds: xr.Dataset) -> dict:
     return row
 
 
+def effect(path: str) -> dict:
+    """The calibrated prediction of the mixture ``path`` without and with the layers."""
+    settings = AnalysisSettings.restricted({"bulk_exclusion": EXCLUSION, "surface_ratio": 0.5,
+                                            "msd_strain_window": [0.5, 1.5]})
+    coefficients = read_coefficients(ROOT / "reference_mixtures" / "fits" / "coefficients.json")
+    drag = DragCoefficientModel(coefficients)
+    rheology = read_rheology_file(FIT)
+    dem, = open_fields([path], settings)
+    base = ROOT / "reference" / "base" / f"theta{float(dem.attrs['theta_deg']):g}_mu0.5" / "fields.nc"
+    layers = measure_boundary_layers(xr.load_dataset(base), EXCLUSION)
+    row = {"case": str(dem.attrs["case"])}
+    for label, given in (("uniform", None), ("layers", layers)):
+        prediction = predict_with_band(dem, coefficients["b_used"], drag, settings,
+                                       b_replicates=coefficients.get("b_used_replicates") or [],
+                                       drag_replicates=drag_model_replicates(coefficients),
+                                       rheology=rheology, boundary_layers=given)
+        comparison = compare(dem, prediction, settings)
+        normalised = dict(zip(comparison["variable"].values,
+                              comparison["rms_normalised_difference"].values))
+        centre = float(comparison["difference_heavy_centre_of_mass"])
+        error = math.hypot(float(comparison["dem_heavy_centre_of_mass_stderr"]),
+                           float(comparison["predicted_heavy_centre_of_mass_stderr"]))
+        row[label] = {**{k: float(normalised[k]) for k in
+                         ("heavy_fraction", "velocity_x", "shear_rate", "packing_fraction")},
+                      "centre_of_mass_difference": centre, "centre_of_mass_error": error,
+                      "velocity_offset": float(comparison["velocity_offset"]),
+                      "weight_above_rms": float(comparison["rms_difference_weight_fraction_above"])}
+    return row
+
+
 def main() -> int:
     files = sorted(glob.glob(str(ROOT / "reference" / "base" / "*" / "fields.nc")))
     files += sorted(glob.glob(str(ROOT / "reference_mixtures" / "mixture" / "*" / "fields.nc")))
@@ -88,9 +129,22 @@ def main() -> int:
               f"{r['weight_ratio_at_3d']:.4f} | {r['slip_ratio']:.3f} | "
               f"{r['offset_table2']:.2f} ± {r['offset_table2_stderr']:.2f} | "
               f"{r['offset_fitted']:.2f} ± {r['offset_fitted_stderr']:.2f} |")
+    mixtures = sorted(glob.glob(str(ROOT / "reference_mixtures" / "mixture" / "*" / "fields.nc")))
+    effects = [effect(path) for path in mixtures]
+    print("\n| mixture | layer | f RMS/σ | v_x RMS/σ | γ̇ RMS/σ | φ RMS/σ | heavy centre of mass, "
+          "model − DEM (d) | δ (d) | RMS Δ(M/M0) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for e in effects:
+        for label in ("uniform", "layers"):
+            r = e[label]
+            print(f"| {e['case']} | {label} | {r['heavy_fraction']:.2f} | {r['velocity_x']:.2f} | "
+                  f"{r['shear_rate']:.2f} | {r['packing_fraction']:.2f} | "
+                  f"{r['centre_of_mass_difference']:+.3f} ± {r['centre_of_mass_error']:.3f} | "
+                  f"{r['velocity_offset']:+.2f} | {r['weight_above_rms']:.4f} |")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "boundary_layers.json").write_text(json.dumps(rows, indent=1, default=float))
-    print(json.dumps({"cases": len(rows)}))
+    (OUT / "boundary_layers.json").write_text(json.dumps({"flows": rows, "effect": effects},
+                                                         indent=1, default=float))
+    print(json.dumps({"cases": len(rows), "mixtures": len(effects)}))
     return 0
 
 

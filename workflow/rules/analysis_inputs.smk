@@ -4,6 +4,7 @@
 import glob as _glob
 import os as _os
 
+from analysis.campaign import config as _config
 from analysis.comparison import steady as _comparison
 from analysis.fields.finished_cases import OPEN_FIELDS_SETTINGS, AnalysisSettings
 from analysis.fits import buoyancy as _buoyancy
@@ -64,6 +65,19 @@ def rheology_file():
         return f"{FITS}/rheology.json"
     if SCENE.get("rheology_from") and CASES.get("mixture"):
         return _os.path.join(workflow.basedir, SCENE["rheology_from"])
+    return None
+
+
+def boundary_flow_file(case_name):
+    """The single-species flow whose boundary layers the calibrated predictor takes for the
+    mixture ``case_name`` (analysis.fields.boundary_layers): the scene's own base flow at the
+    case's θ and friction, else the committed one of ``boundary_layers_from``, else none."""
+    case = CASES["mixture"][case_name]
+    for name, base in CASES.get("base", {}).items():
+        if base.theta_deg == case.theta_deg and base.friction == case.friction:
+            return f"{RESULTS}/base/{name}/fields.nc"
+    if SCENE.get("boundary_layers_from"):
+        return _os.path.join(workflow.basedir, _config.boundary_flow_path(SCENE["boundary_layers_from"], case))
     return None
 
 

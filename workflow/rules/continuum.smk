@@ -28,11 +28,14 @@ rule predict_continuum:
 
 
 rule predict_continuum_calibrated:
-    """The same predictor with this DEM's fitted rheology (fits/rheology.json) instead of table 2."""
+    """The same predictor with this DEM's fitted rheology (fits/rheology.json) instead of table 2,
+    and the boundary layers of a base flow at the case's theta (the scene's own, else those of
+    boundary_layers_from; none without either)."""
     input:
         fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
         coefficients=f"{RESULTS}/fits/coefficients.json",
         rheology=rheology_file() or [],
+        boundary_flow=lambda wildcards: boundary_flow_file(wildcards.case) or [],
     output:
         prediction=f"{RESULTS}/continuum/{{case}}/prediction_calibrated.nc",
         comparison=f"{RESULTS}/continuum/{{case}}/comparison_calibrated.nc",

@@ -103,6 +103,12 @@ class CaseSpec:
         return f"theta{fmt(self.theta_deg)}_mu{fmt(self.friction)}"
 
 
+def boundary_flow_path(folder: str, spec: CaseSpec) -> str:
+    """The base flow of a published scene's ``folder`` (``boundary_layers_from``, from the
+    repository root) at the mixture ``spec``'s θ and friction: ``<folder>/<base case>/fields.nc``."""
+    return str(Path(folder) / spec.base_case / "fields.nc")
+
+
 def get_scene(config: dict, name: str | None = None) -> tuple[str, dict]:
     name = name if name is not None else config.get("scene", "quick")
     scenes = config.get("scenes", {})
@@ -402,6 +408,19 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 read_rheology_file(path)
             except RheologyFileError as error:
                 problems.append(f"{where}.rheology_from: {error}")
+    if scene.get("boundary_layers_from") is not None:
+        cases = scene_cases(scene)
+        own = {(c.theta_deg, c.friction) for c in cases.get("base", [])}
+        missing = sorted({boundary_flow_path(scene["boundary_layers_from"], c) for c in cases.get("mixture", [])
+                          if (c.theta_deg, c.friction) not in own
+                          and not (PROJECT / boundary_flow_path(scene["boundary_layers_from"], c)).is_file()})
+        if not (PROJECT / scene["boundary_layers_from"]).is_dir():
+            problems.append(f"{where}.boundary_layers_from: {scene['boundary_layers_from']} is not a "
+                            "folder (the base flows of a published scene, e.g. reference/base)")
+        elif missing:
+            problems.append(f"{where}.boundary_layers_from: no base flow at a mixture's inclination and "
+                            f"friction: {', '.join(missing)} missing (publish a base flow there, or drop "
+                            "the mixture)")
     rerun = scene.get("rerun_published") or []
     if rerun:
         names = {c.name for cases in scene_cases(scene).values() for c in cases}

@@ -57,6 +57,11 @@ bins (eq. 3.31), to set beside the b the predictor used (:func:`case_diffusivity
 with the no-slip offset and c at the DEM's φ these are the numbers a disagreement is
 explained by (:func:`disagreement_reason`).
 
+Boundary layers (calibrated predictor).  With ``boundary_layers`` the uniform prediction is
+mapped onto a layer whose φ(y) and I(y) near the base and the surface are a measured base
+flow's (:mod:`analysis.continuum._boundary`); ``rms_difference_weight_fraction_above``
+measures how far the predicted weight above each height, M(y)/M(0), is from the DEM's.
+
 f on the DEM's own weight coordinate.  With τ_xy = −sinθ M (3.32), k = κ/M in (4.2): the
 predicted f is a function of the weight fraction above, u = M(y)/M(0), only, and φ(y) enters
 only through the map from u to y.  The model's φ is uniform; the DEM's is not (looser near the
@@ -79,7 +84,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import minimize_scalar
 
-from analysis.continuum import PARTICLE_VOLUME, predict
+from analysis.continuum import PARTICLE_VOLUME, BoundaryLayers, predict, with_boundary_layers
 from analysis.core.variables import describe, reduced_units
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
 from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
@@ -112,10 +117,12 @@ def dem_inertial_number(dem: xr.Dataset):
 
 
 def predict_for_case(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings,
-                     rheology=None) -> xr.Dataset:
+                     rheology=None, boundary_layers: BoundaryLayers | None = None) -> xr.Dataset:
     """Predictor at the DEM case's θ, m_H, f_T (its fields' attributes) with H matched to
     the DEM inventory and c = c(φ) at the DEM case's bulk φ (the model's φ(θ) if the DEM has
-    no bulk bin); ``rheology``: None (table 2), a Rheology or a fit file's path."""
+    no bulk bin); ``rheology``: None (table 2), a Rheology or a fit file's path;
+    ``boundary_layers``: measured layers to map the uniform prediction onto
+    (:func:`analysis.continuum.with_boundary_layers`; the inventory is kept)."""
     theta_deg, mass_ratio = float(dem.attrs["theta_deg"]), float(dem.attrs["mass_ratio"])
     heavy_fraction = float(dem.attrs["heavy_fraction_total"])
     nominal_height = float(dem.attrs["layer_height_nominal"])
@@ -129,6 +136,8 @@ def predict_for_case(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSe
     height = solid_height / float(first["packing_fraction"].mean())
     prediction = predict(theta_deg, mass_ratio, heavy_fraction, height, b=b, c=c_dem,
                          rheology=rheology)
+    if boundary_layers is not None:
+        prediction = with_boundary_layers(prediction, boundary_layers)
     description = getattr(drag_model, "description", str(drag_model))
     prediction.attrs.update({
         "height_source": "DEM inventory: height = integral(phi dy) / phi_model",
@@ -153,11 +162,12 @@ def drag_packing_note(phi_dem, c_dem, phi_rheology, c_rheology) -> str:
 
 
 def predict_with_band(dem: xr.Dataset, b: float, drag_model, settings: AnalysisSettings,
-                      b_replicates=(), drag_replicates=(), rheology=None) -> xr.Dataset:
+                      b_replicates=(), drag_replicates=(), rheology=None,
+                      boundary_layers: BoundaryLayers | None = None) -> xr.Dataset:
     """:func:`predict_for_case` with the model band: ``<name>_stderr`` for each name of
     :data:`BANDED`, the jackknife error of the prediction over the replicates of b (c held)
     and of the c model (b held), added in quadrature (see the module docstring)."""
-    prediction = predict_for_case(dem, b, drag_model, settings, rheology)
+    prediction = predict_for_case(dem, b, drag_model, settings, rheology, boundary_layers)
     y = prediction["y"].values
 
     def spread(replicate_predictions):
@@ -167,8 +177,10 @@ def predict_with_band(dem: xr.Dataset, b: float, drag_model, settings: AnalysisS
                                        axis=0) for name in BANDED}
 
     b_reps = [float(v) for v in b_replicates if v is not None and math.isfinite(v) and v > 0]
-    from_b = spread([predict_for_case(dem, v, drag_model, settings, rheology) for v in b_reps])
-    from_c = spread([predict_for_case(dem, b, model, settings, rheology) for model in drag_replicates])
+    from_b = spread([predict_for_case(dem, v, drag_model, settings, rheology, boundary_layers)
+                     for v in b_reps])
+    from_c = spread([predict_for_case(dem, b, model, settings, rheology, boundary_layers)
+                     for model in drag_replicates])
     for name in BANDED:
         prediction[f"{name}_stderr"] = ("y", np.sqrt(from_b[name] ** 2 + from_c[name] ** 2), {
             "comment": "model band: jackknife of the prediction over the replicates of the fitted b and c"})
@@ -434,6 +446,11 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
     on_weight_metrics = bulk_metrics(on_weight - dem["heavy_fraction"].values,
                                      dem["heavy_fraction_stderr"].values, on_weight_band, mask)
     out["dem_weight_fraction_above"] = ("y", u_dem)
+    mass = prediction["mass_above"].values
+    u_model = np.interp(y, y_model, mass / mass[0], left=np.nan, right=np.nan)
+    out["predicted_weight_fraction_above"] = ("y", u_model)
+    out["rms_difference_weight_fraction_above"] = ((), bulk_metrics(u_model - u_dem, np.full(y.size, np.nan),
+                                                                    np.zeros(y.size), mask)["rms"])
     out["predicted_heavy_fraction_on_dem_weight"] = ("y", on_weight)
     out["predicted_heavy_fraction_on_dem_weight_stderr"] = ("y", on_weight_band, {
         "comment": "model band from the errors of b and c"})
@@ -466,6 +483,7 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
             "no-slip plane of the model at y = delta of the DEM (best v_x(y - delta) over the bulk): "
             f"delta = {delta:.3g} +- {delta_err:.2g} d, chi2/nu = {delta_chi2:.3g}"),
         "prediction_height": float(prediction.attrs["height"]),
+        "boundary_layers": prediction.attrs.get("boundary_layers", "none: a uniform layer"),
         "bulk_exclusion": settings.bulk_exclusion,
     })
     return describe(out)

@@ -54,6 +54,8 @@ evolve(theta_deg, mass_ratio, heavy_fraction, height, t_end, initial="heavy_on_t
        -> xarray.Dataset
 segregation_flux(heavy_fraction, mass_ratio, theta_deg, viscosity, c=3.0,
                  number_density=1.0) -> ndarray                                   (3.15)
+with_boundary_layers(prediction, BoundaryLayers) -> xarray.Dataset (measured layers near the
+base and the surface mapped onto a prediction: analysis.continuum._boundary)
 flowing_range(rheology=None) -> dict;  Rheology, TABLE2; read_rheology_file(path) -> Rheology
 (a fit file of analysis.fits.rheology: ``rheology=`` of predict and evolve also takes its path)
 Command line: ``python -m analysis.continuum --theta 25 --mass-ratio 3 --heavy-fraction 0.5
@@ -66,6 +68,7 @@ import math
 
 import numpy as np
 
+from analysis.continuum._boundary import BoundaryLayerError, BoundaryLayers, with_boundary_layers
 from analysis.continuum._drag_law import ClippedLinearDrag
 from analysis.continuum._evolve import PAPER_C, evolve
 from analysis.continuum._predict import predict
@@ -79,6 +82,9 @@ from analysis.continuum._rheology import (
 )
 
 __all__ = [
+    "BoundaryLayerError",
+    "BoundaryLayers",
+    "with_boundary_layers",
     "ClippedLinearDrag",
     "predict",
     "evolve",

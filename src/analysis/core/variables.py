@@ -273,6 +273,7 @@ CATALOGUE: dict[str, Variable] = {
     "velocity_offset_chi2_reduced": _number("reduced chi-square of the fit of the velocity offset"),
     "weight_fraction_above": _number("weight above the height over the layer's whole weight, M(y)/M(0), M = int_y^H phi rho_mix dy"),
     "heavy_fraction_on_dem_weight": _number("heavy number fraction of the predictor at the DEM's weight fraction above each bin, M/M(0) (the predicted f depends on M/M(0) only, eq. 4.2 with tau_xy = -sin(theta) M)"),
+    "rms_difference_weight_fraction_above": _number("RMS over the bulk bins of the predicted minus the DEM's weight fraction above, M(y)/M(0), at equal heights (zero when the predictor's phi(y) spreads the layer's weight as the DEM's does)"),
     "rms_difference_on_dem_weight": _number("RMS over the bulk bins of the predicted f at the DEM's weight fraction above minus the DEM f"),
     "rms_normalised_difference_on_dem_weight": _number("RMS over the bulk of (predicted f at the DEM's weight fraction above minus DEM f) / combined standard error"),
     "heavy_centre_of_mass_on_dem_weight": _reduced(LENGTH, "centre of mass height of the heavy particles with the predicted f at the DEM's weight fraction above and the DEM phi"),
