@@ -113,3 +113,38 @@ def test_a_short_run_keeps_its_block_errors():
     assert with_correlated_composition_errors(ds) is ds
     base = ds.drop_vars("equilibration_heavy_fraction")
     assert with_correlated_composition_errors(base) is base
+
+
+def test_the_flow_fields_errors_come_from_their_own_segments_too():
+    """v_x, γ̇ and φ of a mixture whose segments were recorded (issue 33 point 4): the error of
+    each production mean is its own series' (a slow AR(1) surge of the whole velocity profile
+    here), not the blocks'; γ̇ from the segments' central differences; φ = n V. A mixture
+    recorded before (no such series) keeps its block errors."""
+    from analysis.continuum import PARTICLE_VOLUME
+
+    rng = np.random.default_rng(8)
+    ds, _, _ = mixture_fields(rng, 150)
+    y = ds["y"].values
+    n = ds.sizes["segment"]
+    surge = 0.05 * ar1(rng, 0.85, n)  # the whole layer speeds up and slows down together
+    velocity = (0.3 * y)[None, :] * (1.0 + surge[:, None]) + 0.01 * rng.normal(size=(n, y.size))
+    density = 1.07 + 0.005 * rng.normal(size=(n, y.size))
+    velocity[:20] = np.nan  # a run resumed from an older checkpoint: recorded from segment 20
+    ds = ds.assign(
+        velocity_x=("y", 0.3 * y), velocity_x_stderr=("y", np.full(y.size, 1e-3)),
+        shear_rate=("y", np.full(y.size, 0.3)), shear_rate_stderr=("y", np.full(y.size, 1e-3)),
+        packing_fraction=("y", np.full(y.size, 0.56)), packing_fraction_stderr=("y", np.full(y.size, 1e-4)),
+        equilibration_velocity_x=(("segment", "y"), velocity),
+        equilibration_number_density=(("segment", "y"), density))
+    out = with_correlated_composition_errors(ds)
+    top = y.size - 2
+    assert float(out["velocity_x_stderr"][top]) == pytest.approx(window_mean_error(velocity[20:, top], 10)[0])
+    assert float(out["velocity_x_stderr"][top]) > 10 * 1e-3  # the surge, not the blocks
+    rate = np.gradient(velocity[20:], y, axis=1)
+    assert float(out["shear_rate_stderr"][5]) == pytest.approx(window_mean_error(rate[:, 5], 10)[0])
+    assert float(out["packing_fraction_stderr"][5]) == pytest.approx(
+        window_mean_error(density[20:, 5] * PARTICLE_VOLUME, 10)[0])
+    assert np.allclose(out["velocity_x_block_stderr"], 1e-3)
+    before = with_correlated_composition_errors(ds.drop_vars(["equilibration_velocity_x",
+                                                              "equilibration_number_density"]))
+    assert np.allclose(before["velocity_x_stderr"], 1e-3) and "velocity_x_block_stderr" not in before

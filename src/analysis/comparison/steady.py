@@ -51,7 +51,9 @@ from the bins' f errors as independent; the predictor's from its band taken as f
 correlated over the bins (an upper bound).  The DEM's f errors themselves are those of the
 production mean with the correlation of the equilibration segments (the same module): the
 5 production blocks of 20 (d/g)^½ are correlated and understate them by a median factor of
-1.8–2.7 in the mixing zone.  And the case's own
+1.8–2.7 in the mixing zone.  So are the errors of v_x, γ̇ and φ where the fields hold
+their segment series (mixtures run since issue 33 point 4); the mixtures run before keep
+their block errors for these, which understate them.  And the case's own
 b: the proportional fit of the mixture's D = f D_H + (1 − f) D_L against γ̇ over its bulk
 bins (eq. 3.31), to set beside the b the predictor used (:func:`case_diffusivity_slope`);
 with the no-slip offset and c at the DEM's φ these are the numbers a disagreement is

@@ -157,6 +157,8 @@ CATALOGUE: dict[str, Variable] = {
     "equilibration_kinetic_energy": _reduced(ENERGY, "kinetic energy per flowing particle, segment mean during equilibration"),
     "equilibration_separation": _reduced(LENGTH, "segregation order parameter: centre-of-mass height of the light minus the heavy particles, segment mean during equilibration"),
     "equilibration_heavy_fraction": _number("heavy number fraction f(y), segment mean during equilibration"),
+    "equilibration_velocity_x": _reduced(VELOCITY, "mean streamwise velocity v_x(y) of the flowing particles, segment mean during equilibration"),
+    "equilibration_number_density": _reduced("d^-3", "number density of the flowing particles per bin, segment mean during equilibration"),
     "equilibration_mean_height": _reduced(LENGTH, "mean height of the flowing particles, segment mean during equilibration"),
     # ordering into planes (analysis.fields.ordering), one snapshot per segment or block
     "equilibration_layering_amplitude": _number("layering amplitude psi_y of the bulk (planes normal to y) at the end of the equilibration segment"),
@@ -248,6 +250,9 @@ CATALOGUE: dict[str, Variable] = {
     "fitted_slope": _reduced(FORCE, "fitted slope through the origin"),
     "slope_ratio": _number("fitted slope / theory slope (1 expected)"),
     "heavy_fraction_block_stderr": _number("standard error of the heavy fraction from the spread of the production blocks alone"),
+    "velocity_x_block_stderr": _reduced(VELOCITY, "standard error of v_x from the spread of the production blocks alone"),
+    "shear_rate_block_stderr": _reduced(RATE, "standard error of the shear rate from the spread of the production blocks alone"),
+    "packing_fraction_block_stderr": _number("standard error of the packing fraction from the spread of the production blocks alone"),
     "heavy_fraction_inefficiency": _number("statistical inefficiency of the heavy fraction's equilibration segment series (segments)"),
     "heavy_fraction_gradient_stderr": _reduced("d^-1", "standard error of df/dy of the production mean, from the equilibration segments' gradients"),
     "slope_ratio_drag_stderr": _number("part of the standard error of the slope ratio from the uncertainty of c (slope refitted with each jackknife replicate of the tracer fit)"),

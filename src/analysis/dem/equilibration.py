@@ -129,9 +129,15 @@ class EquilibrationPhase:
             return np.full(n_bins, np.nan)
         centres = 0.5 * (edges[:-1] + edges[1:])
         heavy = extract.chunk_array(self.lmp, "seg_heavy", n_bins, 3)[:, 2]
-        total = extract.chunk_array(self.lmp, "seg_all", n_bins, 3)[:, 2]
+        flowing = extract.chunk_array(self.lmp, "seg_all", n_bins, 4)
+        total = flowing[:, 2]
         with np.errstate(invalid="ignore", divide="ignore"):
             eq["profiles"].append(np.where(total > 0, heavy / total, np.nan))
+        # v_x(y) and the number density of each segment (the correlated errors of the
+        # production's v_x, shear rate and φ); a run resumed from a checkpoint written before
+        # they were recorded starts their series at its resumption
+        eq.setdefault("velocity_profiles", []).append(np.where(total > 0, flowing[:, 3], np.nan))
+        eq.setdefault("density_profiles", []).append(np.asarray(total, dtype=float))
         eq["separations"].append(float(steady_state.separation(centres, heavy, total)))
         eq["mean_heights"].append(float(np.nansum(total * centres) / np.nansum(total)))
         return total
@@ -176,6 +182,8 @@ class EquilibrationPhase:
             "equilibration_segment_time": seg_steps * self.timestep,
             "equilibration_kinetic_energy": np.asarray(energies),
             **({"equilibration_heavy_fraction": np.asarray(eq["profiles"], dtype=float),
+                "equilibration_velocity_x": np.asarray(eq.get("velocity_profiles", []), dtype=float),
+                "equilibration_number_density": np.asarray(eq.get("density_profiles", []), dtype=float),
                 "equilibration_separation": np.asarray(eq["separations"], dtype=float),
                 "equilibration_mean_height": np.asarray(eq["mean_heights"], dtype=float)}
                if self.mixture else {}),

@@ -99,4 +99,11 @@ def fields_dataset(case: ChuteCase, production: dict, equilibration: dict, run: 
     history = equilibration.get("equilibration_heavy_fraction")
     if history is not None and np.ndim(history) == 2 and np.shape(history)[1] == ds.sizes["y"]:
         ds["equilibration_heavy_fraction"] = (("segment", "y"), np.asarray(history))
+        for key in ("equilibration_velocity_x", "equilibration_number_density"):
+            series = np.asarray(equilibration.get(key, []), dtype=float)
+            if series.ndim == 2 and series.shape[1] == ds.sizes["y"] and 0 < len(series) <= len(history):
+                # recorded from a resumption on (an older checkpoint): aligned at the end
+                padded = np.full(np.shape(history), np.nan)
+                padded[len(history) - len(series):] = series
+                ds[key] = (("segment", "y"), padded)
     return describe(trim_empty_bins(ds))

@@ -31,7 +31,10 @@ misses (the slow mode moves neighbouring bins together).
 
 On AR(1) series (a = 0.5–0.9; 100 segments, then a 10-segment window) this error covers the
 window's mean in 66–69 % of 1,000 draws, against 20–48 % for the spread of 5 blocks of the
-window (tests/test_steady_errors.py).  A run with fewer than ``minimum`` such segments
+window (tests/test_steady_errors.py).  The flow fields are treated the same way where the
+fields hold their segment series (``equilibration_velocity_x``, ``equilibration_number_density``:
+mixtures run since issue 33 point 4): v_x(y), γ̇(y) = its central difference, φ(y) = n V; the
+mixtures run before keep their block errors for these.  A run with fewer than ``minimum`` such segments
 (short test scenes), or one too short for its own correlation (n − 2g < ``MINIMUM_FREEDOM``),
 keeps its block errors.
 """
@@ -43,6 +46,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from analysis.continuum import PARTICLE_VOLUME
 from analysis.fields.correlation import INEFFICIENCY_SPAN, ar1_finite_inefficiency, correlated_mean
 
 #: fewer equilibration segments than this: the block errors are kept (the issue's "≥ 50")
@@ -135,4 +139,40 @@ def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_
         f"f(y) errors from the last {span} equilibration segments with their correlation "
         f"(production window {window:.3g} segments; median inefficiency "
         f"{np.nanmedian(inefficiencies):.3g}); block errors in heavy_fraction_block_stderr")
-    return out
+    return _with_correlated_flow_errors(out, window, span, minimum)
+
+
+def _flow_series(ds: xr.Dataset) -> dict[str, np.ndarray]:
+    """The equilibration segments' v_x(y), γ̇(y) (the same central difference as the
+    production's) and φ(y) = n V, where the fields hold them (mixtures run since issue 33)."""
+    if "equilibration_velocity_x" not in ds or "equilibration_number_density" not in ds:
+        return {}
+    velocity = ds["equilibration_velocity_x"].transpose("segment", "y").values
+    density = ds["equilibration_number_density"].transpose("segment", "y").values
+    recorded = np.isfinite(velocity).any(axis=1)
+    velocity, density = velocity[recorded], density[recorded]
+    return {"velocity_x": velocity, "shear_rate": np.gradient(velocity, ds["y"].values, axis=1),
+            "packing_fraction": density * PARTICLE_VOLUME}
+
+
+def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minimum: int) -> xr.Dataset:
+    """v_x, γ̇ and φ errors of the production means from their own equilibration segments,
+    as f's (module docstring); the block errors kept as ``<name>_block_stderr``."""
+    series = _flow_series(ds)
+    if not series or len(next(iter(series.values()))) < minimum:
+        return ds
+    for name, values in series.items():
+        if f"{name}_stderr" not in ds:
+            continue
+        errors = np.array([window_mean_error(values[:, j], window, span, minimum)[0]
+                           for j in range(values.shape[1])])
+        block = ds[f"{name}_stderr"]
+        ds[f"{name}_block_stderr"] = block.copy()
+        ds[f"{name}_stderr"] = block.copy(data=np.where(np.isfinite(errors), errors, block.values))
+        ds[f"{name}_stderr"].attrs["comment"] = (
+            f"error of the production mean from the last {span} equilibration segments "
+            "(statistical inefficiency per bin; analysis.fields.steady_errors)")
+    ds.attrs["flow_error_note"] = (
+        f"v_x, shear rate and phi errors from the last {span} equilibration segments with their "
+        "correlation; block errors in <name>_block_stderr")
+    return ds
