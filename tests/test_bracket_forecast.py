@@ -250,5 +250,6 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     assert main(args) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"{name} (closing): gap")
-    assert "ordering (threshold 0.35): heavy_on_bottom_flowing disordered (ψ_y ≤ 0.20)" in out
+    first = case["bracket"]["starts"][0]
+    assert f"ordering (threshold 0.35): {first} disordered (ψ_y ≤ 0.20)" in out
     assert f"within its {case['protocol']['max_equilibration_time']:.0f} (d/g)^½" in out

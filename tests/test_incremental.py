@@ -154,7 +154,8 @@ def test_removed_sweep_runs_no_case(finished):
 
 @pytest.mark.slow
 def test_changed_friction_reruns_every_case(finished):
-    jobs = scheduled(finished, lambda s: s["contact"].update(friction=0.6))
+    # the test scene's own contact (config.yaml shares one mapping between scenes by an anchor)
+    jobs = scheduled(finished, lambda s: s.update(contact={**s["contact"], "friction": 0.6}))
     assert dem_jobs(jobs) == {rule: 1 for rule in DEM_RULES}
 
 
