@@ -101,19 +101,18 @@ class BoundaryLayers:
             return np.ones_like(x)
         return np.interp(x, table, values, right=1.0)  # held below the first point
 
+    def _shape(self, solid_height, solid_total: float, base, surface) -> np.ndarray:
+        z = np.asarray(solid_height, dtype=float)
+        return (self._profile(z, np.asarray(self.base_solid_height), np.asarray(base))
+                * self._profile(solid_total - z, np.asarray(self.surface_solid_depth), np.asarray(surface)))
+
     def packing_shape(self, solid_height, solid_total: float) -> np.ndarray:
         """s_φ at the solid heights z of a layer holding ``solid_total`` d of solid."""
-        z = np.asarray(solid_height, dtype=float)
-        return (self._profile(z, np.asarray(self.base_solid_height), np.asarray(self.base_packing))
-                * self._profile(solid_total - z, np.asarray(self.surface_solid_depth),
-                                np.asarray(self.surface_packing)))
+        return self._shape(solid_height, solid_total, self.base_packing, self.surface_packing)
 
     def inertial_shape(self, solid_height, solid_total: float) -> np.ndarray:
         """s_I at the solid heights z of a layer holding ``solid_total`` d of solid."""
-        z = np.asarray(solid_height, dtype=float)
-        return (self._profile(z, np.asarray(self.base_solid_height), np.asarray(self.base_inertial))
-                * self._profile(solid_total - z, np.asarray(self.surface_solid_depth),
-                                np.asarray(self.surface_inertial)))
+        return self._shape(solid_height, solid_total, self.base_inertial, self.surface_inertial)
 
     def describe(self) -> str:
         base = np.asarray(self.base_packing)
