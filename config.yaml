@@ -169,6 +169,44 @@ scenes:
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
                drag_fit_heights: [10.0]}
 
+  drag_mass_ratio_seed2014:
+    description: >
+      The scene drag_mass_ratio again on an independent seed (2014: its own base flows and
+      tracer trajectories) with 420 more m_H = 2 tracers at each of 25 and 28 degrees and 48
+      m_H = 20 ones, pooled with drag_mass_ratio's 192 by benchmarks/drag_mass_ratio_pooled.py:
+      612 m_H = 2 tracers per inclination exclude or confirm the earlier 28-degree bend
+      (eta v excess 0.36 over the line through the origin) at >= 5 sigma (issue 33, point 3).
+      About 62 min on 2 cores.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 2014
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 2500.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [25.0, 28.0]}
+      tracer:
+        runs: 48
+        sweeps:
+          - {theta_deg: [25.0, 28.0], mass_ratio: [20.0], tracer_height: [10.0]}
+          - {theta_deg: [25.0, 28.0], mass_ratio: [2.0], tracer_height: [10.0], runs: 420}
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
+               drag_fit_heights: [10.0]}
+
   # ---------------------------------------------------------------------------------
   reference_mixtures:
     description: >

@@ -1,0 +1,96 @@
+"""Does c depend on the tracer mass? The m_H = 2 tracers of independent scenes pooled
+(issue 33, point 3; :mod:`analysis.fits.drag_pooling`).
+
+Run:  .venv/bin/python benchmarks/drag_mass_ratio_pooled.py   (the package installed, as the README sets up)
+
+Reads the ``fits/drag.nc`` of the published scenes ``drag_mass_ratio`` (seed 2013, 192 m_H 2
+runs per inclination, its first 48 the reference's) and ``drag_mass_ratio_seed2014`` (seed
+2014, its own base flows), pools the tracer cases of each (θ, m_H) over the scenes, and tests
+the line through the origin of eq. (3.28) that the m_H = 20 tracers set: the m_H 2 excess
+Δ ± σ_Δ, the bend's presence Δ/σ_Δ, and the exclusion of the bend the reference's 48 m_H 2
+runs first showed (Δ₀ read from reference/fits/drag.nc, the hypothesis; those runs are part of
+the seed-2013 scene, which does not matter for a test of Δ = Δ₀).  Also c of each mass ratio
+from its own tracers, and each scene's value beside the pool (the seeds must agree).
+
+Prints a Markdown table and writes benchmarks/output/drag_mass_ratio_pooled.json (and, with
+``--out``, that path too).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import xarray as xr
+
+from analysis.fits.drag_pooling import bend_verdict, line_excess, pool, used_points
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ["reference/measurements/drag_mass_ratio", "reference/measurements/drag_mass_ratio_seed2014"]
+HYPOTHESIS = "reference/fits/drag.nc"
+LIGHT, HEAVY, HEIGHT = 2.0, 20.0, 10.0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--scenes", nargs="+", default=SCENES,
+                        help="published scene folders whose fits/drag.nc are pooled")
+    parser.add_argument("--hypothesis", default=HYPOTHESIS,
+                        help="fits/drag.nc whose m_H 2 excess is the bend to confirm or exclude")
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    args = parser.parse_args()
+
+    by_key: dict[tuple, list[dict]] = {}
+    for scene in args.scenes:
+        drag = xr.open_dataset(ROOT / scene / "fits" / "drag.nc")
+        for p in used_points(drag):
+            p["scene"] = Path(scene).name
+            by_key.setdefault((p["theta_deg"], p["mass_ratio"], p["tracer_height"]), []).append(p)
+    hypothesis = {(p["theta_deg"], p["mass_ratio"], p["tracer_height"]): p
+                  for p in used_points(xr.open_dataset(ROOT / args.hypothesis))}
+
+    rows = []
+    for theta in sorted({k[0] for k in by_key}):
+        light_key, heavy_key = (theta, LIGHT, HEIGHT), (theta, HEAVY, HEIGHT)
+        if light_key not in by_key or heavy_key not in by_key:
+            continue
+        light, heavy = pool(by_key[light_key]), pool(by_key[heavy_key])
+        result = line_excess(light, heavy)
+        first = None
+        if light_key in hypothesis and heavy_key in hypothesis:
+            first = line_excess(hypothesis[light_key], hypothesis[heavy_key])
+        verdict = bend_verdict(result["excess"], result["excess_stderr"],
+                               first["excess"] if first else float("nan"))
+        per_scene = {p["scene"]: {"n_runs": p["n_runs"], "eta_v": p["eta_v"],
+                                  "eta_v_stderr": p["eta_v_stderr"]} for p in by_key[light_key]}
+        rows.append({"theta_deg": theta, "light": light, "heavy": heavy, **result,
+                     "first_sample": first, **verdict, "light_per_scene": per_scene})
+
+    print("| θ | m_H 2 runs (per scene) | η v, m_H 2 | χ² between seeds | line from m_H 20 (runs) "
+          "| excess Δ | bend present | first sample's Δ₀ (runs) | Δ₀ excluded | verdict "
+          "| c, m_H 2 | c, m_H 20 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        split = " + ".join(str(v["n_runs"]) for v in r["light_per_scene"].values())
+        first = r["first_sample"]
+        first_text = (f"{first['excess']:.3f} ({hypothesis[(r['theta_deg'], LIGHT, HEIGHT)]['n_runs']})"
+                      if first else "—")
+        print(f"| {r['theta_deg']:g}° | {r['light']['n_runs']} ({split}) "
+              f"| {r['light']['eta_v']:.3f} ± {r['light']['eta_v_stderr']:.3f} "
+              f"| {r['light']['chi2']:.2f} ({r['light']['dof']} dof) "
+              f"| {r['line']:.3f} ± {r['line_stderr']:.3f} ({r['heavy']['n_runs']}) "
+              f"| {r['excess']:.3f} ± {r['excess_stderr']:.3f} | {r['present_sigma']:.1f}σ "
+              f"| {first_text} | {r['excluded_sigma']:.1f}σ | {r['verdict']} "
+              f"| {r['c_light']:.2f} ± {r['c_light_stderr']:.2f} "
+              f"| {r['c_heavy']:.2f} ± {r['c_heavy_stderr']:.2f} |")
+    text = json.dumps({"scenes": args.scenes, "hypothesis": args.hypothesis, "rows": rows}, indent=1)
+    out = ROOT / "benchmarks" / "output" / "drag_mass_ratio_pooled.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    if args.out:
+        args.out.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
