@@ -257,6 +257,9 @@ scenes:
             - reference_mixtures/mixture/theta25_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta25_mH3_fT0.25/fields.nc
+          # a pair that could not straddle (missing start named by the powered test) is
+          # recorded here by `python -m analysis.campaign retarget`; its case aims anew
+          retarget_from: reference_mixtures/retarget
         # the paper's three sweeps through 25/3/0.5 (figs 6-17; issue 35). The published
         # mixtures are adopted (adopt_from, cases.json); each other one is about one
         # relaxation time with the new protocol (python -m analysis.campaign estimate

@@ -81,12 +81,15 @@ def dem_params(study):
 
 def mixture_start_files(wildcards):
     """Files a mixture's starts are built from (targeted starts, analysis.dem.targeted): the
-    fitted rheology and the certified mixtures whose miss corrects the estimate (the c(phi)
-    law is in the case configuration itself); none for the other starts."""
+    fitted rheology and the certified mixtures whose miss corrects the estimate, or the case's
+    retarget record (the c(phi) law is in the case configuration itself); none for the other
+    starts."""
     config = CASE_CONFIGS["mixture"][wildcards.case]
     continuum = config.get("continuum") or {}
     files = [continuum["rheology"]] if continuum.get("rheology") else []
-    files += list((config.get("bracket") or {}).get("target_from") or [])
+    bracket = config.get("bracket") or {}
+    files += list(bracket.get("target_from") or [])
+    files += [bracket["retarget"]] if bracket.get("retarget") else []  # its own earlier pair
     return [str(PROJECT / path) for path in files]  # scene paths are from the repository root
 
 

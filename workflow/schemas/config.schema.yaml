@@ -170,6 +170,7 @@ $defs:
                   straddle_z: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "z each start's early offset from the common value must reach, with opposite signs (unset: 2)"}
                   target_offset: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.5, default: null, description: "relative offset of the targeted starts' Delta y / y-bar from the estimate (targeted_over: above, targeted_under: below; unset: 0.01)"}
                   target_from: {type: [array, "null"], items: {type: string}, default: null, description: "fields.nc of certified mixtures (from the repository root) whose measured Delta y / y-bar against the prediction corrects the targeted starts' estimate (analysis.dem.targeted); unset: the prediction alone"}
+                  retarget_from: {type: [string, "null"], default: null, description: "folder (from the repository root) of retarget records, <case>.json (python -m analysis.campaign retarget): a case with a record takes its estimate from its own earlier pair that could not straddle the steady state, instead of target_from; unset: none"}
               sweeps:
                 type: array
                 minItems: 1

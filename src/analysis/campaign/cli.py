@@ -1,4 +1,4 @@
-"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack|forecast``.
+"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack|forecast|retarget``.
 
 The cost of a scene before launch (:mod:`analysis.campaign.cost_estimate`), the
 configuration of one case as its simulate job receives it (:mod:`analysis.campaign.config`),
@@ -32,6 +32,7 @@ from analysis.campaign.cost_estimate import (
 from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.progress import format_forecasts, scene_forecasts
 from analysis.campaign.publish import PublishError, publish
+from analysis.campaign.retarget import RetargetError, format_record, retarget_case
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,6 +81,12 @@ def main(argv: list[str] | None = None) -> int:
                                          "bracket are from agreeing, and the time they need")
     fc.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     fc.add_argument("--results", default="results", help="results folder (default results)")
+    rt = sub.add_parser("retarget", help="record a stopped targeted pair that cannot straddle "
+                                         "its steady state and aim a new pair at the estimate "
+                                         "it gives (analysis.campaign.retarget)")
+    rt.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    rt.add_argument("--case", required=True, help="mixture case name, e.g. theta25_mH3_fT0.75")
+    rt.add_argument("--results", default="results", help="results folder (default results)")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -122,6 +129,14 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError, KeyError) as error:
             parser.exit(2, f"{error}\n")
         print(format_forecasts(forecasts))
+        return 0
+    if args.command == "retarget":
+        try:
+            path, moved, record = retarget_case(name, scene, args.case, Path(args.results) / name)
+        except (RetargetError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(format_record(record))
+        print(f"record written to {path} (commit it); the old checkpoints are in {moved}")
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

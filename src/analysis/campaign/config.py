@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path, PurePosixPath
@@ -184,7 +185,11 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
         if mixture["certification"] == "bracket":
             config["certification"] = "bracket"
             # an unset optional setting stays out, so that it never reruns a finished case
-            config["bracket"] = {k: v for k, v in mixture["bracket"].items() if v is not None}
+            config["bracket"] = {k: v for k, v in mixture["bracket"].items()
+                                 if v is not None and k != "retarget_from"}
+            record = retarget_file(mixture["bracket"], spec.name)
+            if record is not None:  # only the case with a record: the others keep their configuration
+                config["bracket"]["retarget"] = record
             arrangements = list(mixture["bracket"]["starts"])
         else:
             arrangements = [mixture["initial_arrangement"]]
@@ -204,6 +209,45 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
                 if law is not None:
                     config["continuum"]["c_of_phi"] = law
     return copy.deepcopy(config)
+
+
+def retarget_file(bracket: dict, case: str) -> str | None:
+    """The retarget record of ``case`` (``<bracket.retarget_from>/<case>.json``, from the
+    repository root; :func:`analysis.dem.targeted.retarget_record`) where there is one."""
+    folder = bracket.get("retarget_from")
+    if not folder:
+        return None
+    path = PurePosixPath(folder) / f"{case}.json"
+    return str(path) if (PROJECT / path).is_file() else None
+
+
+def retarget_problems(where: str, bracket: dict, targeted: list, cases: set) -> list[str]:
+    """What is wrong with ``bracket.retarget_from``: set without targeted starts, not a
+    folder, or a record there that is not JSON or names no mixture of the scene (``cases``)."""
+    folder = bracket.get("retarget_from")
+    if not folder:
+        return []
+    key = f"{where}.studies.mixture.bracket.retarget_from"
+    if not targeted:
+        return [f"{key}: set, but no start is targeted (targeted_over, targeted_under)"]
+    path = PROJECT / folder
+    if not path.is_dir():
+        return [f"{key}: {folder} is not a folder (of retarget records <case>.json, from the "
+                "repository root)"]
+    problems = []
+    for record in sorted(path.glob("*.json")):
+        try:
+            document = json.loads(record.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            problems.append(f"{key}: {record.name} is not valid JSON ({error})")
+            continue
+        if record.stem not in cases:
+            problems.append(f"{key}: {record.name} is the record of {record.stem}, which is not "
+                            "a mixture of this scene")
+        elif document.get("case") != record.stem:
+            problems.append(f"{key}: {record.name} holds the record of "
+                            f"{document.get('case')!r}, not of {record.stem}")
+    return problems
 
 
 def drag_law(coefficients_file) -> dict | None:
@@ -383,6 +427,9 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 problems.append(f"{where}.studies.mixture.bracket.target_from: {path} does not "
                                 "exist (the fields.nc of a certified mixture, from the "
                                 "repository root)")
+        problems += retarget_problems(where, bracket, targeted,
+                                      {spec.name for spec in scene_cases(scene).get("mixture", [])}
+                                      if bracket.get("retarget_from") else set())
         for i, block in enumerate(mixture.get("sweeps", [])):
             for f in block.get("heavy_fraction", []):
                 if f in (0, 1):

@@ -86,18 +86,39 @@ def checkpoint_forecast(case_directory, config: dict) -> BracketForecast | None:
                     float(config["bracket"]["separation_precision"]))
 
 
-def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple[BracketForecast | None, float, dict]]:
-    """{case: (forecast, its longest equilibration, ordering of each start)} of every
-    bracketed mixture of the scene with checkpoints under ``results`` (the scene's results
-    folder); the forecast None for one not far enough yet."""
+def checkpoint_straddle(case_directory, config: dict) -> dict:
+    """The powered straddle test's last verdict on the bracket ``config`` as its first start
+    committed it (``bracket_start_offset_z``, ``bracket_missing_start``); empty before the
+    first verdict or under the sign rule."""
+    state = read_committed_state(Path(case_directory) / config["bracket"]["starts"][0])
+    verdict = ((state or {}).get("equilibration") or {}).get("bracket") or {}
+    return verdict if "bracket_missing_start" in verdict else {}
+
+
+def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple]:
+    """{case: (forecast, its longest equilibration, ordering of each start, straddle
+    verdict)} of every bracketed mixture of the scene with checkpoints under ``results`` (the
+    scene's results folder); the forecast None for one not far enough yet."""
     out = {}
     for name, config in effective_case_configs(scene)[0].get("mixture", {}).items():
         directory = Path(results) / "checkpoints" / "mixture" / name
         if config.get("certification") == "bracket" and directory.is_dir():
             out[name] = (checkpoint_forecast(directory, config),
                          float(config["protocol"]["max_equilibration_time"]),
-                         checkpoint_ordering(directory, config))
+                         checkpoint_ordering(directory, config),
+                         checkpoint_straddle(directory, config))
     return out
+
+
+def format_straddle(name: str, verdict: dict) -> str:
+    """'powered straddle test: offset z +3.51 / +0.40, missing start below (…)'."""
+    z = " / ".join(f"{v:+.2f}" for v in verdict["bracket_start_offset_z"])
+    missing = verdict["bracket_missing_start"]
+    advice = {"none": "it straddles",
+              "both": "neither start has moved yet",
+              }.get(missing, "if it stays so, stop the pair and aim a new one at it: "
+                             f"python -m analysis.campaign retarget --case {name}")
+    return f"powered straddle test: offset z {z}, missing start {missing} ({advice})"
 
 
 def format_ordering(ordering: dict) -> str:
@@ -118,7 +139,7 @@ def format_forecasts(forecasts: dict) -> str:
     if not forecasts:
         return "no bracketed mixture of this scene has checkpoints"
     lines = []
-    for name, (result, limit, ordering) in forecasts.items():
+    for name, (result, limit, ordering, straddle) in forecasts.items():
         if result is None:
             lines.append(f"{name}: too few segments committed for a forecast")
         else:
@@ -128,4 +149,6 @@ def format_forecasts(forecasts: dict) -> str:
                          f"agreement on that relaxation {within}")
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
+        if straddle:
+            lines.append(f"  {format_straddle(name, straddle)}")
     return "\n".join(lines)

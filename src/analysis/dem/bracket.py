@@ -102,9 +102,10 @@ def target_offset(bracket: dict) -> float:
 def estimate_of(config: dict) -> targeted.Estimate:
     """The estimate of a configuration with targeted starts (:func:`.targeted.estimate`):
     the prediction with its ``continuum`` b, c (or ``drag``) and ``rheology``, corrected by the certified
-    mixtures of ``bracket.target_from``."""
+    mixtures of ``bracket.target_from``, or the case's ``bracket.retarget`` record."""
     return targeted.estimate(chute_case(config),
-                             list(config["bracket"].get("target_from") or []))
+                             list(config["bracket"].get("target_from") or []),
+                             retarget=config["bracket"].get("retarget"))
 
 
 def bulk_bins(edges: np.ndarray, total_density: np.ndarray) -> np.ndarray:
@@ -162,6 +163,11 @@ def test_window(profiles: list, separations: list, protocol: dict, bracket: dict
     return min(available, max(sizes))
 
 
+def straddle_segments(bracket: dict) -> int:
+    """The early segments of the powered straddle test of ``bracket``."""
+    return int(bracket.get("straddle_segments") or STRADDLE_SEGMENTS)
+
+
 def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
     """The joint verdict after the same number of segments of both starts."""
     n = len(reports[0]["separations"])
@@ -170,7 +176,7 @@ def decide(reports: list[dict], protocol, bracket: dict) -> tuple[str, dict]:
     final = any(r["final"] for r in reports)
     first_test = math.ceil(protocol["min_equilibration_time"] / protocol["segment_time"])
     power = bracket_rule(bracket) == "power"
-    early = int(bracket.get("straddle_segments") or STRADDLE_SEGMENTS) if power else 0
+    early = straddle_segments(bracket) if power else 0
     if (n < max(first_test, max(protocol["steady_window"], early) + early)) and not final:
         return steady_state.EVOLVING, {}
     if n - early < 4:

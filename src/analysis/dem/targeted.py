@@ -28,10 +28,18 @@ from the final Δy (0.4–0.9 d of it from the placement itself), so they needed
   placement error of the shifted starts (the prediction's heights against the flowing
   layer's) is then gone; what remains, the *landing offset* (the first segment's r against
   the target), is the layer's response to the new masses, and is recorded.
+* **Retargeting.**  Where the predictor's miss at a sweep point differs from its
+  neighbours' by more than the offset, both starts land on one side of the steady state
+  (theta25_mH3_fT0.75: estimate 0.981, the under start began at 0.967 and stayed there) and
+  the powered straddle test names the start the pair lacks.  That pair's record
+  (:func:`retarget_record`, ``python -m analysis.campaign retarget``) bounds the steady state
+  by its start on the missing side and becomes the estimate of a new pair of the same case
+  (``bracket.retarget_from``: the folder of the records).
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 from dataclasses import dataclass
@@ -162,13 +170,15 @@ def read_neighbour(path, b: float, c: float, rheology,
 
 @dataclass
 class Estimate:
-    """r̂ = r_pred ρ̄ of a case and what it rests on."""
+    """r̂ = r_pred ρ̄ of a case and what it rests on (``retarget``: the record of the case's
+    own earlier pair that replaced the neighbours' miss, :func:`retarget_estimate`)."""
 
     predicted_ratio: float
     miss: float
     miss_spread: float
     neighbours: list
     prediction: object
+    retarget: str = ""
 
     @property
     def ratio(self) -> float:
@@ -183,7 +193,8 @@ class Estimate:
                 "target_miss_spread": self.miss_spread, "target_ratio": self.ratio,
                 "target_neighbours": ", ".join(Path(n.path).parent.name or n.path
                                                for n in self.neighbours),
-                "target_neighbour_misses": np.array([n.miss for n in self.neighbours])}
+                "target_neighbour_misses": np.array([n.miss for n in self.neighbours]),
+                **({"target_retarget": self.retarget} if self.retarget else {})}
 
 
 def case_model(case):
@@ -205,10 +216,13 @@ def case_prediction(case):
                            case.protocol.nominal_packing_fraction, b, c, rheology)
 
 
-def estimate(case, neighbours: list[str]) -> Estimate:
+def estimate(case, neighbours: list[str], retarget: str | None = None) -> Estimate:
     """The estimate r̂ of ``case`` (a :class:`analysis.dem.case.ChuteCase`): its prediction
     (:func:`case_prediction`) corrected by the predictor's mean miss over the certified
-    ``neighbours`` (their fields files), each predicted with the same b, c and rheology."""
+    ``neighbours`` (their fields files), each predicted with the same b, c and rheology; with
+    ``retarget`` (a record of :func:`retarget_record`) the estimate of that record instead."""
+    if retarget:
+        return retarget_estimate(case, retarget)
     b, c, rheology = case_model(case)
     phi_nominal = case.protocol.nominal_packing_fraction
     prediction = case_prediction(case)
@@ -217,6 +231,122 @@ def estimate(case, neighbours: list[str]) -> Estimate:
     return Estimate(predicted_ratio(prediction), float(misses.mean()) if found else 1.0,
                     float(misses.std(ddof=1)) if len(found) > 1 else float("nan"), found,
                     prediction)
+
+
+# ------------------------------------------------------------------ retargeting
+#: the format name of a retarget record (:func:`retarget_record`)
+RETARGET_FORMAT = "granular-segregation retarget record"
+#: the case settings a retarget record must share with the case that reads it
+RETARGET_POINT = ("theta_deg", "mass_ratio", "heavy_fraction")
+
+
+def retarget_record(config: dict, states: dict[str, dict], straddle_segments: int) -> dict:
+    """The record of a targeted pair that could not straddle its steady state, and the
+    estimate of the steady state it gives for a new pair of the same case.
+
+    The powered straddle test (:func:`analysis.fields.steady_state.straddle`) names the start
+    a pair lacks: ``below`` when no start is shown to rise toward the steady state S (the
+    start meant to lie below it began at S or above), ``above`` when none is shown to descend.
+    Each start relaxes toward S monotonically, so S lies at or beyond the start on the
+    missing side: for ``below``, S ≤ the lower start's current value (its mean Δy/ȳ over its
+    last max(window, ``straddle_segments``) segments, the span the test compares with), for
+    ``above``, S ≥ the higher one's.  That value is the new estimate r̂; a new pair aimed at
+    r̂ (1 ± offset) then has one start on each side, whatever the predictor's miss at this
+    point (the reason the first pair failed: a sweep point whose miss differs from its
+    certified neighbours').  The verdict itself is the coordinator's, read from the start's
+    last committed checkpoint (``states``: {start: committed state}); a pair whose verdict
+    names no missing start (``none``: it straddles, or ``both``: neither start moved) or was
+    never judged is refused — nothing to retarget, or no side to trust.
+    """
+    starts = list(config["bracket"]["starts"])
+    if sorted(starts) != sorted(TARGETED_ARRANGEMENTS):
+        raise TargetError(f"{config['name']}: only a pair of targeted starts is retargeted "
+                          f"(starts {starts})")
+    missing_starts, summaries = set(), {}
+    for start in starts:
+        state = states.get(start)
+        if state is None or "separations" not in (state.get("equilibration") or {}):
+            raise TargetError(f"{config['name']}: start {start} has no equilibration record "
+                              "in its checkpoint (not started, or already in production)")
+        equilibration = state["equilibration"]
+        verdict = equilibration.get("bracket") or {}
+        if "bracket_missing_start" not in verdict:
+            raise TargetError(f"{config['name']}: start {start} was never judged by the "
+                              "powered straddle test (too few segments, or not the power rule)")
+        missing_starts.add(verdict["bracket_missing_start"])
+        ratios = (np.asarray(equilibration["separations"], dtype=float)
+                  / np.asarray(equilibration["mean_heights"], dtype=float))
+        window = int(verdict["bracket_window"])
+        last = max(window, straddle_segments)
+        index = starts.index(start)
+        summaries[start] = {
+            "segments": int(ratios.size),
+            # None (JSON null) where the checkpoint does not say
+            "wall_seconds": _number_or_none(state.get("wall_seconds")),
+            "target_ratio": _number_or_none((state.get("assignment") or {}).get("target_ratio")),
+            "assigned_ratio": _number_or_none((state.get("assignment") or {}).get("assigned_ratio")),
+            "first_ratio": float(ratios[:straddle_segments].mean()),
+            "current_ratio": float(ratios[-last:].mean()),
+            "start_offset": float(verdict["bracket_start_offset"][index]),
+            "start_offset_error": float(verdict["bracket_start_offset_error"][index]),
+            "start_offset_z": float(verdict["bracket_start_offset_z"][index]),
+            "ratio_series": [float(v) for v in ratios],
+        }
+    if len(missing_starts) != 1:
+        raise TargetError(f"{config['name']}: the starts' last verdicts differ "
+                          f"({sorted(missing_starts)}); resume the pair until they agree")
+    missing = missing_starts.pop()
+    if missing not in ("above", "below"):
+        raise TargetError(f"{config['name']}: the pair's missing start is {missing!r}: "
+                          + ("it straddles its steady state; nothing to retarget"
+                             if missing == "none" else
+                             "neither start has moved, so neither says where the steady "
+                             "state lies; resume it"))
+    current = [summaries[s]["current_ratio"] for s in starts]
+    estimate_ratio = min(current) if missing == "below" else max(current)
+    return {"format": RETARGET_FORMAT, "case": config["name"],
+            **{key: float(config["case"][key]) for key in RETARGET_POINT},
+            "seed": int(config["seed"]), "box": dict(config["box"]),
+            "height": float(config["height"]),
+            "segment_time": float(config["protocol"]["segment_time"]),
+            "straddle_segments": int(straddle_segments), "missing_start": missing,
+            "estimate_ratio": float(estimate_ratio), "starts": summaries}
+
+
+def _number_or_none(value) -> float | None:
+    return None if value is None or not math.isfinite(float(value)) else float(value)
+
+
+def read_retarget(path, case) -> dict:
+    """The retarget record at ``path`` (from the repository root) for ``case`` (a
+    :class:`analysis.dem.case.ChuteCase`); :class:`TargetError` when it is not a record or
+    describes another case."""
+    path = repository_path(path)
+    if not path.is_file():
+        raise TargetError(f"retarget: {path} does not exist")
+    record = json.loads(path.read_text())
+    if record.get("format") != RETARGET_FORMAT:
+        raise TargetError(f"retarget: {path} is not a {RETARGET_FORMAT}")
+    point = {"theta_deg": case.theta_deg, "mass_ratio": case.mass_ratio,
+             "heavy_fraction": case.heavy_fraction}
+    problems = [f"{key} {record.get(key)!r} (the case has {value!r})"
+                for key, value in point.items()
+                if not math.isclose(float(record.get(key, math.nan)), float(value), rel_tol=1e-9)]
+    if record.get("case") != case.name:
+        problems.insert(0, f"case {record.get('case')!r} (this case is {case.name!r})")
+    if problems:
+        raise TargetError(f"retarget: {path} describes another case: " + "; ".join(problems))
+    return record
+
+
+def retarget_estimate(case, path) -> Estimate:
+    """The estimate of ``case`` from its retarget record at ``path`` (:func:`retarget_record`):
+    r̂ the record's, kept beside the case's own prediction (its miss r̂ / r_pred)."""
+    record = read_retarget(path, case)
+    prediction = case_prediction(case)
+    predicted = predicted_ratio(prediction)
+    return Estimate(predicted, float(record["estimate_ratio"]) / predicted, float("nan"), [],
+                    prediction, retarget=str(path))
 
 
 def extended_logit(y: np.ndarray, heavy_fraction: np.ndarray):
