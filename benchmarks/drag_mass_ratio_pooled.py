@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 from analysis.fits.drag_pooling import bend_verdict, line_excess, pool, used_points
@@ -32,12 +34,40 @@ HYPOTHESIS = "reference/fits/drag.nc"
 LIGHT, HEAVY, HEIGHT = 2.0, 20.0, 10.0
 
 
+def mixture_slopes(path: Path) -> dict:
+    """Per m_H, the mixtures' segregation-check slope ratio r = fitted / theory slope (eq.
+    3.29) weighted over the cases with their statistical errors only (the c(φ) law's error
+    is common to every mixture and cancels in a difference of r), and the c it implies,
+    c_used / r, with the c(φ) error of the first case added back (the law is one fit)."""
+    ds = xr.open_dataset(path)
+    out = {}
+    for mass in np.unique(ds["mass_ratio"].values):
+        pick = ds["mass_ratio"].values == mass
+        r = ds["slope_ratio"].values[pick]
+        e = ds["slope_ratio_stderr"].values[pick]
+        w = 1.0 / e**2
+        mean = float(np.sum(w * r) / w.sum())
+        stderr = float(1.0 / math.sqrt(w.sum()))
+        used = float(np.sum(w * ds["drag_coefficient_used"].values[pick]) / w.sum())
+        drag_part = float(np.max(ds["slope_ratio_drag_stderr"].values[pick] / r))  # relative
+        c = used / mean
+        statuses = ds["steady_state_status"].values[pick]
+        out[float(mass)] = {
+            "cases": [str(v) for v in ds["case"].values[pick]],
+            "certified": int(np.sum(statuses == "steady")), "ratio": mean, "ratio_stderr": stderr,
+            "chi2": float(np.sum(w * (r - mean) ** 2)), "dof": int(pick.sum() - 1),
+            "c": c, "c_stderr": c * math.hypot(stderr / mean, drag_part)}
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--scenes", nargs="+", default=SCENES,
                         help="published scene folders whose fits/drag.nc are pooled")
     parser.add_argument("--hypothesis", default=HYPOTHESIS,
                         help="fits/drag.nc whose m_H 2 excess is the bend to confirm or exclude")
+    parser.add_argument("--mixtures", default="reference_mixtures/fits/segregation_check.nc",
+                        help="the mixtures' segregation check (c implied per m_H)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
 
@@ -84,7 +114,22 @@ def main() -> None:
               f"| {first_text} | {r['excluded_sigma']:.1f}σ | {r['verdict']} "
               f"| {r['c_light']:.2f} ± {r['c_light_stderr']:.2f} "
               f"| {r['c_heavy']:.2f} ± {r['c_heavy_stderr']:.2f} |")
-    text = json.dumps({"scenes": args.scenes, "hypothesis": args.hypothesis, "rows": rows}, indent=1)
+    by_mass = mixture_slopes(ROOT / args.mixtures)
+    print()
+    print("| mixtures, m_H | cases (certified) | slope ratio r, weighted (statistical error) "
+          "| χ² (dof) | c = c_used / r | difference from m_H 3 |")
+    print("|---|---|---|---|---|---|")
+    reference = by_mass.get(3.0)
+    for mass, m in sorted(by_mass.items()):
+        difference = ("—" if reference is None or mass == 3.0 else
+                      f"{m['ratio'] - reference['ratio']:+.3f} ± "
+                      f"{math.hypot(m['ratio_stderr'], reference['ratio_stderr']):.3f} "
+                      f"({(m['ratio'] - reference['ratio']) / math.hypot(m['ratio_stderr'], reference['ratio_stderr']):+.1f}σ)")
+        print(f"| {mass:g} | {', '.join(m['cases'])} ({m['certified']}) "
+              f"| {m['ratio']:.3f} ± {m['ratio_stderr']:.3f} | {m['chi2']:.1f} ({m['dof']}) "
+              f"| {m['c']:.2f} ± {m['c_stderr']:.2f} | {difference} |")
+    text = json.dumps({"scenes": args.scenes, "hypothesis": args.hypothesis, "rows": rows,
+                       "mixtures": {str(k): v for k, v in by_mass.items()}}, indent=1)
     out = ROOT / "benchmarks" / "output" / "drag_mass_ratio_pooled.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
