@@ -190,3 +190,55 @@ def test_retarget_case_writes_the_record_and_moves_the_checkpoints(scene, tmp_pa
         retarget_case(SCENE, retarget_scene, "theta25_mH3_fT0.5", results)
     with pytest.raises(RetargetError, match="retarget_from"):
         retarget_case(SCENE, scene, CASE, results)
+
+
+def test_common_steady_state_recovers_a_known_state_within_its_bounds():
+    """Two starts relaxing to S from either side with one τ: the fit finds S within its
+    (correlation-widened) error, and the starts' last values bound it."""
+    from analysis.fields.bracket_forecast import common_steady_state
+
+    rng = np.random.default_rng(11)
+    t = 10.0 * np.arange(1, 321)
+    upper = 0.89 + 0.09 * np.exp(-t / 1300) + 0.003 * rng.standard_normal(t.size)
+    lower = 0.89 - 0.22 * np.exp(-t / 1300) + 0.003 * rng.standard_normal(t.size)
+    fit = common_steady_state(t, upper, lower, since=t[-1] / 3)
+    assert fit["within_bounds"] and fit["bounds"][0] < 0.89 < fit["bounds"][1]
+    assert abs(fit["steady"] - 0.89) < 3 * fit["steady_error"]
+    assert fit["relaxation_time"] == pytest.approx(1300, rel=0.3)
+    with pytest.raises(ValueError, match="at least 8"):
+        common_steady_state(t[:10], upper[:10], lower[:10], since=t[5])
+
+
+def published_bracket(tmp_path, status, case=CASE):
+    """A fields file of a published bracket that ran to its limit, as analysis.dem.bracket
+    writes it (the variables the record reads)."""
+    import xarray as xr
+
+    rng = np.random.default_rng(12)
+    t = 10.0 * np.arange(1, 321)
+    ratios = np.stack([0.965 + 0.02 * np.exp(-t / 1000), 0.965 - 0.04 * np.exp(-t / 1000)])
+    ratios += 0.002 * rng.standard_normal(ratios.shape)
+    heights = np.full_like(ratios, 13.0)
+    ds = xr.Dataset({"bracket_separation": (("start", "segment"), ratios * heights),
+                     "bracket_mean_height": (("start", "segment"), heights),
+                     "bracket_segment_time": (("segment",), t)},
+                    attrs={"certification": "bracket", "steady_state_status": status,
+                           "case": case, "bracket_starts": "heavy_on_bottom_flowing, predicted_above"})
+    path = tmp_path / f"{status}.nc"
+    ds.to_netcdf(path)
+    return path
+
+
+def test_a_published_uncertified_pair_is_retargeted_inside_its_bounds(scene, tmp_path):
+    from analysis.dem.targeted import published_retarget_record
+
+    _, config = case_config(scene)
+    record = published_retarget_record(config, published_bracket(tmp_path, "steady_one_sided"))
+    low, high = record["common_fit"]["bounds"]
+    assert low <= record["estimate_ratio"] <= high and low < 0.965 < high
+    assert record["estimate_ratio"] == pytest.approx(0.965, abs=0.004)
+    json.dumps(record, allow_nan=False)  # a record is plain JSON
+    with pytest.raises(TargetError, match="certified"):
+        published_retarget_record(config, published_bracket(tmp_path, "steady"))
+    with pytest.raises(TargetError, match="not of"):
+        published_retarget_record(config, published_bracket(tmp_path, "evolving", case="other"))

@@ -32,7 +32,12 @@ from analysis.campaign.cost_estimate import (
 from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.progress import format_forecasts, scene_forecasts
 from analysis.campaign.publish import PublishError, publish
-from analysis.campaign.retarget import RetargetError, format_record, retarget_case
+from analysis.campaign.retarget import (
+    RetargetError,
+    format_record,
+    retarget_case,
+    retarget_published,
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     rt.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     rt.add_argument("--case", required=True, help="mixture case name, e.g. theta25_mH3_fT0.75")
     rt.add_argument("--results", default="results", help="results folder (default results)")
+    rt.add_argument("--published", action="store_true",
+                    help="from the case's published, uncertified fields file (adopt_from) "
+                         "instead of its checkpoints")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -132,11 +140,18 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "retarget":
         try:
-            path, moved, record = retarget_case(name, scene, args.case, Path(args.results) / name)
+            if args.published:
+                path, record = retarget_published(name, scene, args.case)
+                moved = None
+            else:
+                path, moved, record = retarget_case(name, scene, args.case,
+                                                    Path(args.results) / name)
         except (RetargetError, OSError) as error:
             parser.exit(2, f"{error}\n")
         print(format_record(record))
-        print(f"record written to {path} (commit it); the old checkpoints are in {moved}")
+        print(f"record written to {path} (commit it)"
+              + (f"; the old checkpoints are in {moved}" if moved else
+                 f"; it takes effect with rerun_published: [{args.case}]"))
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

@@ -10,7 +10,9 @@ pair, and the record of the failed one), and moves the checkpoints aside to
 ``results/<scene>/abandoned/mixture/<case>/<time>/`` (they were written for the old targets,
 which a resumed run would refuse).  The next ``snakemake`` run of the case starts a new
 pair aimed at r̂ (1 ± ``target_offset``).  A case retargeted again keeps its earlier
-records under ``previous``.
+records under ``previous``.  ``--published`` does the same from a case's published,
+uncertified fields file (its checkpoints gone): the record takes effect once the case is
+named in ``rerun_published``.
 """
 
 from __future__ import annotations
@@ -21,10 +23,10 @@ import time
 from pathlib import Path
 
 from analysis.campaign.adopt import effective_case_configs
-from analysis.campaign.config import PROJECT
+from analysis.campaign.config import PROJECT, case_configs
 from analysis.dem.bracket import straddle_segments
 from analysis.dem.checkpoint import read_committed_state
-from analysis.dem.targeted import TargetError, retarget_record
+from analysis.dem.targeted import TargetError, published_retarget_record, retarget_record
 
 
 class RetargetError(ValueError):
@@ -78,14 +80,51 @@ def retarget_case(scene_name: str, scene: dict, case: str, results: Path,
     return target, moved, record
 
 
+def retarget_published(scene_name: str, scene: dict, case: str, root: Path = PROJECT,
+                       clock=time.gmtime) -> tuple[Path, dict]:
+    """Write the retarget record of ``case`` from its published, uncertified fields file in
+    the scene's ``adopt_from`` folder (:func:`analysis.dem.targeted.published_retarget_record`);
+    the record takes effect once the case is named in ``rerun_published``."""
+    folder = (scene["studies"]["mixture"].get("bracket") or {}).get("retarget_from")
+    published = scene.get("adopt_from")
+    if not folder or not published:
+        raise RetargetError(f"scene {scene_name} needs studies.mixture.bracket.retarget_from and "
+                            "adopt_from to retarget a published case")
+    configs = case_configs(scene).get("mixture", {})
+    if case not in configs:
+        raise RetargetError(f"scene {scene_name} has no mixture {case!r}")
+    fields = Path(published) / "mixture" / case / "fields.nc"
+    try:
+        record = published_retarget_record(configs[case], fields)
+    except TargetError as error:
+        raise RetargetError(str(error)) from error
+    record["written"] = time.strftime("%Y-%m-%dT%H-%M-%SZ", clock())
+    target = Path(root) / folder / f"{case}.json"
+    if target.exists():
+        earlier = json.loads(target.read_text())
+        record["previous"] = earlier.pop("previous", []) + [earlier]
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+    return target, record
+
+
 def format_record(record: dict) -> str:
     """A few lines on a retarget record: the verdict, each start and the new estimate."""
     lines = [f"{record['case']}: missing start {record['missing_start']} after "
              f"{record['equilibration_time']:g} (d/g)^½ of equilibration"]
     for start, s in record["starts"].items():
+        if "start_offset" not in s:  # a published pair: no powered test
+            lines.append(f"  {start}: first {s['first_ratio']:.4f}, last {s['current_ratio']:.4f}")
+            continue
         target = "—" if s["target_ratio"] is None else f"{s['target_ratio']:.4f}"
         lines.append(f"  {start}: target {target}, first {s['first_ratio']:.4f}, "
                      f"now {s['current_ratio']:.4f} (offset {s['start_offset']:+.4f} ± "
                      f"{s['start_offset_error']:.4f}, z {s['start_offset_z']:+.2f})")
+    if "common_fit" in record:
+        fit = record["common_fit"]
+        lines.append(f"  common relaxation fit from t = {fit['since']:.0f}: S = "
+                     f"{fit['steady']:.4f} ± {fit['steady_error']:.4f}, τ = "
+                     f"{fit['relaxation_time']:.0f} ± {fit['relaxation_time_error']:.0f}; bounds "
+                     f"{fit['bounds'][0]:.4f} – {fit['bounds'][1]:.4f}")
     lines.append(f"  new estimate of Δy/ȳ: {record['estimate_ratio']:.4f}")
     return "\n".join(lines)

@@ -50,6 +50,7 @@ import xarray as xr
 
 from analysis.continuum import ClippedLinearDrag, predict, read_rheology_file
 from analysis.core.contact import PARTICLE_VOLUME
+from analysis.fields.bracket_forecast import common_steady_state
 
 #: the repository root: a scene's paths (``target_from``, ``rheology_from``) are relative to it
 LOG = logging.getLogger(__name__)
@@ -311,6 +312,52 @@ def retarget_record(config: dict, states: dict[str, dict], straddle_segments: in
             "segment_time": float(config["protocol"]["segment_time"]),
             "straddle_segments": int(straddle_segments), "missing_start": missing,
             "estimate_ratio": float(estimate_ratio), "starts": summaries}
+
+
+def published_retarget_record(config: dict, fields_path) -> dict:
+    """The retarget record of a case from its published, *uncertified* bracket (its fields
+    file: a pair that ran to its longest equilibration without a certificate, e.g. under the
+    sign rule, whose checkpoints are gone).  The starts' last values bound the steady state
+    (each relaxes monotonically toward it); the estimate is the common relaxation fit of both
+    r histories over the later two thirds of the run
+    (:func:`analysis.fields.bracket_forecast.common_steady_state`), clipped into those bounds.
+    A certified case is refused (it has nothing to retarget: it is adopted)."""
+    path = repository_path(fields_path)
+    if not path.is_file():
+        raise TargetError(f"retarget: {path} does not exist")
+    with xr.open_dataset(path) as ds:
+        attrs = dict(ds.attrs)
+        if attrs.get("certification") != "bracket" or "bracket_separation" not in ds:
+            raise TargetError(f"retarget: {path} is not a bracketed mixture")
+        if attrs.get("steady_state_status") == "steady":
+            raise TargetError(f"retarget: {path} is certified; nothing to retarget")
+        if attrs.get("case") != config["name"]:
+            raise TargetError(f"retarget: {path} is the fields file of {attrs.get('case')!r}, "
+                              f"not of {config['name']}")
+        separation = np.asarray(ds["bracket_separation"].values, dtype=float)
+        heights = np.asarray(ds["bracket_mean_height"].values, dtype=float)
+        times = np.asarray(ds["bracket_segment_time"].values, dtype=float)
+        starts = [s.strip() for s in str(attrs.get("bracket_starts", "")).split(",")]
+    keep = np.all(np.isfinite(separation), axis=0) & np.all(np.isfinite(heights), axis=0)
+    ratios = separation[:, keep] / heights[:, keep]
+    times = times[keep]
+    fit = common_steady_state(times, ratios[0], ratios[1], since=float(times[-1]) / 3.0)
+    low, high = fit["bounds"]
+    estimate_ratio = min(max(fit["steady"], low), high) if math.isfinite(fit["steady"]) else 0.5 * (low + high)
+    summaries = {start: {"segments": int(ratios.shape[1]), "first_ratio": float(r[:20].mean()),
+                         "current_ratio": float(r[-6:].mean()),
+                         "ratio_series": [float(v) for v in r]}
+                 for start, r in zip(starts, ratios)}
+    return {"format": RETARGET_FORMAT, "case": config["name"],
+            **{key: float(config["case"][key]) for key in RETARGET_POINT},
+            "seed": int(config["seed"]), "box": dict(config["box"]),
+            "height": float(config["height"]),
+            "segment_time": float(config["protocol"]["segment_time"]),
+            "source": str(fields_path), "source_status": str(attrs.get("steady_state_status")),
+            "missing_start": "not tested (published without the powered test)",
+            "common_fit": {k: (list(v) if isinstance(v, list) else v) for k, v in fit.items()},
+            "estimate_ratio": float(estimate_ratio),
+            "equilibration_time": float(times[-1]), "starts": summaries}
 
 
 def _number_or_none(value) -> float | None:

@@ -190,6 +190,42 @@ def forecast(times, separation_a, separation_b, window: int, separation_precisio
         free_asymptote_error=float(final_error), outlook=outlook)
 
 
+def _common_decay(t2, final, amplitude_a, amplitude_b, tau):
+    """r_a then r_b (``t2``: the times twice over) relaxing to one ``final`` with one τ."""
+    half = len(t2) // 2
+    return np.concatenate([final + _decay(t2[:half], amplitude_a, tau),
+                           final + _decay(t2[half:], amplitude_b, tau)])
+
+
+def common_steady_state(times, series_a, series_b, since: float) -> dict:
+    """The steady value S that two starts approach from either side, r_k(t) = S + A_k e^{−t/τ}
+    with one S and one τ (the bracket's premise), fitted to both histories from ``since`` on;
+    its error widened by the residuals' correlation.  Each start relaxes monotonically, so
+    the starts' last values bound S whatever the fit (``bounds``: the means over their last
+    ``window`` = 6 segments); S outside them, or a fit that fails, is reported as is with
+    ``within_bounds`` False.  A single τ is a model: the later the fit starts, the less a
+    faster early mode pulls S toward the start that moved most (state both in a record)."""
+    t = np.asarray(times, dtype=float)
+    a, b = np.asarray(series_a, dtype=float), np.asarray(series_b, dtype=float)
+    if not (len(t) == len(a) == len(b)):
+        raise ValueError(f"the histories differ in length: {len(t)}, {len(a)}, {len(b)}")
+    keep = t >= since
+    if keep.sum() < 8:
+        raise ValueError(f"a common fit needs at least 8 segments after t = {since:g}, "
+                         f"got {int(keep.sum())}")
+    t0 = t[keep][0]
+    elapsed = t[keep] - t0
+    tt, yy = np.concatenate([elapsed, elapsed]), np.concatenate([a[keep], b[keep]])
+    guess = (0.5 * (a[-1] + b[-1]), a[keep][0] - a[-1], b[keep][0] - b[-1],
+             max(float(elapsed[-1]), 1.0) / 2)
+    p, error = _fit(_common_decay, tt, yy, guess)
+    bounds = sorted(float(np.mean(x[-6:])) for x in (a, b))
+    final = float(p[0])
+    return {"steady": final, "steady_error": float(error[0]), "relaxation_time": float(p[3]),
+            "relaxation_time_error": float(error[3]), "since": float(since),
+            "bounds": bounds, "within_bounds": bool(bounds[0] <= final <= bounds[1])}
+
+
 def dataset_forecast(ds) -> BracketForecast | None:
     """The forecast of a bracketed mixture's fields (its ``bracket_*`` variables and
     attributes, :func:`analysis.dem.bracket.bracket_dataset`); None for any other case."""
