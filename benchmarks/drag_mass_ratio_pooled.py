@@ -26,12 +26,15 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.fits.drag_pooling import bend_verdict, line_excess, pool, used_points
+from analysis.fits.drag_pooling import bend_verdict, flow_drift, line_excess, pool, used_points
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ["reference/measurements/drag_mass_ratio", "reference/measurements/drag_mass_ratio_seed2014"]
 HYPOTHESIS = "reference/fits/drag.nc"
 LIGHT, HEAVY, HEIGHT = 2.0, 20.0, 10.0
+#: height (d) of the velocity whose drift over a tracer case's runs is reported: the bulk's
+#: top in an H = 20 layer
+DRIFT_HEIGHT = 15.5
 
 
 def mixture_slopes(path: Path) -> dict:
@@ -68,15 +71,35 @@ def main() -> None:
                         help="fits/drag.nc whose m_H 2 excess is the bend to confirm or exclude")
     parser.add_argument("--mixtures", default="reference_mixtures/fits/segregation_check.nc",
                         help="the mixtures' segregation check (c implied per m_H)")
+    parser.add_argument("--exclude", nargs="*", default=[],
+                        help="SCENE/CASE tracer cases left out of the pool (say why)")
+    parser.add_argument("--results", nargs="*", default=[],
+                        help="results folders of the scenes (results/<scene>) whose tracer "
+                             "cases' own flow is checked for drift (flow_drift)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
 
+    excluded = set(args.exclude)
     by_key: dict[tuple, list[dict]] = {}
     for scene in args.scenes:
         drag = xr.open_dataset(ROOT / scene / "fits" / "drag.nc")
         for p in used_points(drag):
             p["scene"] = Path(scene).name
+            if f"{p['scene']}/{p['case']}" in excluded:
+                continue
             by_key.setdefault((p["theta_deg"], p["mass_ratio"], p["tracer_height"]), []).append(p)
+    drifts = {}
+    for results in args.results:  # the tracer cases' own fields (not published: too large)
+        for path in sorted(Path(results).glob("tracer/*/fields.nc")):
+            drifts[f"{Path(results).name}/{path.parent.name}"] = flow_drift(
+                xr.open_dataset(path), DRIFT_HEIGHT)
+    if drifts:
+        print("| tracer case | v_x at y = 15.5 d per tenth of its runs | largest departure from the first tenth |")
+        print("|---|---|---|")
+        for name, d in drifts.items():
+            print(f"| {name} | {', '.join(f'{v:.2f}' for v in d['part_means'])} "
+                  f"| {100 * d['largest_departure']:+.0f} % (tenth {d['at_part'] + 1}) |")
+        print()
     hypothesis = {(p["theta_deg"], p["mass_ratio"], p["tracer_height"]): p
                   for p in used_points(xr.open_dataset(ROOT / args.hypothesis))}
 
@@ -129,6 +152,7 @@ def main() -> None:
               f"| {m['ratio']:.3f} ± {m['ratio_stderr']:.3f} | {m['chi2']:.1f} ({m['dof']}) "
               f"| {m['c']:.2f} ± {m['c_stderr']:.2f} | {difference} |")
     text = json.dumps({"scenes": args.scenes, "hypothesis": args.hypothesis, "rows": rows,
+                       "excluded": sorted(excluded), "flow_drift": drifts,
                        "mixtures": {str(k): v for k, v in by_mass.items()}}, indent=1)
     out = ROOT / "benchmarks" / "output" / "drag_mass_ratio_pooled.json"
     out.parent.mkdir(parents=True, exist_ok=True)
