@@ -95,3 +95,22 @@ def test_bend_verdict_is_rarely_wrong_on_synthetic_bends():
     assert undecided["verdict"] == "neither"
     assert undecided["excluded_sigma"] == pytest.approx((0.36 - 0.13) / 0.076)
     assert undecided["runs_factor_for_decisive"] == pytest.approx((5 / undecided["excluded_sigma"]) ** 2)
+
+
+def test_flow_drift_sees_a_flow_that_changes_state_and_not_a_steady_one():
+    import xarray as xr
+
+    from analysis.fits.drag_pooling import flow_drift
+
+    rng = np.random.default_rng(6)
+    y = np.arange(0.5, 20.5)
+    steady = np.outer(np.ones(420), y * 0.45) + 0.1 * rng.standard_normal((420, y.size))
+    changed = steady.copy()
+    changed[340:] *= 2.0  # the last fifth of the runs in a faster state
+    for blocks, expected in ((steady, 0.0), (changed, 1.0)):
+        fields = xr.Dataset({"block_velocity_x": (("block", "y"), blocks)}, coords={"y": y})
+        drift = flow_drift(fields, 15.5)
+        assert drift["height"] == 15.5
+        assert drift["largest_departure"] == pytest.approx(expected, abs=0.02)
+    assert flow_drift(xr.Dataset({"block_velocity_x": (("block", "y"), changed)},
+                                 coords={"y": y}), 15.5)["at_part"] == 9
