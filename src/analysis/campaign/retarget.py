@@ -67,17 +67,23 @@ def retarget_case(scene_name: str, scene: dict, case: str, results: Path,
     record["written"] = stamp
     record["equilibration_time"] = (max(s["segments"] for s in record["starts"].values())
                                     * record["segment_time"])
-    if target.exists():
-        earlier = json.loads(target.read_text())
-        record["previous"] = earlier.pop("previous", []) + [earlier]
     moved = Path(results) / "abandoned" / "mixture" / case / stamp
     moved.parent.mkdir(parents=True, exist_ok=True)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    partial = target.with_suffix(".json.partial")
-    partial.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+    partial = _write_record(target, record, target.with_suffix(".json.partial"))
     shutil.move(str(directory), str(moved))
     partial.replace(target)  # the record appears only once the checkpoints are out of the way
     return target, moved, record
+
+
+def _write_record(target: Path, record: dict, path: Path) -> Path:
+    """Write ``record`` (plain JSON) to ``path``, keeping the record already at ``target``, if
+    any, and its own earlier ones under ``previous``; returns ``path``."""
+    if target.exists():
+        earlier = json.loads(target.read_text())
+        record["previous"] = earlier.pop("previous", []) + [earlier]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+    return path
 
 
 def retarget_published(scene_name: str, scene: dict, case: str, root: Path = PROJECT,
@@ -100,12 +106,7 @@ def retarget_published(scene_name: str, scene: dict, case: str, root: Path = PRO
         raise RetargetError(str(error)) from error
     record["written"] = time.strftime("%Y-%m-%dT%H-%M-%SZ", clock())
     target = Path(root) / folder / f"{case}.json"
-    if target.exists():
-        earlier = json.loads(target.read_text())
-        record["previous"] = earlier.pop("previous", []) + [earlier]
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
-    return target, record
+    return _write_record(target, record, target), record
 
 
 def format_record(record: dict) -> str:

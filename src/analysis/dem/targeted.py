@@ -241,6 +241,16 @@ RETARGET_FORMAT = "granular-segregation retarget record"
 RETARGET_POINT = ("theta_deg", "mass_ratio", "heavy_fraction")
 
 
+def _record_header(config: dict) -> dict:
+    """What every retarget record says of its case: the format, the case and its point, the
+    seed, box, layer height and segment time."""
+    return {"format": RETARGET_FORMAT, "case": config["name"],
+            **{key: float(config["case"][key]) for key in RETARGET_POINT},
+            "seed": int(config["seed"]), "box": dict(config["box"]),
+            "height": float(config["height"]),
+            "segment_time": float(config["protocol"]["segment_time"])}
+
+
 def retarget_record(config: dict, states: dict[str, dict], straddle_segments: int) -> dict:
     """The record of a targeted pair that could not straddle its steady state, and the
     estimate of the steady state it gives for a new pair of the same case.
@@ -305,11 +315,7 @@ def retarget_record(config: dict, states: dict[str, dict], straddle_segments: in
                              "state lies; resume it"))
     current = [summaries[s]["current_ratio"] for s in starts]
     estimate_ratio = min(current) if missing == "below" else max(current)
-    return {"format": RETARGET_FORMAT, "case": config["name"],
-            **{key: float(config["case"][key]) for key in RETARGET_POINT},
-            "seed": int(config["seed"]), "box": dict(config["box"]),
-            "height": float(config["height"]),
-            "segment_time": float(config["protocol"]["segment_time"]),
+    return {**_record_header(config),
             "straddle_segments": int(straddle_segments), "missing_start": missing,
             "estimate_ratio": float(estimate_ratio), "starts": summaries}
 
@@ -348,11 +354,7 @@ def published_retarget_record(config: dict, fields_path) -> dict:
                          "current_ratio": float(r[-6:].mean()),
                          "ratio_series": [float(v) for v in r]}
                  for start, r in zip(starts, ratios)}
-    return {"format": RETARGET_FORMAT, "case": config["name"],
-            **{key: float(config["case"][key]) for key in RETARGET_POINT},
-            "seed": int(config["seed"]), "box": dict(config["box"]),
-            "height": float(config["height"]),
-            "segment_time": float(config["protocol"]["segment_time"]),
+    return {**_record_header(config),
             "source": str(fields_path), "source_status": str(attrs.get("steady_state_status")),
             "missing_start": "not tested (published without the powered test)",
             "common_fit": {k: (list(v) if isinstance(v, list) else v) for k, v in fit.items()},
