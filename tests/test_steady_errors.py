@@ -9,6 +9,7 @@ import xarray as xr
 
 from analysis.fields.steady_errors import (
     MINIMUM_SEGMENTS,
+    relaxation_time,
     window_inefficiency,
     window_mean_error,
     with_correlated_composition_errors,
@@ -148,3 +149,61 @@ def test_the_flow_fields_errors_come_from_their_own_segments_too():
     before = with_correlated_composition_errors(ds.drop_vars(["equilibration_velocity_x",
                                                               "equilibration_number_density"]))
     assert np.allclose(before["velocity_x_stderr"], 1e-3) and "velocity_x_block_stderr" not in before
+
+
+def relaxing(rng, a, n, amplitude, tau):
+    """An AR(1) series (stationary s.d. 1/sqrt(1 - a²)) about a level 0 that it approaches
+    from ``amplitude`` with the time constant ``tau`` (samples): a run after its spin-up."""
+    return ar1(rng, a, n) + amplitude * np.exp(-np.arange(n) / tau)
+
+
+def test_the_relaxation_time_of_a_summary_series_is_recovered():
+    """τ of S + A exp(−t/τ) fitted to a relaxing series (80 samples, τ = 10, an amplitude of
+    10 stationary standard deviations): its median within 10 % of the true τ, 90 % of 200 draws
+    within 40 % (measured: 5-95 % range 7.5-13.6); a constant or too short series gives NaN."""
+    rng = np.random.default_rng(11)
+    fitted = np.array([relaxation_time(relaxing(rng, 0.5, 80, 12.0, 10.0)) for _ in range(200)])
+    assert abs(np.median(fitted) / 10.0 - 1.0) < 0.1
+    assert np.mean(np.abs(fitted / 10.0 - 1.0) < 0.4) > 0.9
+    assert math.isnan(relaxation_time(np.full(80, 2.0))) and math.isnan(relaxation_time(np.ones(5)))
+
+
+@pytest.mark.parametrize("a", [0.5, 0.8])
+def test_a_relaxing_run_s_error_is_that_of_its_fluctuations(a):
+    """80 segments that relax by 6 stationary standard deviations with τ = 10 segments (as
+    the flow of a bracket after its spin-up), then a 10-segment production at the relaxed
+    level 0: about a line and the relaxation (τ fitted to the series) the error covers the
+    production mean in 63 % (a = 0.5) and 59 % (a = 0.8) of the draws (measured; it
+    understates a little where g ≈ 9 leaves about nine independent samples for four fitted
+    parameters); about a line alone the relaxation reads as noise, the error is 1.7-1.9
+    times larger and covers in 85-91 %."""
+    rng = np.random.default_rng(12)
+    amplitude = 6.0 / math.sqrt(1.0 - a * a)
+    covered = covered_by_line = 0
+    ratios = []
+    draws = 300
+    for _ in range(draws):
+        x = relaxing(rng, a, 90, amplitude, 10.0)
+        equilibration, production = x[:80], x[80:]
+        error, _ = window_mean_error(equilibration, 10, relaxation=relaxation_time(equilibration))
+        line, _ = window_mean_error(equilibration, 10)
+        covered += abs(production.mean()) <= error
+        covered_by_line += abs(production.mean()) <= line
+        ratios.append(line / error)
+    assert 0.55 <= covered / draws <= 0.75
+    assert covered_by_line / draws > 0.8 and np.nanmedian(ratios) > 1.5
+
+
+@pytest.mark.parametrize("a", [0.5, 0.8])
+def test_a_stationary_run_keeps_its_coverage_with_a_fitted_relaxation(a):
+    """A stationary series given the τ its own fit finds (it has none to find): the error
+    still covers the next window's mean in 68 ± 6 % of 1,000 draws, as about a line."""
+    rng = np.random.default_rng(13)
+    covered = 0
+    draws = 1000
+    for _ in range(draws):
+        x = ar1(rng, a, 110)
+        equilibration, production = x[:100], x[100:]
+        error, _ = window_mean_error(equilibration, 10, relaxation=relaxation_time(equilibration))
+        covered += abs(production.mean()) <= error
+    assert 0.62 <= covered / draws <= 0.74

@@ -14,13 +14,25 @@ production (``equilibration_heavy_fraction``, one mean per ``protocol.segment_ti
     σ²(mean of w segments) = s² g_w / w,
     g_w = (1 + a)/(1 − a) − 2a(1 − aʷ) / (w (1 − a)²),                  (AR(1), exact)
 
-with s² the variance of the residuals about a fitted line (a remaining slow drift is not
-noise) over n − 2g degrees of freedom (each fitted parameter absorbs about g samples' worth
-of the variance of a correlated series), a the AR(1) coefficient equivalent to the series'
-statistical inefficiency
+with s² the variance of the residuals about a fitted trend (a remaining relaxation is not
+noise) over n − p g degrees of freedom (each of the p fitted parameters absorbs about g
+samples' worth of the variance of a correlated series; p = 2 for a line, 4 for a line and a
+relaxation whose amplitude and τ are fitted), a the AR(1) coefficient equivalent to the
+residuals' statistical inefficiency
 g = (1 + a)/(1 − a) as :func:`analysis.fields.correlation.correlated_mean` measures it
 (the larger of the bias-corrected AR(1) and pymbar's integrated estimates), and
-w = production_time / segment_time the production window in segments.  The heavy-particle
+w = production_time / segment_time the production window in segments.  The trend is a line
+plus the run's relaxation, x(t) = S + b t + A exp(−t/τ), with τ that of the run's
+summary series fitted as S + A exp(−t/τ) (:func:`relaxation_time`): Δy for f(y) and the
+heavy centre of mass, the kinetic energy for v_x, γ̇ and φ; a line alone (p = 2) where that
+series shows no relaxation.  A bracket certifies within about one relaxation time, so its
+last 100 segments are mostly relaxation: after the spin-up the flow of the f_T = 0.75 mixture
+accelerated from v_x 4.4 to 8.8 (g d)^½ at y = 20.5 d over its first 30 segments (τ ≈ 11
+segments), and about a line that acceleration read as noise of inefficiency 20-25, its v_x
+errors 15-40 times the blocks' (against 0.9-3.2 about the relaxation).  On AR(1) series that
+relax by 6 standard deviations (τ = 10 segments, 80 segments) the error about the relaxation
+covers the next window's mean in 59-63 % of the draws, about a line in 85-91 % (1.7-1.9
+times too large); on stationary ones in 67-68 % either way.  The heavy-particle
 centre of mass, a number-weighted mean height, is treated the same way through its own
 segment series, ȳ_H = ȳ − (1 − f_T) Δy (mean height of all flowing particles ȳ, Δy the
 light-minus-heavy separation; equal particle volumes), and so is df/dy (the central
@@ -45,6 +57,7 @@ import math
 
 import numpy as np
 import xarray as xr
+from scipy import optimize
 
 from analysis.continuum import PARTICLE_VOLUME
 from analysis.fields.correlation import INEFFICIENCY_SPAN, ar1_finite_inefficiency, correlated_mean
@@ -63,22 +76,55 @@ def window_inefficiency(g: float, window: float) -> float:
     return ar1_finite_inefficiency((g - 1.0) / (g + 1.0), float(window))
 
 
-def window_mean_error(series, window: float, span: int = INEFFICIENCY_SPAN,
-                      minimum: int = MINIMUM_SEGMENTS) -> tuple[float, float]:
-    """(σ, g) of a mean over ``window`` successive samples of the process the last
-    ``span`` finite values of ``series`` sample (module docstring); (NaN, NaN) with fewer
-    than ``minimum`` of them, (NaN, g) when n − 2g < ``MINIMUM_FREEDOM``.  A constant series
-    has σ = 0."""
+def relaxation_time(series, span: int = INEFFICIENCY_SPAN) -> float:
+    """τ, in samples, of S + A exp(−t/τ) least-squares fitted to the last ``span`` finite
+    values of a run's summary series (t their positions in ``series``); NaN where the series
+    shows no relaxation within the span: fewer than ``MINIMUM_FREEDOM`` values, a fit that
+    fails, or τ at its bounds (half a sample; five spans, where the trend is a line)."""
     x = np.asarray(series, dtype=float)
-    x = x[np.isfinite(x)][-span:]
+    t = np.flatnonzero(np.isfinite(x))[-span:].astype(float)
+    x = x[t.astype(int)]
+    if x.size < MINIMUM_FREEDOM or np.ptp(x) == 0.0:
+        return math.nan
+    t = t - t[0]
+    lower, upper = 0.5, 5.0 * max(float(t[-1]), 1.0)
+    tail = float(np.mean(x[-max(3, x.size // 10):]))
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            (_, _, tau), _ = optimize.curve_fit(
+                lambda t, level, amplitude, tau: level + amplitude * np.exp(-t / tau), t, x,
+                p0=(tail, float(x[0]) - tail, max(float(t[-1]) / 5.0, 2.0 * lower)),
+                bounds=((-np.inf, -np.inf, lower), (np.inf, np.inf, upper)), maxfev=20000)
+    except (RuntimeError, ValueError):
+        return math.nan
+    if not lower * 1.01 < tau < upper * 0.99:
+        return math.nan
+    return float(tau)
+
+
+def window_mean_error(series, window: float, span: int = INEFFICIENCY_SPAN,
+                      minimum: int = MINIMUM_SEGMENTS,
+                      relaxation: float = math.nan) -> tuple[float, float]:
+    """(σ, g) of a mean over ``window`` successive samples of the process the last
+    ``span`` finite values of ``series`` sample, about a line plus exp(−t/``relaxation``)
+    where that is finite (t the values' positions in ``series``; module docstring); (NaN, NaN)
+    with fewer than ``minimum`` of them, (NaN, g) when n − p g < ``MINIMUM_FREEDOM`` (p = 2,
+    or 4 with the relaxation).  A constant series has σ = 0."""
+    x = np.asarray(series, dtype=float)
+    t = np.flatnonzero(np.isfinite(x))[-span:]
+    x = x[t]
     if x.size < minimum:
         return math.nan, math.nan
-    t = np.arange(x.size)
-    residuals = x - np.polyval(np.polyfit(t, x, 1), t)
+    t = (t - t[0]).astype(float)
+    columns = [np.ones_like(t), t]
+    if math.isfinite(relaxation) and relaxation > 0:
+        columns.append(np.exp(-t / relaxation))
+    basis = np.stack(columns, axis=1)
+    residuals = x - basis @ np.linalg.lstsq(basis, x, rcond=None)[0]
     if np.max(np.abs(residuals)) <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):  # constant
         return 0.0, 1.0
-    g = correlated_mean(x, detrend=True).statistical_inefficiency
-    freedom = x.size - 2.0 * g
+    g = correlated_mean(residuals).statistical_inefficiency
+    freedom = x.size - (basis.shape[1] + (basis.shape[1] > 2)) * g
     if freedom < MINIMUM_FREEDOM:
         return math.nan, g
     variance = float(np.dot(residuals, residuals)) / freedom
@@ -115,9 +161,11 @@ def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_
     window = production_window_segments(ds)
     if not math.isfinite(window) or window <= 0:
         return ds
+    relaxation = _summary_relaxation(ds, "equilibration_separation", span)
     errors, inefficiencies = np.full(ds.sizes["y"], np.nan), np.full(ds.sizes["y"], np.nan)
     for j in range(profiles.shape[1]):
-        errors[j], inefficiencies[j] = window_mean_error(profiles[:, j], window, span, minimum)
+        errors[j], inefficiencies[j] = window_mean_error(profiles[:, j], window, span, minimum,
+                                                         relaxation)
     out = ds.copy()
     block = ds["heavy_fraction_stderr"]
     out["heavy_fraction_block_stderr"] = block.copy()
@@ -128,18 +176,33 @@ def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_
         "(statistical inefficiency per bin; analysis.fields.steady_errors)")
     out["heavy_fraction_inefficiency"] = ("y", inefficiencies)
     gradients = np.gradient(profiles, ds["y"].values, axis=1)
-    gradient_errors = np.array([window_mean_error(gradients[:, j], window, span, minimum)[0]
+    gradient_errors = np.array([window_mean_error(gradients[:, j], window, span, minimum,
+                                                  relaxation)[0]
                                 for j in range(gradients.shape[1])])
     out["heavy_fraction_gradient_stderr"] = ("y", gradient_errors)
     if {"equilibration_mean_height", "equilibration_separation"} <= set(ds.data_vars) \
             and "heavy_fraction_total" in ds.attrs:
-        centre_error, _ = window_mean_error(heavy_centre_of_mass_series(ds), window, span, minimum)
+        centre_error, _ = window_mean_error(heavy_centre_of_mass_series(ds), window, span, minimum,
+                                            relaxation)
         out.attrs["heavy_centre_of_mass_stderr"] = centre_error
     out.attrs["composition_error_note"] = (
         f"f(y) errors from the last {span} equilibration segments with their correlation "
         f"(production window {window:.3g} segments; median inefficiency "
-        f"{np.nanmedian(inefficiencies):.3g}); block errors in heavy_fraction_block_stderr")
+        f"{np.nanmedian(inefficiencies):.3g}; {_trend_words(relaxation, 'Delta y')}); "
+        "block errors in heavy_fraction_block_stderr")
+    out.attrs["composition_relaxation_segments"] = relaxation
     return _with_correlated_flow_errors(out, window, span, minimum)
+
+
+def _summary_relaxation(ds: xr.Dataset, name: str, span: int) -> float:
+    """τ (segments) of the run's summary series ``name`` where the fields hold it, else NaN."""
+    return relaxation_time(ds[name].values, span) if name in ds else math.nan
+
+
+def _trend_words(relaxation: float, summary: str) -> str:
+    """How the residuals were taken, for the notes written into the fields."""
+    return (f"about a line and the relaxation exp(-t/{relaxation:.3g} segments) of {summary}"
+            if math.isfinite(relaxation) else "about a line")
 
 
 def _flow_series(ds: xr.Dataset) -> dict[str, np.ndarray]:
@@ -161,10 +224,11 @@ def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minim
     series = _flow_series(ds)
     if not series or len(next(iter(series.values()))) < minimum:
         return ds
+    relaxation = _summary_relaxation(ds, "equilibration_kinetic_energy", span)
     for name, values in series.items():
         if f"{name}_stderr" not in ds:
             continue
-        errors = np.array([window_mean_error(values[:, j], window, span, minimum)[0]
+        errors = np.array([window_mean_error(values[:, j], window, span, minimum, relaxation)[0]
                            for j in range(values.shape[1])])
         block = ds[f"{name}_stderr"]
         ds[f"{name}_block_stderr"] = block.copy()
@@ -174,5 +238,7 @@ def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minim
             "(statistical inefficiency per bin; analysis.fields.steady_errors)")
     ds.attrs["flow_error_note"] = (
         f"v_x, shear rate and phi errors from the last {span} equilibration segments with their "
-        "correlation; block errors in <name>_block_stderr")
+        f"correlation ({_trend_words(relaxation, 'the kinetic energy')}); block errors in "
+        "<name>_block_stderr")
+    ds.attrs["flow_relaxation_segments"] = relaxation
     return ds
