@@ -207,3 +207,41 @@ def test_a_stationary_run_keeps_its_coverage_with_a_fitted_relaxation(a):
         error, _ = window_mean_error(equilibration, 10, relaxation=relaxation_time(equilibration))
         covered += abs(production.mean()) <= error
     assert 0.62 <= covered / draws <= 0.74
+
+
+def test_the_flow_s_acceleration_after_the_spin_up_is_not_counted_as_noise():
+    """A mixture whose flow accelerates after its spin-up (v_x doubles with τ = 10 segments,
+    the kinetic energy with it, as the f_T = 0.75 bracket's did) and then fluctuates: its v_x
+    errors are those about a line and that relaxation (τ from the kinetic energy), within a
+    factor 1.5 of the errors of the same fluctuations without the acceleration, where about
+    a line alone they are several times larger; f keeps its line."""
+    rng = np.random.default_rng(21)
+    ds, _, _ = mixture_fields(rng, 80)
+    y = ds["y"].values
+    n = ds.sizes["segment"]
+    fluctuation = 0.02 * ar1(rng, 0.5, n)[:, None] * (0.3 * y)[None, :] \
+        + 0.01 * rng.normal(size=(n, y.size))
+    speed_up = 1.0 - 0.5 * np.exp(-np.arange(n) / 10.0)
+    steady = (0.3 * y)[None, :] + fluctuation
+    accelerating = (0.3 * y)[None, :] * speed_up[:, None] + fluctuation
+    density = 1.07 + 0.005 * rng.normal(size=(n, y.size))
+
+    def with_flow(velocity):
+        return ds.assign(
+            velocity_x=("y", 0.3 * y), velocity_x_stderr=("y", np.full(y.size, 1e-3)),
+            shear_rate=("y", np.full(y.size, 0.3)), shear_rate_stderr=("y", np.full(y.size, 1e-3)),
+            packing_fraction=("y", np.full(y.size, 0.56)),
+            packing_fraction_stderr=("y", np.full(y.size, 1e-4)),
+            equilibration_velocity_x=(("segment", "y"), velocity),
+            equilibration_number_density=(("segment", "y"), density),
+            equilibration_kinetic_energy=("segment", 0.5 * np.mean(velocity**2, axis=1)))
+
+    relaxed = with_correlated_composition_errors(with_flow(accelerating))
+    reference = with_correlated_composition_errors(with_flow(steady))
+    assert relaxed.attrs["flow_relaxation_segments"] == pytest.approx(10.0, rel=0.4)
+    top = slice(y.size // 2, y.size)
+    ratio = relaxed["velocity_x_stderr"].values[top] / reference["velocity_x_stderr"].values[top]
+    assert 1 / 1.5 < np.median(ratio) < 1.5
+    line = np.array([window_mean_error(accelerating[:, j], 10)[0] for j in range(y.size)])[top]
+    assert np.median(line / relaxed["velocity_x_stderr"].values[top]) > 3
+    assert np.allclose(relaxed["heavy_fraction_stderr"], reference["heavy_fraction_stderr"])

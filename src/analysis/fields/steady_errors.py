@@ -21,18 +21,22 @@ relaxation whose amplitude and τ are fitted), a the AR(1) coefficient equivalen
 residuals' statistical inefficiency
 g = (1 + a)/(1 − a) as :func:`analysis.fields.correlation.correlated_mean` measures it
 (the larger of the bias-corrected AR(1) and pymbar's integrated estimates), and
-w = production_time / segment_time the production window in segments.  The trend is a line
-plus the run's relaxation, x(t) = S + b t + A exp(−t/τ), with τ that of the run's
-summary series fitted as S + A exp(−t/τ) (:func:`relaxation_time`): Δy for f(y) and the
-heavy centre of mass, the kinetic energy for v_x, γ̇ and φ; a line alone (p = 2) where that
-series shows no relaxation.  A bracket certifies within about one relaxation time, so its
-last 100 segments are mostly relaxation: after the spin-up the flow of the f_T = 0.75 mixture
+w = production_time / segment_time the production window in segments.  For f(y) and the
+heavy centre of mass the trend is a line.  For v_x, γ̇ and φ it is a line plus the flow's
+relaxation after the spin-up, x(t) = S + b t + A exp(−t/τ), with τ that of the kinetic energy
+fitted as S + A exp(−t/τ) (:func:`relaxation_time`; a line alone where it shows none).  A
+bracket certifies within about one relaxation time, so its last 100 segments hold the
+transient: after the spin-up the flow of the f_T = 0.75 mixture
 accelerated from v_x 4.4 to 8.8 (g d)^½ at y = 20.5 d over its first 30 segments (τ ≈ 11
 segments), and about a line that acceleration read as noise of inefficiency 20-25, its v_x
 errors 15-40 times the blocks' (against 0.9-3.2 about the relaxation).  On AR(1) series that
 relax by 6 standard deviations (τ = 10 segments, 80 segments) the error about the relaxation
 covers the next window's mean in 59-63 % of the draws, about a line in 85-91 % (1.7-1.9
-times too large); on stationary ones in 67-68 % either way.  The heavy-particle
+times too large); on stationary ones in 67-68 % either way.  The composition keeps its line
+on purpose: taken about Δy's own relaxation its errors fall (heavy centre of mass 0.027 →
+0.011 d at 24°, 0.039 → 0.021 d at 26°) below the spread the bracket leaves between its two
+starts (half the certified Δy gap is 0.04 d at 24°), a systematic that the comparison does
+not yet carry; the slow remainder about a line stands in for part of it.  The heavy-particle
 centre of mass, a number-weighted mean height, is treated the same way through its own
 segment series, ȳ_H = ȳ − (1 − f_T) Δy (mean height of all flowing particles ȳ, Δy the
 light-minus-heavy separation; equal particle volumes), and so is df/dy (the central
@@ -161,11 +165,9 @@ def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_
     window = production_window_segments(ds)
     if not math.isfinite(window) or window <= 0:
         return ds
-    relaxation = _summary_relaxation(ds, "equilibration_separation", span)
     errors, inefficiencies = np.full(ds.sizes["y"], np.nan), np.full(ds.sizes["y"], np.nan)
     for j in range(profiles.shape[1]):
-        errors[j], inefficiencies[j] = window_mean_error(profiles[:, j], window, span, minimum,
-                                                         relaxation)
+        errors[j], inefficiencies[j] = window_mean_error(profiles[:, j], window, span, minimum)
     out = ds.copy()
     block = ds["heavy_fraction_stderr"]
     out["heavy_fraction_block_stderr"] = block.copy()
@@ -176,21 +178,18 @@ def with_correlated_composition_errors(ds: xr.Dataset, span: int = INEFFICIENCY_
         "(statistical inefficiency per bin; analysis.fields.steady_errors)")
     out["heavy_fraction_inefficiency"] = ("y", inefficiencies)
     gradients = np.gradient(profiles, ds["y"].values, axis=1)
-    gradient_errors = np.array([window_mean_error(gradients[:, j], window, span, minimum,
-                                                  relaxation)[0]
+    gradient_errors = np.array([window_mean_error(gradients[:, j], window, span, minimum)[0]
                                 for j in range(gradients.shape[1])])
     out["heavy_fraction_gradient_stderr"] = ("y", gradient_errors)
     if {"equilibration_mean_height", "equilibration_separation"} <= set(ds.data_vars) \
             and "heavy_fraction_total" in ds.attrs:
-        centre_error, _ = window_mean_error(heavy_centre_of_mass_series(ds), window, span, minimum,
-                                            relaxation)
+        centre_error, _ = window_mean_error(heavy_centre_of_mass_series(ds), window, span, minimum)
         out.attrs["heavy_centre_of_mass_stderr"] = centre_error
     out.attrs["composition_error_note"] = (
         f"f(y) errors from the last {span} equilibration segments with their correlation "
         f"(production window {window:.3g} segments; median inefficiency "
-        f"{np.nanmedian(inefficiencies):.3g}; {_trend_words(relaxation, 'Delta y')}); "
-        "block errors in heavy_fraction_block_stderr")
-    out.attrs["composition_relaxation_segments"] = relaxation
+        f"{np.nanmedian(inefficiencies):.3g}; about a line); block errors in "
+        "heavy_fraction_block_stderr")
     return _with_correlated_flow_errors(out, window, span, minimum)
 
 
