@@ -130,11 +130,14 @@ def test_publish_copies_the_small_outputs_with_provenance_and_a_readme_table(tmp
     assert "Not measured by this scene: φ (one θ)." in readme
     (out / "measurements").mkdir()
     (out / "measurements/README.md").write_text("# ordering against box size\n")
+    (out / "retarget").mkdir()  # a stopped pair's record, the input of its case's next pair
+    (out / "retarget/theta25_mH3_fT0.75.json").write_text('{"estimate_ratio": 0.9669}\n')
     (out / "figures/fig04_drag.png").write_text("stale")
     publish(results, out, with_fields=True)  # replaces the folder, fields now included
     assert (out / "base/theta25_mu0.5/fields.nc").is_file() and not list(tmp_path.glob(".reference*"))
     assert (out / "figures/fig04_drag.png").read_text() == "png"  # the scene's outputs replaced
     assert (out / "measurements/README.md").read_text() == "# ordering against box size\n"
+    assert (out / "retarget/theta25_mH3_fT0.75.json").read_text() == '{"estimate_ratio": 0.9669}\n'
     assert "[measurements/README.md](measurements/README.md)" in (out / "README.md").read_text()
 
 

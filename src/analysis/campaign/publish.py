@@ -45,6 +45,11 @@ class PublishError(ValueError):
 
 #: the folder of a published scene that publishing keeps (and links from the README)
 MEASUREMENTS = "measurements"
+#: the folder of retarget records (``bracket.retarget_from``, written by ``campaign
+#: retarget``): inputs of the cases they name, no rule's output, kept like the measurements
+RETARGET = "retarget"
+#: every folder a publication keeps as it is
+KEPT_FOLDERS = (MEASUREMENTS, RETARGET)
 
 
 def snakemake_wall_time(log: Path) -> dict:
@@ -89,8 +94,8 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
             with_fields: bool = False, notes: str = "", case_configs: dict | None = None,
             replace=()) -> dict:
     """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
-    ``destination``, replacing it but for its :data:`MEASUREMENTS` folder (measurements
-    made beside the scene, by hand or by benchmark scripts, which no rule produces); return
+    ``destination``, replacing it but for its :data:`KEPT_FOLDERS` (measurements made beside
+    the scene, by hand or by benchmark scripts, and retarget records: no rule produces them); return
     the provenance written into its headline.json.  With the fields and ``case_configs``
     (the scene's {study: {case: case_config}}), the published cases' configurations are
     recorded in ``cases.json`` (cases published earlier keep theirs), so that a scene
@@ -127,9 +132,10 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
         if not target.exists() and (staging / study / case / "fields.nc").exists():
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(kept_benchmark, target)
-    kept = destination / MEASUREMENTS
-    if kept.is_dir():  # measurements no scene produces (the ordering runs...): kept as they are
-        shutil.copytree(kept, staging / MEASUREMENTS)
+    for folder in KEPT_FOLDERS:  # what no rule produces (the ordering runs, retarget records)
+        kept = destination / folder
+        if kept.is_dir():
+            shutil.copytree(kept, staging / folder)
     # the headline document the other scenes read sits at the top of the folder
     (staging / "fits" / "headline.json").unlink()
     doc["provenance"] = provenance
