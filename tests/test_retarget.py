@@ -18,7 +18,7 @@ from analysis.dem.targeted import TargetError, estimate, read_retarget, retarget
 from analysis.fields.steady_state import straddle
 
 SCENE = "reference_mixtures"
-CASE = "theta25_mH3_fT0.75"  # pending in the scene: neither published nor adopted
+CASE = "theta22_mH3_fT0.5"  # pending in the scene: neither published nor adopted
 STEADY = 0.965  # Δy/ȳ of the synthetic steady state
 WINDOW = 6
 
@@ -140,7 +140,7 @@ def test_a_record_of_another_case_is_refused(scene, tmp_path):
     states, _ = pair_states(0.985, STEADY)
     record = retarget_record(config, states, STRADDLE_SEGMENTS)
     path = tmp_path / "record.json"
-    path.write_text(json.dumps(dict(record, heavy_fraction=0.5)))
+    path.write_text(json.dumps(dict(record, heavy_fraction=0.25)))
     with pytest.raises(TargetError, match="another case"):
         read_retarget(path, chute_case(config))
     path.write_text(json.dumps(dict(record, format="something else")))

@@ -34,6 +34,8 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path, PurePosixPath
 
+import xarray as xr
+
 from analysis.continuum import RheologyFileError, flowing_range, read_rheology_file
 from analysis.core import paper
 from analysis.dem.case import start_shift
@@ -219,6 +221,33 @@ def retarget_file(bracket: dict, case: str) -> str | None:
         return None
     path = PurePosixPath(folder) / f"{case}.json"
     return str(path) if (PROJECT / path).is_file() else None
+
+
+#: the fields attribute of each sweep variable a bracket's misses may be fitted along
+ALONG_ATTRIBUTES = {"theta_deg": "theta_deg", "mass_ratio": "mass_ratio",
+                    "heavy_fraction": "heavy_fraction_total"}
+
+
+def target_along_problems(where: str, bracket: dict) -> list[str]:
+    """What is wrong with ``bracket.target_along``: not a sweep variable, or fewer than two
+    distinct values of it among the ``target_from`` mixtures (read from their attributes;
+    a line through one value is no line)."""
+    along = bracket.get("target_along")
+    if along is None:
+        return []
+    key = f"{where}.studies.mixture.bracket.target_along"
+    if along not in ALONG_ATTRIBUTES:
+        return [f"{key}: {along!r} is not one of {sorted(ALONG_ATTRIBUTES)}"]
+    values = set()
+    for path in bracket.get("target_from") or []:
+        if (PROJECT / path).is_file():
+            with xr.open_dataset(PROJECT / path) as ds:
+                values.add(float(ds.attrs.get(ALONG_ATTRIBUTES[along], math.nan)))
+    if len(values) < 2:
+        return [f"{key}: {along}: the mixtures of target_from have {len(values)} distinct "
+                f"value(s) {sorted(values)}; a line of the misses needs two (add a certified "
+                "mixture at another value, or leave target_along unset for their mean)"]
+    return []
 
 
 def retarget_problems(where: str, bracket: dict, targeted: list, cases: set) -> list[str]:
@@ -427,6 +456,7 @@ def validate_scene(name: str, scene: dict) -> list[str]:
                 problems.append(f"{where}.studies.mixture.bracket.target_from: {path} does not "
                                 "exist (the fields.nc of a certified mixture, from the "
                                 "repository root)")
+        problems += target_along_problems(where, bracket)
         problems += retarget_problems(where, bracket, targeted,
                                       {spec.name for spec in scene_cases(scene).get("mixture", [])}
                                       if bracket.get("retarget_from") else set())

@@ -102,10 +102,12 @@ def target_offset(bracket: dict) -> float:
 def estimate_of(config: dict) -> targeted.Estimate:
     """The estimate of a configuration with targeted starts (:func:`.targeted.estimate`):
     the prediction with its ``continuum`` b, c (or ``drag``) and ``rheology``, corrected by the certified
-    mixtures of ``bracket.target_from``, or the case's ``bracket.retarget`` record."""
+    mixtures of ``bracket.target_from`` (their mean miss, or their line along
+    ``bracket.target_along``), or the case's ``bracket.retarget`` record."""
     return targeted.estimate(chute_case(config),
                              list(config["bracket"].get("target_from") or []),
-                             retarget=config["bracket"].get("retarget"))
+                             retarget=config["bracket"].get("retarget"),
+                             along=config["bracket"].get("target_along"))
 
 
 def bulk_bins(edges: np.ndarray, total_density: np.ndarray) -> np.ndarray:

@@ -180,6 +180,7 @@ class Estimate:
     neighbours: list
     prediction: object
     retarget: str = ""
+    along: str = ""
 
     @property
     def ratio(self) -> float:
@@ -195,7 +196,8 @@ class Estimate:
                 "target_neighbours": ", ".join(Path(n.path).parent.name or n.path
                                                for n in self.neighbours),
                 "target_neighbour_misses": np.array([n.miss for n in self.neighbours]),
-                **({"target_retarget": self.retarget} if self.retarget else {})}
+                **({"target_retarget": self.retarget} if self.retarget else {}),
+                **({"target_along": self.along} if self.along else {})}
 
 
 def case_model(case):
@@ -217,21 +219,60 @@ def case_prediction(case):
                            case.protocol.nominal_packing_fraction, b, c, rheology)
 
 
-def estimate(case, neighbours: list[str], retarget: str | None = None) -> Estimate:
+#: the sweep variables along which the neighbours' misses may be fitted (``target_along``)
+SWEEP_VARIABLES = ("theta_deg", "mass_ratio", "heavy_fraction")
+
+
+def combined_miss(neighbours: list[Neighbour], along: str | None = None,
+                  at: float = math.nan) -> tuple[float, float]:
+    """(ρ̂, spread) of the neighbours' misses ρ_k = r_DEM,k / r_pred,k: their mean and
+    standard deviation; with ``along`` (one of :data:`SWEEP_VARIABLES`) the least-squares
+    line ρ = α + β x through (x_k, ρ_k), x the neighbours' value of that variable, at x =
+    ``at``, and the standard error of that line there (NaN without a residual degree of
+    freedom).  A sweep point whose miss differs from the others' (f_T 0.75: 0.985 against
+    0.997–1.001) shifts the mean by a fraction of it, the line by all of it where the
+    neighbours span the variable.  Refused (:class:`TargetError`) with fewer than two
+    distinct values of ``along``.  No neighbour: (1, NaN)."""
+    if not neighbours:
+        return 1.0, math.nan
+    misses = np.array([n.miss for n in neighbours])
+    if along is None:
+        return float(misses.mean()), float(misses.std(ddof=1)) if misses.size > 1 else math.nan
+    if along not in SWEEP_VARIABLES:
+        raise TargetError(f"target_along: {along!r} is not one of {SWEEP_VARIABLES}")
+    x = np.array([getattr(n, along) for n in neighbours], dtype=float)
+    if np.unique(x).size < 2:
+        raise TargetError(f"target_along: {along}: the neighbours of target_from have one "
+                          f"value ({sorted(set(x.tolist()))}); a line needs two")
+    design = np.stack([np.ones_like(x), x - x.mean()], axis=1)
+    coefficients, *_ = np.linalg.lstsq(design, misses, rcond=None)
+    point = np.array([1.0, float(at) - x.mean()])
+    value = float(point @ coefficients)
+    freedom = x.size - 2
+    if freedom < 1:
+        return value, math.nan
+    residuals = misses - design @ coefficients
+    covariance = float(residuals @ residuals) / freedom * np.linalg.inv(design.T @ design)
+    return value, math.sqrt(float(point @ covariance @ point))
+
+
+def estimate(case, neighbours: list[str], retarget: str | None = None,
+             along: str | None = None) -> Estimate:
     """The estimate r̂ of ``case`` (a :class:`analysis.dem.case.ChuteCase`): its prediction
-    (:func:`case_prediction`) corrected by the predictor's mean miss over the certified
-    ``neighbours`` (their fields files), each predicted with the same b, c and rheology; with
-    ``retarget`` (a record of :func:`retarget_record`) the estimate of that record instead."""
+    (:func:`case_prediction`) corrected by the predictor's miss over the certified
+    ``neighbours`` (their fields files), each predicted with the same b, c and rheology: their
+    mean, or with ``along`` their line along that sweep variable at the case's value
+    (:func:`combined_miss`); with ``retarget`` (a record of :func:`retarget_record`) the
+    estimate of that record instead."""
     if retarget:
         return retarget_estimate(case, retarget)
     b, c, rheology = case_model(case)
     phi_nominal = case.protocol.nominal_packing_fraction
     prediction = case_prediction(case)
     found = [read_neighbour(p, b, c, rheology, phi_nominal) for p in neighbours]
-    misses = np.array([n.miss for n in found])
-    return Estimate(predicted_ratio(prediction), float(misses.mean()) if found else 1.0,
-                    float(misses.std(ddof=1)) if len(found) > 1 else float("nan"), found,
-                    prediction)
+    miss, spread = combined_miss(found, along, getattr(case, along) if along else math.nan)
+    return Estimate(predicted_ratio(prediction), miss, spread, found, prediction,
+                    along=along or "")
 
 
 # ------------------------------------------------------------------ retargeting
