@@ -253,3 +253,22 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     first = case["bracket"]["starts"][0]
     assert f"ordering (threshold 0.35): {first} disordered (ψ_y ≤ 0.20)" in out
     assert f"within its {case['protocol']['max_equilibration_time']:.0f} (d/g)^½" in out
+
+
+def test_a_gap_that_has_not_moved_gives_no_relaxation_time():
+    """Two starts 0.5 d apart that have not moved (noise only): the relaxation fit's τ is
+    undetermined (its error exceeds it, or it fails), and the summary says so rather than
+    printing a τ of 10⁹ and an agreement time to match."""
+    checked = 0
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        t = 10.0 * np.arange(1, 61)
+        high = 12.9 + 0.03 * rng.normal(size=t.size)
+        low = 12.4 + 0.03 * rng.normal(size=t.size)
+        result = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+        assert result.outlook != bf.AGREED
+        if result.outlook != bf.NOT_CLOSING:
+            checked += 1
+            assert not result.relaxation_determined()
+            assert "τ not determined yet" in result.summary() and "t ≈" not in result.summary()
+    assert checked >= 3

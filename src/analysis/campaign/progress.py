@@ -145,8 +145,9 @@ def format_forecasts(forecasts: dict) -> str:
         else:
             end = result.total_time_to_agree()
             within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
-            lines.append(f"{name} ({result.outlook}): {result.summary()}; "
-                         f"agreement on that relaxation {within}")
+            lines.append(f"{name} ({result.outlook}): {result.summary()}"
+                         + (f"; agreement on that relaxation {within}"
+                            if result.outlook == "agreed" or result.relaxation_determined() else ""))
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
         if straddle:

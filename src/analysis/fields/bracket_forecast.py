@@ -86,6 +86,11 @@ class BracketForecast:
     def total_time_to_agree(self) -> float:
         return self.time + self.time_to_agree
 
+    def relaxation_determined(self) -> bool:
+        """τ of the relaxation fit is a number: finite, with an error below it."""
+        return (math.isfinite(self.relaxation_time) and math.isfinite(self.relaxation_time_error)
+                and 0 < self.relaxation_time_error < self.relaxation_time)
+
     def summary(self) -> str:
         """One line for the case table and the headline."""
         text = (f"gap {self.gap:.2f} ± {self.gap_error:.2f} d at t = {self.time:.0f} "
@@ -96,9 +101,13 @@ class BracketForecast:
         if self.outlook == NOT_CLOSING:
             return text + f": not closing (rate {self.closing_rate:.2g} ± {self.closing_rate_error:.1g} d per (d/g)^½)"
         text += (f"; closing {self.closing_rate:.2g} ± {self.closing_rate_error:.1g} d per (d/g)^½: "
-                 f"{self.time_at_present_rate:.0f} more at that rate; relaxation τ = "
-                 f"{self.relaxation_time:.0f} ± {self.relaxation_time_error:.0f}: "
-                 f"{self.time_to_agree:.0f} more (t ≈ {self.total_time_to_agree():.0f})")
+                 f"{self.time_at_present_rate:.0f} more at that rate; ")
+        if self.relaxation_determined():
+            text += (f"relaxation τ = {self.relaxation_time:.0f} ± "
+                     f"{self.relaxation_time_error:.0f}: {self.time_to_agree:.0f} more "
+                     f"(t ≈ {self.total_time_to_agree():.0f})")
+        else:  # a gap that has not closed measurably: a fitted τ of 10⁹ says nothing
+            text += "relaxation τ not determined yet (its fit's error exceeds it)"
         if self.outlook == LEVELLING_OFF:
             text += (f"; but the free fit levels off at G = {self.free_asymptote:.2f} ± "
                      f"{self.free_asymptote_error:.2f} d: no agreement within the history's span")
