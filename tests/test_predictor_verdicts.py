@@ -134,3 +134,19 @@ def test_every_new_comparison_variable_is_described():
                  "predicted_heavy_centre_of_mass_on_dem_weight"):
         assert comp[name].attrs.get("long_name"), name
     assert isinstance(comp, xr.Dataset)
+
+
+def test_the_flow_rows_say_which_dem_errors_their_verdict_rests_on():
+    """A mixture whose fields hold no segment series of the flow has block errors for v_x,
+    γ̇ and φ, which understate: its rows say so; one with them says its errors count their
+    correlation (analysis.fields.steady_errors writes flow_error_note)."""
+    prediction = predict(25.0, 3.0, 0.5, 20.0, b=0.041, c=3.0)
+    blocks = compare(_dem(prediction), prediction, SETTINGS)
+    recorded = _dem(prediction)
+    recorded.attrs["flow_error_note"] = "v_x, shear rate and phi errors from the last 100 segments"
+    segments = compare(recorded, prediction, SETTINGS)
+    for comp, words in ((blocks, "from the production blocks"), (segments, "from their segment series")):
+        rows = [r for r in comparison_rows([comp]) if r["key"].split("/")[1] in
+                ("velocity_x", "shear_rate", "packing_fraction")]
+        assert len(rows) == 3 and all(words in r["note"] for r in rows)
+    assert "understate" in blocks.attrs["dem_flow_errors"]

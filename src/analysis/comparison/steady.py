@@ -487,5 +487,16 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         "prediction_height": float(prediction.attrs["height"]),
         "boundary_layers": prediction.attrs.get("boundary_layers", "none: a uniform layer"),
         "bulk_exclusion": settings.bulk_exclusion,
+        "dem_flow_errors": DEM_FLOW_ERRORS["segments" if "flow_error_note" in dem.attrs else "blocks"],
     })
     return describe(out)
+
+
+#: how the DEM's v_x, γ̇ and φ errors were made (:mod:`analysis.fields.steady_errors`), for
+#: the comparison's verdicts: the segment series with their correlation where the fields
+#: hold them, else the spread of the production blocks, which understates them
+DEM_FLOW_ERRORS = {
+    "segments": "DEM v_x, shear rate and phi errors from their segment series with their correlation",
+    "blocks": ("DEM v_x, shear rate and phi errors from the production blocks (no segment series "
+               "recorded: they understate, the RMS/sigma is an upper bound)"),
+}

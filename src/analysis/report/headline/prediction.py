@@ -98,9 +98,11 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
         v, prefix = _certified(_rms_verdict(norm), status)
         units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
         units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
+        errors = comp.attrs.get("dem_flow_errors")
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
                          f"RMS {rms:.3g}{' ' + units if units else ''}, RMS/σ = {norm:.3g}", v,
-                         prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²", section,
+                         prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²"
+                         + (f"; {errors}" if errors else ""), section,
                          f"prediction/{name}/{comp.attrs['case']}"))
     return rows
 
