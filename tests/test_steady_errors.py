@@ -160,11 +160,16 @@ def relaxing(rng, a, n, amplitude, tau):
 def test_the_relaxation_time_of_a_summary_series_is_recovered():
     """τ of S + A exp(−t/τ) fitted to a relaxing series (80 samples, τ = 10, an amplitude of
     10 stationary standard deviations): its median within 10 % of the true τ, 90 % of 200 draws
-    within 40 % (measured: 5-95 % range 7.5-13.6); a constant or too short series gives NaN."""
+    within 40 % (measured: 5-95 % range 7.5-13.6); a stationary AR(1) series gives NaN in
+    ≥ 95 % of 200 draws (its wiggles are no relaxation: the amplitude test; without it 71-75 %
+    found one); a constant or too short series gives NaN."""
     rng = np.random.default_rng(11)
     fitted = np.array([relaxation_time(relaxing(rng, 0.5, 80, 12.0, 10.0)) for _ in range(200)])
     assert abs(np.median(fitted) / 10.0 - 1.0) < 0.1
     assert np.mean(np.abs(fitted / 10.0 - 1.0) < 0.4) > 0.9
+    for a in (0.5, 0.8):
+        stationary = [relaxation_time(ar1(rng, a, 100)) for _ in range(200)]
+        assert np.mean(np.isnan(stationary)) >= 0.95
     assert math.isnan(relaxation_time(np.full(80, 2.0))) and math.isnan(relaxation_time(np.ones(5)))
 
 
@@ -196,8 +201,8 @@ def test_a_relaxing_run_s_error_is_that_of_its_fluctuations(a):
 
 @pytest.mark.parametrize("a", [0.5, 0.8])
 def test_a_stationary_run_keeps_its_coverage_with_a_fitted_relaxation(a):
-    """A stationary series given the τ its own fit finds (it has none to find): the error
-    still covers the next window's mean in 68 ± 6 % of 1,000 draws, as about a line."""
+    """A stationary series given the τ its own fit finds (mostly none: NaN, a line): the
+    error still covers the next window's mean in 68 ± 6 % of 1,000 draws, as about a line."""
     rng = np.random.default_rng(13)
     covered = 0
     draws = 1000

@@ -29,8 +29,8 @@ def test_without_a_sweep_variable_the_miss_is_the_mean():
 
 def test_the_line_along_the_mass_ratio_extrapolates_to_the_next_point():
     """Misses 0.999, 1.001, 0.997 at m_H 3 and 1.036 at m_H 2: the line at m_H 1.5 is
-    numpy's least-squares line there (about 1.055), beyond the mean (1.008) by 2.3 % — the
-    size of a bracket's offset, the reason both default starts could lie below."""
+    numpy's least-squares line there (about 1.055), beyond the mean (1.008) by 4.6 % — more
+    than a bracket's 2 % offset, the reason both default starts could lie below."""
     found = [neighbour(3.0, 0.999), neighbour(3.0, 1.001), neighbour(3.0, 0.997),
              neighbour(2.0, 1.036)]
     miss, spread = combined_miss(found, "mass_ratio", 1.5)
@@ -44,7 +44,8 @@ def test_the_line_along_the_mass_ratio_extrapolates_to_the_next_point():
 def test_the_line_s_error_covers_the_true_miss():
     """Eight neighbours along m_H 2–3 whose misses lie on a known line with noise 0.005: the
     stated standard error of the line at m_H 1.5 (an extrapolation) covers the true miss
-    there in 68 ± 8 % of 400 draws (six residual degrees of freedom)."""
+    there in 60-76 % of 400 draws (measured 64.6 % of 4,000: Student's t with six residual
+    degrees of freedom gives 64 % at one standard error)."""
     rng = np.random.default_rng(5)
     x = np.array([2.0, 2.0, 2.5, 2.5, 3.0, 3.0, 3.0, 3.0])
     truth = lambda m: 1.1 - 0.033 * m  # noqa: E731
@@ -84,11 +85,15 @@ def test_the_scene_refuses_a_line_its_neighbours_cannot_draw(scene):
 
 def test_unset_it_leaves_every_case_configuration_as_it_was(scene):
     """A running pack's fingerprint rests on its case configuration: the option unset (None,
-    as the schema's default fills it) adds nothing to any case."""
-    before = case_configs(scene)["mixture"]
-    unset = copy.deepcopy(scene)
+    as the schema's default fills it) adds nothing to any case — the same configurations as
+    a scene that never had the key."""
+    without = copy.deepcopy(scene)
+    without["studies"]["mixture"]["bracket"].pop("target_along", None)
+    unset = copy.deepcopy(without)
     unset["studies"]["mixture"]["bracket"]["target_along"] = None
-    assert case_configs(unset)["mixture"] == before
+    before, after = case_configs(without)["mixture"], case_configs(unset)["mixture"]
+    assert after == before
+    assert all("target_along" not in c["bracket"] for c in after.values())
     along = copy.deepcopy(scene)
     along["studies"]["mixture"]["bracket"]["target_along"] = "theta_deg"
     assert all(c["bracket"]["target_along"] == "theta_deg"

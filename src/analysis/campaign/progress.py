@@ -20,7 +20,7 @@ import numpy as np
 
 from analysis.campaign.adopt import effective_case_configs
 from analysis.dem.checkpoint import read_committed_state
-from analysis.fields.bracket_forecast import BracketForecast, forecast
+from analysis.fields.bracket_forecast import CLOSING, LEVELLING_OFF, BracketForecast, forecast
 from analysis.fields.ordering import LAYERING_THRESHOLD, NOT_MEASURED, ordering_status
 
 
@@ -145,9 +145,9 @@ def format_forecasts(forecasts: dict) -> str:
         else:
             end = result.total_time_to_agree()
             within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
+            named = result.outlook in (CLOSING, LEVELLING_OFF) and result.relaxation_determined()
             lines.append(f"{name} ({result.outlook}): {result.summary()}"
-                         + (f"; agreement on that relaxation {within}"
-                            if result.outlook == "agreed" or result.relaxation_determined() else ""))
+                         + (f"; agreement on that relaxation {within}" if named else ""))
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
         if straddle:

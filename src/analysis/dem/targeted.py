@@ -231,8 +231,11 @@ def combined_miss(neighbours: list[Neighbour], along: str | None = None,
     ``at``, and the standard error of that line there (NaN without a residual degree of
     freedom).  A sweep point whose miss differs from the others' (f_T 0.75: 0.985 against
     0.997–1.001) shifts the mean by a fraction of it, the line by all of it where the
-    neighbours span the variable.  Refused (:class:`TargetError`) with fewer than two
-    distinct values of ``along``.  No neighbour: (1, NaN)."""
+    neighbours span the variable.  The spread (``target_miss_spread``) is the misses'
+    scatter for the mean, the line's standard error for ``along``; neither counts the
+    neighbours' own measurement errors (with one neighbour at a value, the line passes
+    through it).  Refused (:class:`TargetError`) with fewer than two distinct values of
+    ``along``.  No neighbour: (1, NaN)."""
     if not neighbours:
         return 1.0, math.nan
     misses = np.array([n.miss for n in neighbours])

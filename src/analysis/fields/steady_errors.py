@@ -29,7 +29,7 @@ bracket certifies within about one relaxation time, so its last 100 segments hol
 transient: after the spin-up the flow of the f_T = 0.75 mixture
 accelerated from v_x 4.4 to 8.8 (g d)^½ at y = 20.5 d over its first 30 segments (τ ≈ 11
 segments), and about a line that acceleration read as noise of inefficiency 20-25, its v_x
-errors 15-40 times the blocks' (against 0.9-3.2 about the relaxation).  On AR(1) series that
+errors 15-40 times the blocks' (against 0.9-3.3 about the relaxation).  On AR(1) series that
 relax by 6 standard deviations (τ = 10 segments, 80 segments) the error about the relaxation
 covers the next window's mean in 59-63 % of the draws, about a line in 85-91 % (1.7-1.9
 times too large); on stationary ones in 67-68 % either way.  The composition keeps its line
@@ -58,6 +58,7 @@ keeps its block errors.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -68,8 +69,10 @@ from analysis.fields.correlation import INEFFICIENCY_SPAN, ar1_finite_inefficien
 
 #: fewer equilibration segments than this: the block errors are kept (the issue's "≥ 50")
 MINIMUM_SEGMENTS = 50
-#: fewer degrees of freedom n − 2g than this: the series is too short for its correlation
+#: fewer degrees of freedom n − p g than this: the series is too short for its correlation
 MINIMUM_FREEDOM = 10
+#: a relaxation's amplitude must exceed this many of its errors to be taken out
+RELAXATION_SIGNIFICANCE = 3.0
 
 
 def window_inefficiency(g: float, window: float) -> float:
@@ -84,7 +87,9 @@ def relaxation_time(series, span: int = INEFFICIENCY_SPAN) -> float:
     """τ, in samples, of S + A exp(−t/τ) least-squares fitted to the last ``span`` finite
     values of a run's summary series (t their positions in ``series``); NaN where the series
     shows no relaxation within the span: fewer than ``MINIMUM_FREEDOM`` values, a fit that
-    fails, or τ at its bounds (half a sample; five spans, where the trend is a line)."""
+    fails, τ at its bounds (half a sample; five spans, where the trend is a line), or an
+    amplitude within ``RELAXATION_SIGNIFICANCE`` of its error (the fit's, widened by √g of
+    its residuals: a stationary series' wiggles are not a relaxation)."""
     x = np.asarray(series, dtype=float)
     t = np.flatnonzero(np.isfinite(x))[-span:].astype(float)
     x = x[t.astype(int)]
@@ -93,15 +98,22 @@ def relaxation_time(series, span: int = INEFFICIENCY_SPAN) -> float:
     t = t - t[0]
     lower, upper = 0.5, 5.0 * max(float(t[-1]), 1.0)
     tail = float(np.mean(x[-max(3, x.size // 10):]))
+    def model(t, level, amplitude, tau):
+        return level + amplitude * np.exp(-t / tau)
+
     try:
-        with np.errstate(over="ignore", invalid="ignore"):
-            (_, _, tau), _ = optimize.curve_fit(
-                lambda t, level, amplitude, tau: level + amplitude * np.exp(-t / tau), t, x,
-                p0=(tail, float(x[0]) - tail, max(float(t[-1]) / 5.0, 2.0 * lower)),
+        with np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", optimize.OptimizeWarning)
+            (level, amplitude, tau), covariance = optimize.curve_fit(
+                model, t, x, p0=(tail, float(x[0]) - tail, max(float(t[-1]) / 5.0, 2.0 * lower)),
                 bounds=((-np.inf, -np.inf, lower), (np.inf, np.inf, upper)), maxfev=20000)
     except (RuntimeError, ValueError):
         return math.nan
     if not lower * 1.01 < tau < upper * 0.99:
+        return math.nan
+    g = correlated_mean(x - model(t, level, amplitude, tau)).statistical_inefficiency
+    amplitude_error = math.sqrt(abs(float(covariance[1, 1]))) * math.sqrt(max(g, 1.0))
+    if not abs(amplitude) > RELAXATION_SIGNIFICANCE * amplitude_error:
         return math.nan
     return float(tau)
 
@@ -224,11 +236,14 @@ def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minim
     if not series or len(next(iter(series.values()))) < minimum:
         return ds
     relaxation = _summary_relaxation(ds, "equilibration_kinetic_energy", span)
+    kept = []
     for name, values in series.items():
         if f"{name}_stderr" not in ds:
             continue
         errors = np.array([window_mean_error(values[:, j], window, span, minimum, relaxation)[0]
                            for j in range(values.shape[1])])
+        fallen_back = ~np.isfinite(errors) & np.isfinite(ds[f"{name}_stderr"].values)
+        kept.append(f"{name} {int(fallen_back.sum())} of {errors.size}")
         block = ds[f"{name}_stderr"]
         ds[f"{name}_block_stderr"] = block.copy()
         ds[f"{name}_stderr"] = block.copy(data=np.where(np.isfinite(errors), errors, block.values))
@@ -237,7 +252,8 @@ def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minim
             "(statistical inefficiency per bin; analysis.fields.steady_errors)")
     ds.attrs["flow_error_note"] = (
         f"v_x, shear rate and phi errors from the last {span} equilibration segments with their "
-        f"correlation ({_trend_words(relaxation, 'the kinetic energy')}); block errors in "
+        f"correlation ({_trend_words(relaxation, 'the kinetic energy')}; bins kept at their "
+        f"block errors, too short a series for their correlation: {', '.join(kept)}); block errors in "
         "<name>_block_stderr")
     ds.attrs["flow_relaxation_segments"] = relaxation
     return ds
