@@ -81,6 +81,10 @@ $defs:
         type: array
         items: {type: string}
         description: "cases published in the adopt_from folder that are not adopted but run again with the scene's configuration (e.g. a mixture that did not certify there under an older protocol); publishing the new run replaces its record in cases.json"
+      extend_equilibration:
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0}
+        description: "cases whose equilibration cap (protocol.max_equilibration_time) is raised to this time, (d/g)^0.5, to continue a run stopped before its cap (a pack): the checkpoint's fingerprint leaves the cap out, so the run resumes and goes on past the old cap; a published case must also be in rerun_published; nothing else of the case changes"
       adopt_from: {type: string, description: "a folder this scene was published to (e.g. reference_mixtures): every mixture published there, with its configuration recorded in its cases.json, is a finished output (copied by rule adopt_mixture, never rerun; analysis.campaign.adopt), so that adding a mixture runs only it; a path from the repository root"}
       mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec); changing it reruns nothing"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}

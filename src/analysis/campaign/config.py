@@ -172,6 +172,9 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
         "contact": contact,
         "protocol": dict(scene["protocol"]),
     }
+    extended = (scene.get("extend_equilibration") or {}).get(spec.name)
+    if extended is not None:  # a continued run (checkpoints resume across the cap)
+        config["protocol"]["max_equilibration_time"] = float(extended)
     if spec.study == "tracer":
         config["height"] = studies["base"]["height"]
         tracer = {k: v for k, v in studies["tracer"].items() if k != "sweeps"}
@@ -211,6 +214,35 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
                 if law is not None:
                     config["continuum"]["c_of_phi"] = law
     return copy.deepcopy(config)
+
+
+def extension_problems(where: str, scene: dict) -> list[str]:
+    """What is wrong with ``extend_equilibration`` ({case: cap}): a case the scene does not
+    have, a cap not above the scene's own (nothing to continue), or a published case that
+    is adopted, not rerun (its run would never start)."""
+    extended = scene.get("extend_equilibration") or {}
+    if not extended:
+        return []
+    key = f"{where}.extend_equilibration"
+    study_of = {c.name: study for study, cases in scene_cases(scene).items() for c in cases}
+    names = set(study_of)
+    cap = float(scene["protocol"].get("max_equilibration_time", math.inf))
+    rerun = set(scene.get("rerun_published") or [])
+    problems = []
+    for case, value in sorted(extended.items()):
+        if case not in names:
+            problems.append(f"{key}: {case} is not among the scene's cases "
+                            f"({', '.join(sorted(names))})")
+            continue
+        if float(value) <= cap:
+            problems.append(f"{key}.{case}: {value:g} (d/g)^0.5 does not raise the scene's "
+                            f"cap protocol.max_equilibration_time = {cap:g}; a continued run "
+                            "needs a longer one")
+        if scene.get("adopt_from") and case not in rerun and (
+                PROJECT / scene["adopt_from"] / study_of[case] / case / "fields.nc").is_file():
+            problems.append(f"{key}.{case}: published in {scene['adopt_from']} and adopted; "
+                            f"name it in rerun_published too, or it never runs again")
+    return problems
 
 
 def retarget_file(bracket: dict, case: str) -> str | None:
@@ -508,6 +540,7 @@ def validate_scene(name: str, scene: dict) -> list[str]:
         if unknown:
             problems.append(f"{where}.rerun_published: {', '.join(unknown)} not among the "
                             f"scene's cases ({', '.join(sorted(names))})")
+    problems += extension_problems(where, scene)
     if "tracer" in studies:
         tracer = studies["tracer"]
         height = studies.get("base", {}).get("height")

@@ -70,11 +70,31 @@ class CheckpointError(ValueError):
         self.path, self.reason = Path(path), reason
 
 
-def case_fingerprint(case) -> str:
-    """Hash of every parameter of a case (its ``attributes()``): a checkpoint only resumes
-    the very same case."""
-    text = json.dumps(case.attributes(), sort_keys=True, default=str)
+#: case attributes a checkpoint may resume across: the equilibration's cap decides only
+#: where the segments stop (every segment and verdict before it is the same whatever the
+#: cap), so a run stopped before its cap continues past it once the cap is raised
+#: (``extend_equilibration`` of a scene)
+RESUMABLE_ACROSS = ("protocol_max_equilibration_time",)
+
+
+def _attributes_sha256(attributes: dict) -> str:
+    text = json.dumps(attributes, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def case_fingerprint(case) -> str:
+    """Hash of every parameter of a case (its ``attributes()``) but its equilibration cap
+    (:data:`RESUMABLE_ACROSS`): a checkpoint only resumes the very same case, for as long
+    as its equilibration is allowed to run."""
+    return _attributes_sha256({k: v for k, v in case.attributes().items()
+                               if k not in RESUMABLE_ACROSS})
+
+
+def legacy_case_fingerprint(case) -> str:
+    """The fingerprint of checkpoints written before the cap left it: the hash of every
+    parameter, the cap included (a pack of that time resumes at its own cap; the next
+    checkpoint it writes carries :func:`case_fingerprint`)."""
+    return _attributes_sha256(case.attributes())
 
 
 def arrays_file(directory, generation: int) -> Path:
@@ -173,9 +193,12 @@ class StagedCheckpoint:
 class Checkpointer:
     """Writes and reads the checkpoints of one case in ``directory`` (see the module)."""
 
-    def __init__(self, directory, fingerprint: str, comm=None):
+    def __init__(self, directory, fingerprint: str, comm=None, accepted=()):
         self.directory = Path(directory)
         self.fingerprint = fingerprint
+        #: older fingerprints of the same case that a checkpoint may carry (it is loaded;
+        #: what is written carries ``fingerprint``)
+        self.accepted = {fingerprint, *accepted}
         self.comm = comm
         self.rank = 0 if comm is None else comm.Get_rank()
 
@@ -227,7 +250,7 @@ class Checkpointer:
         if document.get("version") != FORMAT_VERSION:
             raise CheckpointError(path, f"format version {document.get('version')!r}, this "
                                         f"driver reads version {FORMAT_VERSION}")
-        if document.get("fingerprint") != self.fingerprint:
+        if document.get("fingerprint") not in self.accepted:
             raise CheckpointError(path, "written for other case parameters")
         tree = document.get("state")
         if document.get("state_sha256") != _tree_sha256(tree):

@@ -34,7 +34,7 @@ from analysis.dem.case import (
     production_plan,
     profile_bin_edges,
 )
-from analysis.dem.checkpoint import case_fingerprint
+from analysis.dem.checkpoint import case_fingerprint, legacy_case_fingerprint
 from analysis.dem.equilibration import EquilibrationPhase
 from analysis.dem.fragments import render
 from analysis.dem.guards import (
@@ -83,7 +83,8 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         lmp = new_lammps(log_file=lammps_log, comm=comm)
         self.timestep = case.timestep
         super().__init__(case.name, lmp, comm, rng, checkpoint_dir, case_fingerprint(case),
-                         checkpoint_seconds, start=case.initial_arrangement or None)
+                         checkpoint_seconds, start=case.initial_arrangement or None,
+                         accepted_fingerprints=(legacy_case_fingerprint(case),))
         self.progress_seconds = progress_seconds
         saved = self.load_checkpoint()
         if saved is not None:

@@ -44,14 +44,16 @@ class ResumableRun:
     """
 
     def __init__(self, name: str, lmp, comm, rng, checkpoint_dir: str | None, fingerprint: str,
-                 checkpoint_seconds: float = math.inf, start: str | None = None):
+                 checkpoint_seconds: float = math.inf, start: str | None = None,
+                 accepted_fingerprints=()):
         self.name = name
         #: the start of a bracket this run is (its initial arrangement), for the faults
         self.start = start
         self.lmp, self.comm, self.rng = lmp, comm, rng
         self.steps_done = 0
         self.wall_start = time.perf_counter()
-        self.checkpoints = (Checkpointer(checkpoint_dir, fingerprint, comm)
+        self.checkpoints = (Checkpointer(checkpoint_dir, fingerprint, comm,
+                                         accepted=accepted_fingerprints)
                             if checkpoint_dir else None)
         self.checkpoint_seconds = checkpoint_seconds
         self._last_checkpoint = time.perf_counter()
