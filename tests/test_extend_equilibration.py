@@ -17,8 +17,12 @@ from analysis.campaign.config import case_configs, extension_problems, load_conf
 from analysis.dem import signals
 from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
-from analysis.dem.checkpoint import (STATE_FILE, Checkpointer, case_fingerprint,
-                                     legacy_case_fingerprint)
+from analysis.dem.checkpoint import (
+    STATE_FILE,
+    Checkpointer,
+    case_fingerprint,
+    legacy_case_fingerprint,
+)
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 
