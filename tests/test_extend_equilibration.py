@@ -14,6 +14,7 @@ import pytest
 from conftest import PROJECT
 
 from analysis.campaign.config import case_configs, extension_problems, load_config
+from analysis.campaign.progress import format_forecasts
 from analysis.dem import signals
 from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
@@ -25,6 +26,7 @@ from analysis.dem.checkpoint import (
 )
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
+from analysis.fields.bracket_forecast import CLOSING, BracketForecast
 
 #: the segment after which the test's signal arrives (the stopped run's checkpoint holds
 #: this many segments)
@@ -210,3 +212,22 @@ def test_a_wrong_extension_is_refused_before_any_run(scene):
     assert "rerun_published" in problem
     published["rerun_published"] = ["theta25_mH2_fT0.5"]
     assert extension_problems("s", published) == []
+
+
+def forecast_ending_at(total: float) -> BracketForecast:
+    """A closing bracket at t = 1000 whose relaxation agrees at t = ``total``."""
+    return BracketForecast(time=1000.0, segments=100, upper=0, gap=0.3, gap_error=0.03,
+                           noise_floor=(0.03, 0.03), inefficiency=20.0, threshold=0.12,
+                           closing_rate=2e-4, closing_rate_error=5e-5,
+                           time_at_present_rate=900.0, relaxation_time=800.0,
+                           relaxation_time_error=100.0, time_to_agree=total - 1000.0,
+                           free_asymptote=0.0, free_asymptote_error=0.05, outlook=CLOSING)
+
+
+def test_the_forecast_says_how_to_go_on_past_the_cap():
+    """Where the relaxation agrees beyond the cap, the forecast names the way to continue;
+    within it, it says nothing of the kind."""
+    beyond = format_forecasts({"m2": (forecast_ending_at(4000.0), 3200.0, {}, {})})
+    assert "beyond its 3200" in beyond and "extend_equilibration: {m2: <time>}" in beyond
+    within = format_forecasts({"m2": (forecast_ending_at(2000.0), 3200.0, {}, {})})
+    assert "within its 3200" in within and "extend_equilibration" not in within

@@ -146,8 +146,11 @@ def format_forecasts(forecasts: dict) -> str:
             end = result.total_time_to_agree()
             within = ("within" if end <= limit else "beyond") + f" its {limit:.0f} (d/g)^½"
             named = result.outlook in (CLOSING, LEVELLING_OFF) and result.relaxation_determined()
+            beyond = named and end > limit
             lines.append(f"{name} ({result.outlook}): {result.summary()}"
-                         + (f"; agreement on that relaxation {within}" if named else ""))
+                         + (f"; agreement on that relaxation {within}" if named else "")
+                         + (f" (to go on past it: pack the run before the cap, then "
+                            f"extend_equilibration: {{{name}: <time>}})" if beyond else ""))
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
         if straddle:
