@@ -56,6 +56,8 @@ def test_unknown_scene():
     (lambda s: s.setdefault("analysis", {}).update(msd_strain_window=[1.5, 0.5]),
      "analysis.msd_strain_window: [1.5, 0.5] must be [min, max] with min < max"),
     (lambda s: s["studies"]["base"]["sweeps"][0].update(theta_deg=[24.0]), "needs the base case theta25_mu0.5"),
+    (lambda s: s.update(extend_equilibration={"nope": 5000.0}),
+     "extend_equilibration: nope is not among the scene's cases"),
 ])
 def test_semantic_problems_are_reported(mutate, message):
     spec = scene()
