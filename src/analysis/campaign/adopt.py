@@ -20,7 +20,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from analysis.campaign.config import PROJECT, case_configs
+from analysis.campaign.config import PROJECT, case_configs, published_fields
 
 #: the record of the published cases' configurations, in the published folder
 CASES_FILE = "cases.json"
@@ -30,10 +30,6 @@ ADOPTED_STUDIES = ("mixture",)
 
 class AdoptionError(ValueError):
     """A published case cannot be adopted: its record is missing or does not describe it."""
-
-
-def published_fields(folder: Path, study: str, case: str) -> Path:
-    return Path(folder) / study / case / "fields.nc"
 
 
 def write_record(folder, configs: dict[str, dict[str, dict]], replace=()) -> Path:

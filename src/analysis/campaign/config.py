@@ -216,6 +216,11 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
     return copy.deepcopy(config)
 
 
+def published_fields(folder: Path, study: str, case: str) -> Path:
+    """The fields file of ``case`` of ``study`` in a folder a scene was published to."""
+    return Path(folder) / study / case / "fields.nc"
+
+
 def extension_problems(where: str, scene: dict) -> list[str]:
     """What is wrong with ``extend_equilibration`` ({case: cap}): a case the scene does not
     have, a cap not above the scene's own (nothing to continue), or a published case that
@@ -239,7 +244,7 @@ def extension_problems(where: str, scene: dict) -> list[str]:
                             f"cap protocol.max_equilibration_time = {cap:g}; a continued run "
                             "needs a longer one")
         if scene.get("adopt_from") and case not in rerun and (
-                PROJECT / scene["adopt_from"] / study_of[case] / case / "fields.nc").is_file():
+                published_fields(PROJECT / scene["adopt_from"], study_of[case], case).is_file()):
             problems.append(f"{key}.{case}: published in {scene['adopt_from']} and adopted; "
                             f"name it in rerun_published too, or it never runs again")
     return problems
