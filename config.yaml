@@ -207,6 +207,84 @@ scenes:
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
                drag_fit_heights: [10.0]}
 
+  drag_mass_ratio_seed2015:
+    description: >
+      The m_H = 2 bend looked for at 25 degrees with the statistics of 28 (issue 33, point 3):
+      seed 2014's 25-degree tracer cases ordered in their last runs and are left out, so two
+      more independent seeds (2015 here, 2016 beside it) give 210 m_H = 2 runs each at
+      25 degrees only, with 48 m_H = 20 ones, pooled with the seed-2013 scene's 192 by
+      benchmarks/drag_mass_ratio_pooled.py (612 in all). Tracer cases record their own
+      flow's ordering, and runs after an onset are left out of the fit. About 50 min on one
+      core; run both scenes at once, one core each.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 2015
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 2500.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [25.0]}
+      tracer:
+        runs: 48
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [20.0], tracer_height: [10.0]}
+          - {theta_deg: [25.0], mass_ratio: [2.0], tracer_height: [10.0], runs: 210}
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
+               drag_fit_heights: [10.0]}
+
+  drag_mass_ratio_seed2016:
+    description: >
+      The m_H = 2 bend looked for at 25 degrees with the statistics of 28 (issue 33, point 3):
+      seed 2014's 25-degree tracer cases ordered in their last runs and are left out, so two
+      more independent seeds (2016 here, 2015 beside it) give 210 m_H = 2 runs each at
+      25 degrees only, with 48 m_H = 20 ones, pooled with the seed-2013 scene's 192 by
+      benchmarks/drag_mass_ratio_pooled.py (612 in all). Tracer cases record their own
+      flow's ordering, and runs after an onset are left out of the fit. About 50 min on one
+      core; run both scenes at once, one core each.
+    box: {length_x: 6.0, length_z: 6.0}
+    bin_width: 1.0
+    seed: 2016
+    contact: *paper_contact
+    protocol:
+      spinup_time: 20.0
+      segment_time: 10.0
+      steady_window: 6
+      min_equilibration_time: 100.0
+      max_equilibration_time: 2500.0
+      production_time: 100.0
+      n_blocks: 5
+      sample_interval: 0.1
+      msd_max_lag: 4.0
+      msd_fit_start: 1.0
+      msd_origin_interval: 1.0
+    studies:
+      base:
+        height: 20.0
+        sweeps:
+          - {theta_deg: [25.0]}
+      tracer:
+        runs: 48
+        sweeps:
+          - {theta_deg: [25.0], mass_ratio: [20.0], tracer_height: [10.0]}
+          - {theta_deg: [25.0], mass_ratio: [2.0], tracer_height: [10.0], runs: 210}
+    continuum: {b: 0.041, c: 3.0}
+    analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5],
+               drag_fit_heights: [10.0]}
+
   # ---------------------------------------------------------------------------------
   reference_mixtures:
     description: >

@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.fits.drag_pooling import bend_verdict, flow_drift, line_excess, pool, used_points
+from analysis.fits.drag_pooling import bend_verdict, line_excess, pool, used_points
+from analysis.fits.tracer_flow import flow_drift
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ["reference/measurements/drag_mass_ratio", "reference/measurements/drag_mass_ratio_seed2014"]

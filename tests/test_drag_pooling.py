@@ -100,7 +100,7 @@ def test_bend_verdict_is_rarely_wrong_on_synthetic_bends():
 def test_flow_drift_sees_a_flow_that_changes_state_and_not_a_steady_one():
     import xarray as xr
 
-    from analysis.fits.drag_pooling import flow_drift
+    from analysis.fits.tracer_flow import flow_drift
 
     rng = np.random.default_rng(6)
     y = np.arange(0.5, 20.5)

@@ -62,6 +62,15 @@ def test_tracer_outputs(test_scene):
         # the contact force carries most of the tracer weight m_H cos(theta) = 4.5
         total = ds["contact_force_y_normal"] + ds["contact_force_y_tangential"]
         assert np.all((total > 1.0) & (total < 9.0))
+    # its own flow's ordering after every run (one long trajectory can leave the base flow's
+    # disordered state; this layer is too thin for the 3 d windows of the bulk, so NaN), and
+    # the drag fit reads it
+    with xr.open_dataset(test_scene / "tracer" / "theta25_mH5_y3" / "fields.nc") as ds:
+        assert ds["block_layering_amplitude"].shape == (2,)
+        assert ds["block_bond_order"].shape == (2,)
+        status = ds.attrs["ordering_status"]
+    with xr.open_dataset(test_scene / "fits" / "drag.nc") as drag:
+        assert str(drag["flow_ordering_status"].sel(tracer_case="theta25_mH5_y3").values) == status
 
 
 @pytest.mark.slow

@@ -144,9 +144,9 @@ class EquilibrationPhase:
 
     def _record_ordering(self, records: list) -> None:
         """Append the ordering measures of the current state (:mod:`analysis.fields.ordering`):
-        a layer that orders into planes is flagged when it does, not only at the end."""
-        if self.case.tracer is not None:
-            return  # a tracer case runs on the base flow's steady state: measured there
+        a layer that orders into planes is flagged when it does, not only at the end.  A
+        tracer case records it too: its runs follow each other in one long trajectory from
+        the base flow's steady state, which a small box can leave (analysis.fits.tracer_flow)."""
         x = extract.gather(self.lmp, "x", count=3)
         types = extract.gather(self.lmp, "type", integer=True)
         record = ordering_record(x[types != 3], self.case.length_x, self.case.length_z)

@@ -58,7 +58,9 @@ slope would be 2σ from zero (errors scale as 1/√n).
 
 Tracer cases are used when their base flow is steady and their mean height lies in the bulk
 of the base flow (:mod:`analysis.fields.bulk_region`; the paper drops y = 6 and 18 at θ = 22–23°
-for boundary effects).  Every case left out keeps its reason (``reason``: the base flow's
+for boundary effects), with the runs recorded before their own flow ordered
+(:mod:`analysis.fits.tracer_flow`: the later runs are left out and η, φ while recorded come
+from the earlier runs' blocks; ``flow_ordering_status``, ``runs_after_ordering``).  Every case left out keeps its reason (``reason``: the base flow's
 status, the height, no tracer recorded, no viscosity) and its sinking velocity, and the note of
 its inclination names it (:func:`left_out_text`), so a missing c says why it is missing
 wherever it is shown (headline note, fig 4/5, log).
@@ -89,8 +91,10 @@ from analysis.core.formatting import plus_minus
 from analysis.core.variables import describe
 from analysis.fields.bulk_region import bulk_limits
 from analysis.fields.finished_cases import AnalysisSettings, is_steady
+from analysis.fields.ordering import NOT_MEASURED
 from analysis.fits.regression import LineFit, fit_line, fit_proportional, weighted_mean
 from analysis.fits.resampling import jackknife_covariance, jackknife_stderr
+from analysis.fits.tracer_flow import disordered_runs, state_note, state_reason
 
 #: the analysis settings (:class:`analysis.fields.finished_cases.AnalysisSettings`) that
 #: drag_fit_dataset reads, its callees' included: what its rule passes
@@ -192,9 +196,12 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
                        f"{', '.join(f'{h:g}' for h in fit_heights)}): figure 4 only")
     if not is_steady(base):
         reasons.append(f"base flow {base.attrs.get('steady_state_status')}")
+    ordered = state_reason(tracers.attrs)
+    if ordered:
+        reasons.append(ordered)
     if not lower <= y_mean <= upper:
         reasons.append(f"mean height {y_mean:.2f} d outside the bulk [{lower:.2f}, {upper:.2f}] d")
-    if velocity.size == 0:
+    if velocity.size == 0 and not ordered:
         reasons.append("no tracer recorded")
     elif not np.isfinite(np.nanmean(run_means)):
         reasons.append("no viscosity at the tracer heights")
@@ -213,6 +220,10 @@ def tracer_case_point(tracers: xr.Dataset, base: xr.Dataset, settings: AnalysisS
         "viscosity_times_velocity": float(np.nanmean(run_means)),
         "viscosity_times_velocity_stderr": stderr(run_means),
         "reynolds_number": phi_mean * LIGHT_DENSITY * abs(v_mean) / eta_mean if eta_mean > 0 else math.nan,
+        "flow_ordering_status": str(tracers.attrs.get("flow_ordering_status", NOT_MEASURED)),
+        "runs_after_ordering": int(tracers.attrs.get("runs_after_ordering", 0)),
+        "flow_velocity_drift": float(tracers.attrs.get("flow_velocity_drift", math.nan)),
+        "state_note": state_note(tracers.attrs),
         "used": not reasons, "reason": "; ".join(reasons) if reasons else "used",
         # left out only because its height is drawn in fig 4 only
         "by_design": len(reasons) == 1 and reasons[0].endswith("figure 4 only"),
@@ -241,8 +252,9 @@ def _inclination_note(points: list[dict], c_pi: float) -> str:
     """Why c of an inclination is missing, and which of its tracer cases were left out."""
     used = [p for p in points if p["used"]]
     left = left_out_text(points)
+    partial = "; ".join(p["state_note"] for p in used if p.get("state_note"))
     if math.isfinite(c_pi):
-        return f"left out: {left}" if left else ""
+        return "; ".join(x for x in (f"left out: {left}" if left else "", partial) if x)
     if not used:
         return f"no usable tracer case: {left}" if left else "no tracer case"
     velocities = ", ".join(f"{p['case']} v = {plus_minus(p['sinking_velocity'], p['sinking_velocity_stderr'], 3)}"
@@ -407,9 +419,13 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
     Returns the Dataset of ``fits/drag.nc``: per tracer case (dim ``tracer_case``), per
     inclination (dim ``inclination``), c(φ) fit in the attributes.
     """
-    # the profiles while recorded once per case, not once per jackknife replicate
-    tracer_cases = [(case[0], case[1], recorded_flow(case[1], case[2]) if len(case) > 2 else None)
-                    for case in tracer_cases]
+    # the runs before the case's own flow ordered (tracer_flow), and the profiles while
+    # recorded once per case, not once per jackknife replicate
+    guarded = []
+    for case in tracer_cases:
+        tracers, flow = disordered_runs(case[0], case[2] if len(case) > 2 else None)
+        guarded.append((tracers, case[1], None if flow is None else recorded_flow(case[1], flow)))
+    tracer_cases = guarded
     points, inclinations = _fit_inclinations(tracer_cases, settings)
     line = fit_drag_coefficient_of_packing(inclinations, settings)
     line_errors = {"intercept_stderr": line.intercept_stderr, "slope_stderr": line.slope_stderr,
@@ -465,12 +481,15 @@ def drag_fit_dataset(tracer_cases, settings: AnalysisSettings) -> xr.Dataset:
         "viscosity_times_velocity": "mean eta v (x axis of fig 4)",
         "viscosity_times_velocity_stderr": "scatter of the runs",
         "reynolds_number": None, "record_time": None,
+        "runs_after_ordering": "runs recorded after the case's own flow ordered (left out)",
+        "flow_velocity_drift": "largest relative departure of v_x at y0 over tenths of the runs kept from the first tenth",
     }
     ds = xr.Dataset(coords={"tracer_case": ("tracer_case", [p["case"] for p in points])})
     for key, comment in case_columns.items():
         ds[key] = ("tracer_case", np.array([p[key] for p in points], dtype=float),
                    {"comment": comment} if comment else {})
     ds["used"] = ("tracer_case", np.array([int(p["used"]) for p in points]))
+    ds["flow_ordering_status"] = ("tracer_case", np.array([p["flow_ordering_status"] for p in points], dtype=str))
     ds["reason"] = ("tracer_case", np.array([p["reason"] for p in points], dtype=str))
     ds["window_reference"] = ("tracer_case", np.array([p["window_reference"] for p in points], dtype=str))
     inclination_columns = ("c_pi", "c_pi_stderr", "c", "c_stderr", "packing_fraction",

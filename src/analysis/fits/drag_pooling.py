@@ -52,25 +52,6 @@ def used_points(drag: xr.Dataset) -> list[dict]:
     return points
 
 
-def flow_drift(fields: xr.Dataset, height: float, parts: int = 10) -> dict:
-    """How far a tracer case's own flow moved while its runs were recorded: the velocity
-    v_x at ``height`` (the bin containing it) per block, averaged over ``parts`` consecutive
-    parts of the blocks; the largest relative departure of a part from the first part.  The
-    runs of one case follow each other in one trajectory, so a flow that changes state
-    (a small box ordering into sliding planes) changes η under the later tracers while the
-    fit uses one η for the case."""
-    velocity = np.asarray(fields["block_velocity_x"].values, dtype=float)
-    y = np.asarray(fields["y"].values, dtype=float)
-    column = int(np.argmin(np.abs(y - height)))
-    series = velocity[:, column]
-    chunks = np.array_split(series, min(parts, series.size))
-    means = np.array([float(np.nanmean(c)) for c in chunks])
-    departure = (means - means[0]) / means[0]
-    worst = int(np.argmax(np.abs(departure)))
-    return {"height": float(y[column]), "part_means": means.tolist(),
-            "largest_departure": float(departure[worst]), "at_part": worst}
-
-
 def pool(points: list[dict]) -> dict:
     """Run-weighted mean of independent tracer cases of one (θ, m_H, y0) with its error and
     the χ² of the cases about it (degrees of freedom: cases − 1)."""
