@@ -335,12 +335,14 @@ scenes:
             - reference_mixtures/mixture/theta25_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta28_mH3_fT0.5/fields.nc
             - reference_mixtures/mixture/theta25_mH3_fT0.25/fields.nc
+            - reference_mixtures/mixture/theta25_mH2_fT0.5/fields.nc
+          # the misses on a line along m_H (m_H 3: 0.997-1.001, m_H 2: 1.005): m_H 1.5 at
+          # 1.008 (estimate 0.6965 against 0.6904 from the m_H 3 mean); at m_H 3 the line
+          # gives the m_H 3 points' mean
+          target_along: mass_ratio
           # a pair that could not straddle (missing start named by the powered test) is
           # recorded here by `python -m analysis.campaign retarget`; its case aims anew
           retarget_from: reference_mixtures/retarget
-          # for m_H 1.5, once m_H 2 is certified and published: add its fields.nc to
-          # target_from and set target_along: mass_ratio (the miss rises toward low m_H; the
-          # line needs two values of m_H); not while a pack of this scene is running
         # the paper's three sweeps through 25/3/0.5 (figs 6-17; issue 35). The published
         # mixtures are adopted (adopt_from, cases.json); each other one is about one
         # relaxation time with the new protocol (python -m analysis.campaign estimate

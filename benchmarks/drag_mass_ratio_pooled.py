@@ -4,8 +4,10 @@
 Run:  .venv/bin/python benchmarks/drag_mass_ratio_pooled.py   (the package installed, as the README sets up)
 
 Reads the ``fits/drag.nc`` of the published scenes ``drag_mass_ratio`` (seed 2013, 192 m_H 2
-runs per inclination, its first 48 the reference's) and ``drag_mass_ratio_seed2014`` (seed
-2014, its own base flows), pools the tracer cases of each (θ, m_H) over the scenes, and tests
+runs per inclination, its first 48 the reference's), ``drag_mass_ratio_seed2014`` (seed
+2014, its own base flows) and ``drag_mass_ratio_seed2015`` / ``_seed2016`` (25° only, 210
+m_H 2 runs each, with their own flow's ordering recorded: runs after an onset are out of
+their fits, :mod:`analysis.fits.tracer_flow`), pools the tracer cases of each (θ, m_H) over the scenes, and tests
 the line through the origin of eq. (3.28) that the m_H = 20 tracers set: the m_H 2 excess
 Δ ± σ_Δ, the bend's presence Δ/σ_Δ, and the exclusion of the bend the reference's 48 m_H 2
 runs first showed (Δ₀ read from reference/fits/drag.nc, the hypothesis; those runs are part of
@@ -30,7 +32,9 @@ from analysis.fits.drag_pooling import bend_verdict, line_excess, pool, used_poi
 from analysis.fits.tracer_flow import flow_drift
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENES = ["reference/measurements/drag_mass_ratio", "reference/measurements/drag_mass_ratio_seed2014"]
+SCENES = ["reference/measurements/drag_mass_ratio", "reference/measurements/drag_mass_ratio_seed2014",
+          "reference/measurements/drag_mass_ratio_seed2015",
+          "reference/measurements/drag_mass_ratio_seed2016"]
 HYPOTHESIS = "reference/fits/drag.nc"
 LIGHT, HEAVY, HEIGHT = 2.0, 20.0, 10.0
 #: height (d) of the velocity whose drift over a tracer case's runs is reported: the bulk's
@@ -117,7 +121,10 @@ def main() -> None:
         verdict = bend_verdict(result["excess"], result["excess_stderr"],
                                first["excess"] if first else float("nan"))
         per_scene = {p["scene"]: {"n_runs": p["n_runs"], "eta_v": p["eta_v"],
-                                  "eta_v_stderr": p["eta_v_stderr"]} for p in by_key[light_key]}
+                                  "eta_v_stderr": p["eta_v_stderr"],
+                                  "flow_ordering_status": p["flow_ordering_status"],
+                                  "runs_after_ordering": p["runs_after_ordering"]}
+                     for p in by_key[light_key]}
         rows.append({"theta_deg": theta, "light": light, "heavy": heavy, **result,
                      "first_sample": first, **verdict, "light_per_scene": per_scene})
 
@@ -138,6 +145,13 @@ def main() -> None:
               f"| {first_text} | {r['excluded_sigma']:.1f}σ | {r['verdict']} "
               f"| {r['c_light']:.2f} ± {r['c_light_stderr']:.2f} "
               f"| {r['c_heavy']:.2f} ± {r['c_heavy_stderr']:.2f} |")
+    print()
+    print("| θ | scene | m_H 2 runs used | η v | own flow while recorded | runs after an ordering onset |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        for scene, v in r["light_per_scene"].items():
+            print(f"| {r['theta_deg']:g}° | {scene} | {v['n_runs']} | {v['eta_v']:.3f} ± "
+                  f"{v['eta_v_stderr']:.3f} | {v['flow_ordering_status']} | {v['runs_after_ordering']} |")
     by_mass = mixture_slopes(ROOT / args.mixtures)
     print()
     print("| mixtures, m_H | cases (certified) | slope ratio r, weighted (statistical error) "

@@ -37,6 +37,12 @@ DECISIVE_SIGMA = 5.0
 def used_points(drag: xr.Dataset) -> list[dict]:
     """The used tracer cases of a ``fits/drag.nc`` as dicts (θ, m_H, y0, runs, F, η v ± σ)."""
     points = []
+    # the case's own flow state while recorded (analysis.fits.tracer_flow; fits before
+    # 2026-12-24 did not record it)
+    status = (drag["flow_ordering_status"].values if "flow_ordering_status" in drag
+              else np.full(drag.sizes["tracer_case"], "not_measured"))
+    after = (drag["runs_after_ordering"].values if "runs_after_ordering" in drag
+             else np.zeros(drag.sizes["tracer_case"]))
     for i, case in enumerate(drag["tracer_case"].values):
         if not bool(drag["used"].values[i]):
             continue
@@ -48,6 +54,7 @@ def used_points(drag: xr.Dataset) -> list[dict]:
             "net_force": float(drag["net_force"].values[i]),
             "eta_v": float(drag["viscosity_times_velocity"].values[i]),
             "eta_v_stderr": float(drag["viscosity_times_velocity_stderr"].values[i]),
+            "flow_ordering_status": str(status[i]), "runs_after_ordering": int(after[i]),
         })
     return points
 
