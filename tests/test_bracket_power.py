@@ -80,12 +80,20 @@ def test_the_profile_separation_of_complete_segregation_is_one():
     assert profile_scaled_separation(y, f, np.ones_like(y)) == pytest.approx(1.0, abs=1e-4)
 
 
-def test_an_uncertified_mixture_cannot_correct_the_estimate():
-    """The m_H 2 mixture ended steady_one_sided: it measures no miss."""
+def test_an_uncertified_mixture_cannot_correct_the_estimate(tmp_path):
+    """A mixture that ended steady_one_sided (as the first m_H 2 run did) measures no miss;
+    the same file certified does."""
+    import xarray as xr
+
     from analysis.dem.targeted import TargetError, read_neighbour
 
+    certified = MIXTURES / "theta25_mH2_fT0.5" / "fields.nc"
+    assert read_neighbour(certified, 0.041, 3.0, None, 0.58).measured_ratio > 0
+    with xr.open_dataset(certified) as ds:
+        uncertified = ds.load().assign_attrs(steady_state_status="steady_one_sided")
+    uncertified.to_netcdf(tmp_path / "fields.nc")
     with pytest.raises(TargetError, match="not a certified bracketed mixture"):
-        read_neighbour(MIXTURES / "theta25_mH2_fT0.5" / "fields.nc", 0.041, 3.0, None, 0.58)
+        read_neighbour(tmp_path / "fields.nc", 0.041, 3.0, None, 0.58)
 
 
 def test_the_estimate_of_the_canonical_mixture_from_its_neighbours():

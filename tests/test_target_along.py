@@ -70,9 +70,16 @@ def scene():
 
 
 def test_the_scene_refuses_a_line_its_neighbours_cannot_draw(scene):
-    """The committed neighbours are all m_H 3: along m_H they give no line (a clear error
-    before any run), along θ they do; an unknown variable is named."""
-    bracket = copy.deepcopy(scene["studies"]["mixture"]["bracket"])
+    """The committed m_H 3 neighbours alone: along m_H they give no line (a clear error
+    before any run), along θ they do; with the certified m_H 2 (the scene as committed)
+    they give one along m_H; an unknown variable is named."""
+    committed = copy.deepcopy(scene["studies"]["mixture"]["bracket"])
+    assert committed["target_along"] == "mass_ratio"
+    assert any("mH2_" in path for path in committed["target_from"])
+    assert target_along_problems("s", committed) == []
+    bracket = copy.deepcopy(committed)
+    bracket["target_from"] = [p for p in committed["target_from"] if "mH3_" in p]
+    bracket["target_along"] = None
     assert target_along_problems("s", bracket) == []  # unset
     bracket["target_along"] = "mass_ratio"
     (problem,) = target_along_problems("s", bracket)
