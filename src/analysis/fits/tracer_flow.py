@@ -72,26 +72,23 @@ def disordered_runs(tracers: xr.Dataset, flow: xr.Dataset | None):
     status, onset = NOT_MEASURED, math.nan
     if flow is not None and "block_layering_amplitude" in flow:
         status, onset = ordering_status(flow["block_layering_amplitude"].values)
+    ordered = status == ORDERED
+    if ordered and onset > 0 and "block_number_density" not in flow:
+        raise ValueError(f"{tracers.attrs.get('case')}: its fields record ordering but no "
+                         "block means to rebuild the disordered runs' flow from")
     runs = tracers["block"].values
-    after = 0
     kept_blocks = None if flow is None or "block" not in flow.dims else flow.sizes["block"]
-    if status == ORDERED:
+    after = 0
+    if ordered:
         kept_blocks = int(onset)
-        keep = runs < kept_blocks
-        after = int(np.unique(runs[~keep]).size)
-        tracers = tracers.isel(tracer=np.flatnonzero(keep))
+        after = int(np.unique(runs[runs >= kept_blocks]).size)
+        tracers = tracers.isel(tracer=np.flatnonzero(runs < kept_blocks))
     drift = math.nan
     height = tracers.attrs.get("tracer_height")
     if kept_blocks and "block_velocity_x" in flow and height is not None:
         drift = flow_drift(flow.isel(block=slice(0, kept_blocks)), float(height))["largest_departure"]
-    if status == ORDERED:
-        if kept_blocks == 0:
-            flow = None
-        elif "block_number_density" in flow:
-            flow = rebuild_fields(flow, slice(0, kept_blocks))
-        else:
-            raise ValueError(f"{tracers.attrs.get('case')}: its fields record ordering but no "
-                             "block means to rebuild the disordered runs' flow from")
+    if ordered:
+        flow = rebuild_fields(flow, slice(0, kept_blocks)) if kept_blocks else None
     tracers.attrs.update({"flow_ordering_status": status,
                           "flow_ordering_onset_run": -1 if math.isnan(onset) else int(onset),
                           "runs_after_ordering": after, "flow_velocity_drift": drift})
