@@ -190,6 +190,12 @@ def test_retarget_case_writes_the_record_and_moves_the_checkpoints(scene, tmp_pa
         retarget_case(SCENE, retarget_scene, "theta25_mH3_fT0.5", results)
     with pytest.raises(RetargetError, match="retarget_from"):
         retarget_case(SCENE, scene, CASE, results)
+    # a results folder that is not the scene's (one level too deep or too high) says where it
+    # looked, and writes no record
+    before = path.read_text()
+    with pytest.raises(RetargetError, match=r"no checkpoints under .*checkpoints/mixture/theta22"):
+        retarget_case(SCENE, retarget_scene, CASE, results / SCENE)
+    assert path.read_text() == before
 
 
 def test_common_steady_state_recovers_a_known_state_within_its_bounds():

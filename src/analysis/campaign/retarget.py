@@ -58,6 +58,10 @@ def retarget_case(scene_name: str, scene: dict, case: str, results: Path,
     if (Path(results) / "mixture" / case / "fields.nc").exists():
         raise RetargetError(f"{case} has finished ({results}/mixture/{case}/fields.nc): its "
                             "verdict is in its fields file; nothing to retarget")
+    if not directory.is_dir():
+        raise RetargetError(f"{case} has no checkpoints under {directory} (is {results} the "
+                            f"scene's results folder, results/{scene_name}?); a pair is "
+                            "retargeted from the checkpoints of its stopped or unpacked run")
     try:
         record = retarget_record(config, states, straddle_segments(config["bracket"]))
     except TargetError as error:
