@@ -8,6 +8,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from analysis.comparison.flow_misses import flow_disagreement_reason
 from analysis.comparison.steady import disagreement_reason
 from analysis.core.formatting import is_finite_number, plus_minus
 from analysis.fields.steady_state import ONE_SIDED
@@ -99,9 +100,11 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
         units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
         units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
         errors = comp.attrs.get("dem_flow_errors")
+        reason = flow_disagreement_reason(comp, name) if v == DISAGREE else ""
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
                          f"RMS {rms:.3g}{' ' + units if units else ''}, RMS/σ = {norm:.3g}", v,
-                         prefix + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²"
+                         prefix + (f"disagree because: {reason}; " if reason else "")
+                         + "agree = RMS/σ ≤ 2 over the bulk, σ² = σ_DEM² + σ_model²"
                          + (f"; {errors}" if errors else ""), section,
                          f"prediction/{name}/{comp.attrs['case']}"))
     return rows

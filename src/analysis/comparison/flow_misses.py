@@ -1,0 +1,143 @@
+"""What a flow profile's disagreement between the predictor and the DEM is made of (§4.3,
+figs 15–16; issue 33, point 4: "for each disagreement, its measured reason").
+
+The predictor's v_x, γ̇ and φ are compared with the DEM's over the bulk bins y₀ … y_n
+(:mod:`analysis.comparison.steady`).  A row that disagrees (RMS/σ > 2) is explained here from
+the same comparison file, without new fits:
+
+* **v_x, split at the bulk's lowest bin.**  With Δv(y) = v_DEM(y) − v_model(y) and
+  γ̇ = dv_x/dy,
+
+      Δv(y_n) = Δv(y₀) + [Δv(y_n) − Δv(y₀)],     Δv(y_n) − Δv(y₀) ≈ ∫_{y₀}^{y_n} Δγ̇ dy,
+
+  so the miss at the top of the bulk is what the layer below the bulk hands up (the base
+  layer, y < y₀: Δv(y₀)) plus what the bulk's own shear rate adds.  Each part is judged
+  against its error, σ₀ at y₀ and (σ₀² + σ_n²)^½ for the change (σ² = σ_DEM² + σ_model²
+  per bin, the bins taken as independent).  Beside it, the shift of the model's no-slip
+  plane that fits best (``velocity_offset``, :func:`analysis.comparison.steady.fit_velocity_offset`)
+  and its χ²/ν: ≤ 2 means that a shift alone reproduces the DEM's v_x (the shape agrees).
+* **γ̇ and φ**: the mean difference over the bulk with its error (independent bins), and the
+  RMS/σ in the lower, middle and upper third of the bulk, which says where the miss lies (the
+  base layer, the mixing zone, the surface layer).
+
+The words are built from the numbers alone, so the same comparison always gives the same
+reason; the thresholds are the headline's (|z| ≥ 2 for a part, χ²/ν ≤ 2 for a shift).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+#: |z| from which a part of a miss counts, and the χ²/ν up to which a shift explains v_x
+PART_Z = 2.0
+SHIFT_CHI2 = 2.0
+#: the flow profiles explained here, with their symbols
+EXPLAINED = {"velocity_x": "v_x", "shear_rate": "γ̇", "packing_fraction": "φ"}
+
+
+def _bulk_profile(comparison: xr.Dataset, name: str):
+    """(y, Δ = DEM − model, σ) over the bulk bins with finite values."""
+    bulk = comparison["in_bulk"].values.astype(bool)
+    y = comparison["y"].values
+    dem = comparison[f"dem_{name}"].values
+    model = comparison[f"predicted_{name}"].values
+    sigma = np.hypot(np.nan_to_num(comparison[f"dem_{name}_stderr"].values),
+                     np.nan_to_num(comparison[f"predicted_{name}_stderr"].values))
+    keep = bulk & np.isfinite(dem) & np.isfinite(model) & (sigma > 0)
+    return y[keep], (dem - model)[keep], sigma[keep], model[keep]
+
+
+def velocity_parts(comparison: xr.Dataset) -> dict:
+    """The v_x miss split at the bulk's lowest bin: ``base`` = Δv(y₀) and ``bulk`` =
+    Δv(y_n) − Δv(y₀), each with its error and z, plus y₀, y_n and the relative miss at y₀."""
+    y, delta, sigma, model = _bulk_profile(comparison, "velocity_x")
+    if y.size < 2:
+        return {}
+    base, base_err = float(delta[0]), float(sigma[0])
+    bulk, bulk_err = float(delta[-1] - delta[0]), float(math.hypot(sigma[0], sigma[-1]))
+    return {"lowest": float(y[0]), "highest": float(y[-1]),
+            "base": base, "base_stderr": base_err, "base_z": base / base_err,
+            "base_relative": base / float(model[0]) if model[0] else math.nan,
+            "bulk": bulk, "bulk_stderr": bulk_err, "bulk_z": bulk / bulk_err}
+
+
+def thirds(comparison: xr.Dataset, name: str) -> dict:
+    """Mean Δ over the bulk with its error (independent bins) and the RMS/σ of the lower,
+    middle and upper third of the bulk bins."""
+    y, delta, sigma, _ = _bulk_profile(comparison, name)
+    if y.size < 3:
+        return {}
+    z = delta / sigma
+    parts = np.array_split(np.arange(y.size), 3)
+    return {"mean": float(delta.mean()), "mean_stderr": float(np.sqrt(np.sum(sigma ** 2)) / y.size),
+            "thirds": tuple(float(np.sqrt(np.mean(z[i] ** 2))) for i in parts),
+            "edges": tuple((float(y[i[0]]), float(y[i[-1]])) for i in parts)}
+
+
+def _where(parts: dict) -> str:
+    names = ("lower", "middle", "upper")
+    rms = parts["thirds"]
+    spans = ", ".join(f"{n} third (y {a:g}–{b:g} d) {r:.2g}"
+                      for n, (a, b), r in zip(names, parts["edges"], rms))
+    large = [n for n, r in zip(names, rms) if r > PART_Z]
+    where = ("in every third" if len(large) == 3 else
+             "in the " + " and ".join(large) + " third" + ("s" if len(large) > 1 else "")
+             if large else "spread over the bulk (no third above RMS/σ 2)")
+    return f"RMS/σ by thirds of the bulk: {spans}; the miss lies {where}"
+
+
+def _side(value: float, faster: str, slower: str) -> str:
+    return faster if value > 0 else slower
+
+
+def flow_disagreement_reason(comparison: xr.Dataset, name: str) -> str:
+    """The measured make-up of the predictor's miss in the flow profile ``name``
+    (``velocity_x``, ``shear_rate`` or ``packing_fraction``) against the DEM: see the module
+    docstring.  Empty where the comparison lacks the profile."""
+    if name not in EXPLAINED or f"dem_{name}" not in comparison:
+        return ""
+    units = _units(comparison, name)
+    if name == "velocity_x":
+        parts = velocity_parts(comparison)
+        if not parts:
+            return ""
+        share = [label for label, z in (("the base layer", parts["base_z"]),
+                                        ("the bulk shear rate", parts["bulk_z"])) if abs(z) >= PART_Z]
+        text = (f"at the bulk's lowest bin (y = {parts['lowest']:g} d) the DEM's v_x is "
+                f"{abs(parts['base']):.3g} ± {parts['base_stderr']:.2g}{units} "
+                f"{_side(parts['base'], 'faster', 'slower')} than the model's "
+                f"({100 * parts['base_relative']:+.1f} %, z {parts['base_z']:+.1f}: handed up by the base "
+                f"layer below it); across the bulk to y = {parts['highest']:g} d the difference changes by "
+                f"{parts['bulk']:+.3g} ± {parts['bulk_stderr']:.2g}{units} (z {parts['bulk_z']:+.1f}: "
+                "the bulk shear rate's share, ∫ Δγ̇ dy); so the miss comes from "
+                + (" and ".join(share) if share else "neither part alone (each within 2σ)"))
+        if "velocity_offset" in comparison:
+            delta, chi2 = float(comparison["velocity_offset"]), float(comparison["velocity_offset_chi2_reduced"])
+            if math.isfinite(delta) and math.isfinite(chi2):
+                text += (f"; moving the model's no-slip plane by δ = {delta:.2f} ± "
+                         f"{float(comparison['velocity_offset_stderr']):.2f} d leaves χ²/ν = {chi2:.3g}"
+                         + (": a shift alone reproduces the DEM's v_x (the shape agrees)"
+                            if chi2 <= SHIFT_CHI2 else ": a shift alone does not explain it"))
+        return text
+    parts = thirds(comparison, name)
+    if not parts:
+        return ""
+    symbol = EXPLAINED[name]
+    sense = ("faster" if name == "shear_rate" else "denser", "slower" if name == "shear_rate" else "looser")
+    mean_z = parts["mean"] / parts["mean_stderr"] if parts["mean_stderr"] > 0 else math.nan
+    return (f"the DEM's {symbol} is on average {abs(parts['mean']):.3g} ± {parts['mean_stderr']:.2g}{units} "
+            f"{_side(parts['mean'], *sense)} than the model's over the bulk (z {mean_z:+.1f}); "
+            + _where(parts))
+
+
+def _units(comparison: xr.Dataset, name: str) -> str:
+    if "variable_units" not in comparison or "variable" not in comparison.coords:
+        return ""
+    variables = [str(v) for v in comparison["variable"].values]
+    if name not in variables:
+        return ""
+    units = str(comparison["variable_units"].values[variables.index(name)])
+    return "" if units in ("1", "") else f" {units}"
