@@ -133,11 +133,18 @@ def flow_disagreement_reason(comparison: xr.Dataset, name: str) -> str:
             + _where(parts))
 
 
-def _units(comparison: xr.Dataset, name: str) -> str:
+def variable_units(comparison: xr.Dataset, name: str) -> str:
+    """The units of a compared variable as a reader writes them: "" for a dimensionless one
+    (CF's "1") or where the comparison does not say."""
     if "variable_units" not in comparison or "variable" not in comparison.coords:
         return ""
     variables = [str(v) for v in comparison["variable"].values]
     if name not in variables:
         return ""
     units = str(comparison["variable_units"].values[variables.index(name)])
-    return "" if units in ("1", "") else f" {units}"
+    return "" if units == "1" else units
+
+
+def _units(comparison: xr.Dataset, name: str) -> str:
+    units = variable_units(comparison, name)
+    return f" {units}" if units else ""

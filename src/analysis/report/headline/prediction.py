@@ -8,7 +8,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from analysis.comparison.flow_misses import flow_disagreement_reason
+from analysis.comparison.flow_misses import flow_disagreement_reason, variable_units
 from analysis.comparison.steady import disagreement_reason
 from analysis.core.formatting import is_finite_number, plus_minus
 from analysis.fields.steady_state import ONE_SIDED
@@ -97,8 +97,7 @@ def _profile_rows(comp: xr.Dataset, status: str, section: str) -> list[dict]:
         j = variables.index(name)
         rms, norm = float(comp["rms_difference"].values[j]), float(comp["rms_normalised_difference"].values[j])
         v, prefix = _certified(_rms_verdict(norm), status)
-        units = str(comp["variable_units"].values[j]) if "variable_units" in comp else ""
-        units = "" if units == "1" else units  # CF's unit of a dimensionless quantity
+        units = variable_units(comp, name)
         errors = comp.attrs.get("dem_flow_errors")
         reason = flow_disagreement_reason(comp, name) if v == DISAGREE else ""
         rows.append(_row(f"predictor vs DEM {label}, {comp.attrs['case']}", "matches (figs 15-17)",
