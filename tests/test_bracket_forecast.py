@@ -272,3 +272,56 @@ def test_a_gap_that_has_not_moved_gives_no_relaxation_time():
             assert not result.relaxation_determined()
             assert "τ not determined yet" in result.summary() and "t ≈" not in result.summary()
     assert checked >= 3
+
+
+def test_crossed_starts_are_told_apart_and_never_given_a_negative_time():
+    """The start that began above ends below the other (the m_H 1.5 pair at t = 1700: gap
+    −0.15 d, whose present-rate time read '−2028 more'): the forecast says ``crossed``,
+    with no relaxation numbers, and its time is that of |G| at the present rate — infinite
+    for a gap that holds, the known answer for one that closes."""
+    rng = np.random.default_rng(11)
+    t = SEGMENT * np.arange(1, 181)
+    # over relaxes from 13.0 to 11.8, under from 11.0 to 12.0 (τ = 150): they cross, then hold
+    over = 11.8 + 1.2 * np.exp(-(t - t[0]) / 150.0) + ar1(rng, t.size, 0.6, 0.02)
+    under = 12.0 - 1.0 * np.exp(-(t - t[0]) / 150.0) + ar1(rng, t.size, 0.6, 0.02)
+    held = bf.forecast(t, over, under, window=12, separation_precision=0.05)
+    assert held.outlook == bf.CROSSED and held.upper == 0 and held.gap < -held.threshold
+    assert math.isnan(held.relaxation_time) and not held.relaxation_determined()
+    assert held.time_at_present_rate > 0 and held.time_to_agree == held.time_at_present_rate
+    assert "crossed" in held.summary() and "τ" not in held.summary()
+    # a crossed gap closing at 0.001 d per (d/g)^½ over its last 40 segments: the time to
+    # the threshold is (|G| − G*)/0.001 (its own noise allowing)
+    closing_times, expected = [], []
+    for seed in range(20):
+        rng = np.random.default_rng(200 + seed)
+        t = SEGMENT * np.arange(1, 101)
+        gap = np.where(t < 600, 1.0 - 3e-3 * t, -0.8 + 0.001 * (t - 600))
+        low = 12.0 + ar1(rng, t.size, 0.5, 0.01)
+        high = low + gap + ar1(rng, t.size, 0.5, 0.01)
+        result = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+        assert result.outlook == bf.CROSSED
+        assert abs(result.closing_rate - 0.001) < 3 * result.closing_rate_error + 1e-4
+        closing_times.append(result.time_at_present_rate)
+        expected.append((abs(result.gap) - result.threshold) / 0.001)
+        assert "crossed" in result.summary() and f"t ≈ {result.total_time_to_agree():.0f}" \
+            in result.summary()
+    assert abs(np.median(np.array(closing_times) / np.array(expected)) - 1) < 0.15
+
+
+def test_the_forecast_command_does_not_advise_a_new_pair_for_crossed_starts():
+    """A straddle test that misses a start advises a new pair, unless the forecast says the
+    starts have crossed (the steady state then lies within their wander)."""
+    from analysis.campaign.progress import format_forecasts
+    rng = np.random.default_rng(11)
+    t = SEGMENT * np.arange(1, 181)
+    over = 11.8 + 1.2 * np.exp(-(t - t[0]) / 150.0) + ar1(rng, t.size, 0.6, 0.02)
+    under = 12.0 - 1.0 * np.exp(-(t - t[0]) / 150.0) + ar1(rng, t.size, 0.6, 0.02)
+    crossed = bf.forecast(t, over, under, window=12, separation_precision=0.05)
+    t, (high, low) = relaxing_pair(np.random.default_rng(3))
+    closing = bf.forecast(t, high, low, window=6, separation_precision=0.05)
+    assert (crossed.outlook, closing.outlook) == (bf.CROSSED, bf.CLOSING)
+    missing = {"bracket_start_offset_z": (3.4, -1.1), "bracket_missing_start": "below"}
+    text = {k: format_forecasts({"m": (f, 3200.0, {}, missing)})
+            for k, f in (("crossed", crossed), ("closing", closing))}
+    assert "retarget" in text["closing"] and "have crossed" not in text["closing"]
+    assert "retarget" not in text["crossed"] and "have crossed" in text["crossed"]

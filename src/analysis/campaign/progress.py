@@ -20,7 +20,13 @@ import numpy as np
 
 from analysis.campaign.adopt import effective_case_configs
 from analysis.dem.checkpoint import read_committed_state
-from analysis.fields.bracket_forecast import CLOSING, LEVELLING_OFF, BracketForecast, forecast
+from analysis.fields.bracket_forecast import (
+    CLOSING,
+    CROSSED,
+    LEVELLING_OFF,
+    BracketForecast,
+    forecast,
+)
 from analysis.fields.ordering import LAYERING_THRESHOLD, NOT_MEASURED, ordering_status
 
 
@@ -110,14 +116,19 @@ def scene_forecasts(scene: dict, results: Path) -> dict[str, tuple]:
     return out
 
 
-def format_straddle(name: str, verdict: dict) -> str:
-    """'powered straddle test: offset z +3.51 / +0.40, missing start below (…)'."""
+def format_straddle(name: str, verdict: dict, crossed: bool = False) -> str:
+    """'powered straddle test: offset z +3.51 / +0.40, missing start below (…)'; with
+    ``crossed`` (the forecast's outlook: the starts have passed each other) a missing start
+    is not a start on the wrong side, and no new pair is advised."""
     z = " / ".join(f"{v:+.2f}" for v in verdict["bracket_start_offset_z"])
     missing = verdict["bracket_missing_start"]
     advice = {"none": "it straddles",
               "both": "neither start has moved yet",
               }.get(missing, "if it stays so, stop the pair and aim a new one at it: "
                              f"python -m analysis.campaign retarget --case {name}")
+    if crossed and missing in ("above", "below"):
+        advice = ("but the starts have crossed, so the steady state lies within their wander: "
+                  "a new pair would not help, longer windows would")
     return f"powered straddle test: offset z {z}, missing start {missing} ({advice})"
 
 
@@ -154,5 +165,6 @@ def format_forecasts(forecasts: dict) -> str:
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
         if straddle:
-            lines.append(f"  {format_straddle(name, straddle)}")
+            crossed = result is not None and result.outlook == CROSSED
+            lines.append(f"  {format_straddle(name, straddle, crossed)}")
     return "\n".join(lines)

@@ -33,9 +33,18 @@ lockstep), with the upper start the one whose first Δy is larger:
      history (one arrested, or a slower process than either fit sees): the forecast of 2
      is then not supported by the data (``outlook`` ``levelling_off``).
 
-``outlook``: ``agreed`` (G ≤ G*), ``closing`` (the relaxation fit decays and the free fit
-allows agreement), ``levelling_off`` (see 3) or ``not_closing`` (no decaying fit, or the
-gap widens at the present rate by more than two of its standard errors).
+``outlook``: ``agreed`` (|G| ≤ G*), ``closing`` (the relaxation fit decays and the free fit
+allows agreement), ``levelling_off`` (see 3), ``not_closing`` (no decaying fit, or the
+gap widens at the present rate by more than two of its standard errors) or ``crossed``.
+
+Crossed starts (G < −G*: the start that began above now lies below the other, by more than
+the threshold): each has passed the other's level, so the steady state lies between their
+window means, and what keeps them apart is their wander, not a relaxation still to come —
+the fits 2 and 3, which model a gap decaying from the side it started on, do not apply
+(their numbers are NaN).  The time to agreement is then the present rate's alone, on |G|:
+(|G| − G*)/(−d|G|/dt), infinite when |G| is not shrinking.  (Before this case was told
+apart the present rate's time came out negative: m_H 1.5 at t = 1700, gap −0.15 d, read
+"−2028 more".)
 """
 
 from __future__ import annotations
@@ -58,7 +67,8 @@ Z_MAX = 3.0
 #: the two starts are said to level off apart
 LEVEL_OFF_SIGMAS = 2.0
 
-AGREED, CLOSING, LEVELLING_OFF, NOT_CLOSING = "agreed", "closing", "levelling_off", "not_closing"
+AGREED, CLOSING, LEVELLING_OFF, NOT_CLOSING, CROSSED = (
+    "agreed", "closing", "levelling_off", "not_closing", "crossed")
 
 
 @dataclass(frozen=True)
@@ -73,7 +83,7 @@ class BracketForecast:
     noise_floor: tuple           #: window error of Δy of (upper, lower)
     inefficiency: float
     threshold: float
-    closing_rate: float          #: −dG/dt over the last RATE_SPAN segments
+    closing_rate: float          #: −dG/dt over the last RATE_SPAN segments (−d|G|/dt crossed)
     closing_rate_error: float
     time_at_present_rate: float  #: more time to G* at that rate (undershoots a relaxation)
     relaxation_time: float       #: τ of G = B e^{−t/τ}
@@ -100,6 +110,15 @@ class BracketForecast:
             return text + ": agreed on Δy"
         if self.outlook == NOT_CLOSING:
             return text + f": not closing (rate {self.closing_rate:.2g} ± {self.closing_rate_error:.1g} d per (d/g)^½)"
+        if self.outlook == CROSSED:
+            text += ("; crossed: the start that began above lies below the other, so the steady "
+                     "state lies between them and the gap is their wander; |gap| ")
+            if math.isinf(self.time_at_present_rate):
+                return text + (f"not shrinking (closing rate {self.closing_rate:.2g} ± "
+                               f"{self.closing_rate_error:.1g} d per (d/g)^½)")
+            return text + (f"closing {self.closing_rate:.2g} ± {self.closing_rate_error:.1g} d per "
+                           f"(d/g)^½: {self.time_at_present_rate:.0f} more at that rate "
+                           f"(t ≈ {self.total_time_to_agree():.0f})")
         text += (f"; closing {self.closing_rate:.2g} ± {self.closing_rate_error:.1g} d per (d/g)^½: "
                  f"{self.time_at_present_rate:.0f} more at that rate; ")
         if self.relaxation_determined():
@@ -183,6 +202,11 @@ def forecast(times, separation_a, separation_b, window: int, separation_precisio
                                               (float(history[-1]), start, max(now, 1.0) / 2))
     if abs(gap) <= threshold:
         outlook, at_rate, to_agree = AGREED, 0.0, 0.0
+    elif gap < 0:  # crossed: |G| closes at −d|G|/dt = +dG/dt (module docstring)
+        rate = -rate
+        at_rate = (abs(gap) - threshold) / rate if rate > 0 else math.inf
+        outlook, to_agree = CROSSED, at_rate
+        tau = tau_error = final = final_error = math.nan
     elif rate < -LEVEL_OFF_SIGMAS * rate_error or not (tau > 0 and amplitude > 0):
         outlook, at_rate, to_agree = NOT_CLOSING, math.inf, math.inf
     else:
