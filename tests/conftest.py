@@ -113,3 +113,22 @@ def signal_when(process, ready, targets, signum, timeout=300.0, delay=0.0):
             return sent, pids
         time.sleep(0.05)
     return None, []
+
+
+def assert_checkpoints_after_the_end(case_checkpoints: Path, fields) -> None:
+    """What a finished bracket leaves in its checkpoint folder ``case_checkpoints``: nothing
+    once certified; else each start's checkpoint at the cap (phase equilibration, the
+    fields' segments, no verdict yet), from which the case continues past its cap."""
+    from analysis.dem.checkpoint import CONTINUATION_SUFFIX, read_committed_state
+    from analysis.fields.steady_state import STEADY
+
+    if fields.attrs["steady_state_status"] == STEADY:
+        assert not case_checkpoints.exists() or not any(case_checkpoints.iterdir())
+        return
+    starts = [s.strip() for s in str(fields.attrs["bracket_starts"]).split(",")]
+    assert sorted(p.name for p in case_checkpoints.iterdir()) == sorted(starts)
+    assert not any(p.name.endswith(CONTINUATION_SUFFIX) for p in case_checkpoints.iterdir())
+    for start in starts:
+        state = read_committed_state(case_checkpoints / start)
+        assert state["phase"] == "equilibration" and "status" not in state["equilibration"]
+        assert len(state["equilibration"]["energies"]) == fields.sizes["bracket_segment"]

@@ -4,6 +4,7 @@ steady state, compared after every segment; certified only when they agree."""
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import assert_checkpoints_after_the_end
 
 from analysis.dem.bracket import decide, noise_window
 from analysis.fields import steady_state as ss
@@ -78,8 +79,8 @@ def test_the_test_scene_mixture_keeps_both_starts(bracketed, test_scene_workdir)
     met = all(ds.attrs[k] == 1 for k in ("bracket_bracketed", "bracket_precise", "bracket_agree"))
     assert (ds.attrs["steady_state_status"] == ss.STEADY) == met
     assert ds.attrs["steady_state_status"] in (ss.STEADY, ss.ONE_SIDED, ss.NOT_CONVERGED)
-    assert not (test_scene_workdir / "results/test/checkpoints/mixture").exists() or not any(
-        (test_scene_workdir / "results/test/checkpoints/mixture").iterdir())
+    assert_checkpoints_after_the_end(
+        test_scene_workdir / "results/test/checkpoints/mixture/theta25_mH3_fT0.5", ds)
 
 
 # ----------------------------------------------------------------------------- stopped and resumed
@@ -179,4 +180,4 @@ def test_a_signalled_bracket_checkpoints_both_starts_and_resumes(tmp_path, test_
     budget = job_budget(case_config, int(ds.attrs["n_base_particles"]),
                         {"equilibration_time": [ds.attrs["equilibration_time"]]})
     assert ds.attrs["steps"] == budget.steps_expected
-    assert not checkpoints.exists()
+    assert_checkpoints_after_the_end(checkpoints, ds)

@@ -22,7 +22,9 @@ from analysis.dem.checkpoint import (
     STATE_FILE,
     Checkpointer,
     case_fingerprint,
+    continuation_directory,
     legacy_case_fingerprint,
+    restore_continuation,
 )
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
@@ -141,6 +143,65 @@ def test_a_run_stopped_before_its_cap_continues_past_it(base, stopped, tmp_path)
     np.testing.assert_array_equal(eq_cap["equilibration_separation"],
                                   eq["equilibration_separation"][:CAP])
     assert capped.attrs["steps"] < fields.attrs["steps"]
+
+
+def ending_at_cap(status):
+    """A bracket coordinator's judge that keeps the run going until its cap and gives it
+    ``status`` there."""
+    def judge(eq, verdict, final, edges, total):
+        return dataclasses.replace(verdict, status=status if final else steady_state.EVOLVING)
+    return judge
+
+
+def run_to_the_end(case, base, directory, status):
+    """(equilibration, fields, steps) of ``case`` run as a bracket start is, its verdict at
+    the cap ``status``; its checkpoints then removed as the coordinator removes them once the
+    fields are written (and the one kept at the cap restored)."""
+    sim = ChuteSimulation(case, base_positions=base, checkpoint_dir=directory,
+                          checkpoint_seconds=1e9)
+    sim.keep_at_cap = True
+    try:
+        production, equilibration = sim.execute(judge=ending_at_cap(status))
+        ds = sim.fields_dataset(production, equilibration)
+        steps = sim.steps_done
+        sim.discard_checkpoints()
+    finally:
+        sim.close()
+    restore_continuation(directory)
+    return equilibration, ds, steps
+
+
+@pytest.mark.slow
+def test_an_uncertified_bracket_start_keeps_its_checkpoint_at_the_cap(base, tmp_path):
+    """A start that ends at its cap without a verdict keeps the checkpoint of its cap, after
+    the production and the removal of its checkpoints: the state after its last segment,
+    with its history and no verdict.  Resumed under the same cap it asks for the verdict on
+    its last segment again and ends at once with the same history and steps; under a raised
+    cap it goes on from the cap.  A certified one keeps nothing."""
+    directory = tmp_path / "capped"
+    eq, _, steps = run_to_the_end(tiny_case(), base, directory, steady_state.NOT_CONVERGED)
+    assert eq["status"] == steady_state.NOT_CONVERGED
+    assert not continuation_directory(directory).exists()
+    kept = Checkpointer(copy_of(directory, tmp_path, "read"), case_fingerprint(tiny_case())).load()
+    assert kept["phase"] == "equilibration" and "status" not in kept["equilibration"]
+    np.testing.assert_array_equal(kept["equilibration"]["energies"], eq[ENERGY])
+    assert len(eq[ENERGY]) == CAP
+
+    again, _, steps_again = run_to_the_end(tiny_case(), base, copy_of(directory, tmp_path, "same"),
+                                           steady_state.NOT_CONVERGED)
+    np.testing.assert_array_equal(again[ENERGY], eq[ENERGY])
+    assert again["status"] == steady_state.NOT_CONVERGED and steps_again == steps
+
+    raised_dir = copy_of(directory, tmp_path, "raised")
+    more, fields, _ = run_to_the_end(tiny_case(RAISED), base, raised_dir, steady_state.NOT_CONVERGED)
+    assert len(more[ENERGY]) == RAISED and fields.attrs["resumed_from_checkpoint"] == 1
+    np.testing.assert_array_equal(more[ENERGY][:CAP], eq[ENERGY])
+    assert len(Checkpointer(raised_dir, case_fingerprint(tiny_case())).load()
+               ["equilibration"]["energies"]) == RAISED  # kept anew at the raised cap
+
+    certified = tmp_path / "certified"
+    run_to_the_end(tiny_case(), base, certified, steady_state.STEADY)
+    assert not certified.exists() and not continuation_directory(certified).exists()
 
 
 @pytest.mark.slow

@@ -13,7 +13,7 @@ import time
 
 import pytest
 import xarray as xr
-from conftest import PROJECT, SNAKEMAKE, signal_when
+from conftest import PROJECT, SNAKEMAKE, assert_checkpoints_after_the_end, signal_when
 from test_bracket import starts_alive, two_segments_staged
 from test_resume import job_processes
 
@@ -64,6 +64,7 @@ def stopped(test_scene_workdir, tmp_path_factory):
     shutil.copytree(test_scene_workdir, workdir, symlinks=True)
     (workdir / FIELDS).unlink()
     checkpoints = workdir / "results/test/checkpoints/mixture" / CASE
+    shutil.rmtree(checkpoints, ignore_errors=True)  # an uncertified one kept its cap's: start over
     process = subprocess.Popen(SNAKEMAKE + ["-s", str(PROJECT / "Snakefile"), "--directory",
                                             str(workdir), "--cores", "2", FIELDS, "--config",
                                             "scene=test"],
@@ -110,7 +111,7 @@ def test_a_stopped_case_continues_in_a_fresh_checkout(stopped, test_scene_workdi
     assert_continues(resumed, straight)
     log = (fresh / f"results/test/logs/mixture/{CASE}.log").read_text()
     assert "resuming from checkpoint" in log
-    assert not (fresh / "results/test/checkpoints/mixture" / CASE).exists()
+    assert_checkpoints_after_the_end(fresh / "results/test/checkpoints/mixture" / CASE, resumed)
 
 
 def test_unpack_never_overwrites_a_campaign(stopped, tmp_path):

@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from conftest import PROJECT, SNAKEMAKE
+from conftest import PROJECT, SNAKEMAKE, assert_checkpoints_after_the_end
 from test_pack import dry_run
 
 from analysis.campaign.config import case_configs, checked_config
@@ -221,7 +221,7 @@ def test_a_bracket_stopped_out_of_phase_resumes_in_a_fresh_checkout(tmp_path, re
     assert reference.attrs["bracket_starts"] == resumed.attrs["bracket_starts"]
     assert resumed.sizes["bracket_segment"] == reference.sizes["bracket_segment"] == SEGMENTS
     assert_same_run(resumed, reference, ["predicted_below", "predicted_above"])
-    assert not (second / CHECKPOINTS).exists()
+    assert_checkpoints_after_the_end(second / CHECKPOINTS, resumed)
 
 
 def test_a_single_start_stopped_in_every_phase_resumes_to_the_uninterrupted_run(

@@ -160,8 +160,8 @@ def format_forecasts(forecasts: dict) -> str:
             beyond = named and end > limit
             lines.append(f"{name} ({result.outlook}): {result.summary()}"
                          + (f"; agreement on that relaxation {within}" if named else "")
-                         + (f" (to go on past it: pack the run before the cap, then "
-                            f"extend_equilibration: {{{name}: <time>}})" if beyond else ""))
+                         + (f" (to go on past it: extend_equilibration: {{{name}: <time>}}; "
+                            "its checkpoint at the cap is kept)" if beyond else ""))
         if ordering:
             lines.append(f"  {format_ordering(ordering)}")
         if straddle:

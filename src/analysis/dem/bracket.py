@@ -14,7 +14,10 @@ every equilibration segment both report their history (kinetic energy, f(y), Δy
   certified state); the second stops.
 * at the end of the longest equilibration without agreement: ``steady_one_sided`` when
   either start passed its own drift test (:func:`analysis.fields.steady_state.assess`), never
-  ``steady``; else the first start's own flag (``accelerating``, ``not_converged``).
+  ``steady``; else the first start's own flag (``accelerating``, ``not_converged``).  Each
+  start's checkpoint at that cap is kept once the fields are written
+  (:func:`analysis.dem.checkpoint.restore_continuation`), so the uncertified case can be
+  packed and continued past its cap with ``extend_equilibration``.
 * ``jammed`` as soon as either start jams.
 
 Two starts that bracket by construction: ``heavy_on_bottom_flowing`` (the heavy masses given
@@ -66,6 +69,7 @@ from analysis.core.variables import describe
 from analysis.dem import faults, inventory, signals, targeted
 from analysis.dem.base import load_base
 from analysis.dem.case import chute_case, start_shift
+from analysis.dem.checkpoint import restore_continuation
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
@@ -363,6 +367,7 @@ def _side(index: int, config: dict, base_file: str, lammps_log, checkpoint_dir,
             checkpoint_seconds=checkpoint_seconds, progress_seconds=progress_seconds)
         link.sim = sim
         sim.heartbeat = link.alive
+        sim.keep_at_cap = True  # an uncertified bracket can be continued past its cap
         link.send("hello", _hello(sim))
         production, equilibration = sim.execute(judge=judge, production=index == 0)
         dataset = sim.fields_dataset(production, equilibration) if index == 0 else None
@@ -705,7 +710,9 @@ class Bracket:
         self._join_all()
         if discard and self.checkpoint_dir:  # what a start could not remove itself
             for start in self.starts:
-                shutil.rmtree(Path(self.checkpoint_dir) / start.name, ignore_errors=True)
+                folder = Path(self.checkpoint_dir) / start.name
+                shutil.rmtree(folder, ignore_errors=True)
+                restore_continuation(folder)  # the state at the cap of an uncertified one
 
 
 #: the inventory attributes of a start's run (:func:`analysis.dem.inventory.attributes`)

@@ -22,6 +22,13 @@ file and the reason, and discarded: the case starts over from its beginning, whi
 the same result, so a damaged checkpoint costs time but never a wrong output or a case
 that fails for good.
 
+A bracket that ends at its equilibration cap without a verdict keeps the checkpoint of its
+cap (:meth:`Checkpointer.keep_continuation`: a copy of the committed generation in the
+sibling folder ``<directory>.at_cap``, written before the production): once the outputs are
+written and the case's checkpoints are removed, :func:`restore_continuation` moves it into
+place, so the finished, uncertified case can be packed and continued past its cap
+(``extend_equilibration``) from the state at the cap.
+
 A *staged* checkpoint (:meth:`Checkpointer.stage`) is written except for ``state.json``: it
 is the state at the start of an equilibration segment or production block, kept so that a
 stop on a signal part-way through the segment or block can commit it (the averaging fixes
@@ -95,6 +102,30 @@ def legacy_case_fingerprint(case) -> str:
     parameter, the cap included (a pack of that time resumes at its own cap; the next
     checkpoint it writes carries :func:`case_fingerprint`)."""
     return _attributes_sha256(case.attributes())
+
+
+#: suffix of the folder beside a checkpoint folder that keeps its state at the cap
+CONTINUATION_SUFFIX = ".at_cap"
+
+
+def continuation_directory(directory) -> Path:
+    """Where the checkpoint of ``directory`` at its equilibration cap is kept."""
+    directory = Path(directory)
+    return directory.with_name(directory.name + CONTINUATION_SUFFIX)
+
+
+def restore_continuation(directory) -> bool:
+    """Move the kept checkpoint at the cap (:meth:`Checkpointer.keep_continuation`) into
+    ``directory``, replacing what is there; False when none was kept."""
+    directory, kept = Path(directory), continuation_directory(directory)
+    if not (kept / STATE_FILE).exists():
+        return False
+    if directory.exists():
+        shutil.rmtree(directory)
+    kept.rename(directory)
+    LOG.info("the checkpoint at the equilibration cap is kept in %s: the case can be "
+             "continued past its cap (extend_equilibration)", directory)
+    return True
 
 
 def arrays_file(directory, generation: int) -> Path:
@@ -331,6 +362,28 @@ class Checkpointer:
         keep = {f"state-{g}" for g in exclude}
         return [path for path in self.directory.glob("state-*")
                 if path.name.split(".")[0] not in keep]
+
+    def keep_continuation(self) -> Path:
+        """Copy the committed checkpoint (state.json and its generation's files) to
+        :func:`continuation_directory` (rank 0; the others wait), replacing an older copy:
+        the state at the cap of a case that ends there without a verdict."""
+        target = continuation_directory(self.directory)
+        if self.rank == 0:
+            generation = self._committed_generation()
+            if generation is None:
+                raise CheckpointError(self.state_file, "no committed checkpoint to keep")
+            staging = target.with_name(target.name + ".partial")
+            shutil.rmtree(staging, ignore_errors=True)
+            staging.mkdir(parents=True)
+            for path in (self.restart_path(generation), self.arrays_path(generation),
+                         self.state_file):  # state.json last: the copy's commit point
+                shutil.copy2(path, staging / path.name)
+            if target.exists():
+                shutil.rmtree(target)
+            staging.rename(target)
+        if self.comm is not None:
+            self.comm.Barrier()
+        return target
 
     def clear(self) -> None:
         """Remove the checkpoint folder (rank 0; the others wait for it)."""

@@ -64,8 +64,9 @@ class EquilibrationPhase:
         reporter.advance(len(eq["energies"]) * seg_steps)
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
         done = len(eq["energies"])
-        if judge is not None and eq.get("judged", done) < done:
-            # stopped while the verdict on its last segment was pending: ask again first
+        if judge is not None and (eq.get("judged", done) < done or done >= max_segments > 0):
+            # stopped while the verdict on its last segment was pending, or resumed at (or
+            # past) its cap from the checkpoint kept there: ask again first
             verdict = self._judged_verdict(eq, judge, done - 1, min_segments, max_segments,
                                            edges, np.asarray(eq["last_total_density"]))
             if verdict.status != steady_state.EVOLVING:
@@ -85,14 +86,29 @@ class EquilibrationPhase:
                 verdict = self._own_verdict(eq, final)
             if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                 break
+        if (self.keep_at_cap and len(eq["energies"]) >= max_segments
+                and verdict.status not in (steady_state.STEADY, steady_state.JAMMED)):
+            self._keep_continuation()
         return self._end_equilibration(eq, verdict, seg_steps)
+
+    def _keep_continuation(self) -> None:
+        """At the cap without a verdict: commit a checkpoint of the state after the last
+        segment (its history, no verdict yet) and keep a copy of it
+        (:meth:`analysis.dem.checkpoint.Checkpointer.keep_continuation`), from which the
+        case continues past its cap once the cap is raised (``extend_equilibration``)."""
+        if self.checkpoints is None:
+            return
+        self._save_checkpoint(force=True)
+        kept = self.checkpoints.keep_continuation()
+        LOG.info("%s: at its equilibration cap without a verdict; its checkpoint there is "
+                 "kept (%s) for a continuation past the cap", self.case.name, kept)
 
     def _judged_verdict(self, eq: dict, judge, segment: int, min_segments: int,
                         max_segments: int, edges, total):
         """The ``judge``'s verdict on segment ``segment`` (0-based) just run; ``eq['judged']``
         counts the segments that have one, so that a run stopped while waiting for it asks
         again on resuming instead of skipping a test."""
-        final = segment == max_segments - 1
+        final = segment >= max_segments - 1
         verdict = steady_state.SteadyStateVerdict(steady_state.EVOLVING)
         if segment + 1 >= min_segments or final:
             verdict = self._own_verdict(eq, final)

@@ -68,6 +68,9 @@ class ResumableRun:
         self.faults: list = []
         #: called after every chunk with the run (a bracket start's sign of life)
         self.heartbeat = None
+        #: keep the checkpoint at the equilibration cap of a run that ends there without a
+        #: verdict (a bracket start; :meth:`EquilibrationPhase._keep_continuation`)
+        self.keep_at_cap = False
 
     def plan_faults(self) -> None:
         """The faults of ``ANALYSIS_DEM_FAULTS`` still ahead of this run (:mod:`.faults`)."""
