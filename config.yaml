@@ -352,7 +352,8 @@ scenes:
         # those finished so far, to publish them: --config finished_only=true. m_H 2 (published
         # not certified, under the old protocol) reruns with rerun_published:
         # [theta25_mH2_fT0.5] under the scene; publish only once the rerun has finished.
-        # A run stopped (packed) before its cap continues past it with
+        # A run stopped (packed) before its cap, or a bracket that ended at its cap without
+        # a verdict (it keeps its checkpoint at the cap), continues past it with
         # extend_equilibration: {<case>: <time>} under the scene (docs/methods.md)
         sweeps:
           - {theta_deg: [22.0, 24.0, 25.0, 26.0, 28.0], mass_ratio: [3.0], heavy_fraction: [0.5]}
