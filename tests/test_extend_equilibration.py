@@ -242,8 +242,11 @@ def scene():
 
 
 def test_only_the_named_case_gets_the_raised_cap(scene):
-    extended = copy.deepcopy(scene)
+    """m_H 1.5 as packs/README.md continues it: published, so rerun as well as extended."""
     case = "theta25_mH1.5_fT0.5"
+    scene = copy.deepcopy(scene)
+    scene["rerun_published"] = [case]
+    extended = copy.deepcopy(scene)
     cap = float(scene["protocol"]["max_equilibration_time"])
     extended["extend_equilibration"] = {case: cap + 1600.0}
     assert extension_problems("s", extended) == []
