@@ -25,7 +25,15 @@ calibrated prediction with a uniform layer and with the layers: RMS/σ of f, v_x
 the bulk, the heavy centre of mass against the DEM's (d, with the combined error), the
 no-slip offset δ and the RMS of the weight fraction above at equal heights.
 
-Prints two Markdown tables and writes benchmarks/output/boundary_layers.json.
+Last, the base layer measured on the mixtures themselves (their local ρ_mix in I): for each
+mixture the calibrated prediction with its *own* layers (in sample: what a mixture's base
+layer can explain at best) and with the layers of *each other* mixture at its θ (out of
+sample, the test of a mixture-measured layer as an input), against the base flow's: RMS/σ of
+v_x, γ̇ and f, the heavy centre of mass, and the v_x miss split at the bulk's lowest bin
+(:func:`analysis.comparison.flow_misses.velocity_parts`: Δv there, what the base layer hands
+up; its change across the bulk, the bulk shear rate's share).
+
+Prints three Markdown tables and writes benchmarks/output/boundary_layers.json.
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from analysis.comparison.flow_misses import velocity_parts
 from analysis.comparison.steady import compare, fit_velocity_offset, predict_with_band
 from analysis.continuum import predict, read_rheology_file
 from analysis.fields.boundary_layers import measure_boundary_layers
@@ -83,34 +92,65 @@ def measure(ds: xr.Dataset) -> dict:
     return row
 
 
-def effect(path: str) -> dict:
-    """The calibrated prediction of the mixture ``path`` without and with the layers."""
-    settings = AnalysisSettings.restricted({"bulk_exclusion": EXCLUSION, "surface_ratio": 0.5,
-                                            "msd_strain_window": [0.5, 1.5]})
+SETTINGS = AnalysisSettings.restricted({"bulk_exclusion": EXCLUSION, "surface_ratio": 0.5,
+                                        "msd_strain_window": [0.5, 1.5]})
+
+
+def scored(dem: xr.Dataset, layers) -> dict:
+    """The calibrated prediction of ``dem`` with ``layers`` (None: a uniform layer), scored."""
     coefficients = read_coefficients(ROOT / "reference_mixtures" / "fits" / "coefficients.json")
-    drag = DragCoefficientModel(coefficients)
-    rheology = read_rheology_file(FIT)
-    dem, = open_fields([path], settings)
+    prediction = predict_with_band(dem, coefficients["b_used"], DragCoefficientModel(coefficients),
+                                   SETTINGS, b_replicates=coefficients.get("b_used_replicates") or [],
+                                   drag_replicates=drag_model_replicates(coefficients),
+                                   rheology=read_rheology_file(FIT), boundary_layers=layers)
+    comparison = compare(dem, prediction, SETTINGS)
+    normalised = dict(zip(comparison["variable"].values,
+                          comparison["rms_normalised_difference"].values))
+    parts = velocity_parts(comparison)
+    return {**{k: float(normalised[k]) for k in
+               ("heavy_fraction", "velocity_x", "shear_rate", "packing_fraction")},
+            "centre_of_mass_difference": float(comparison["difference_heavy_centre_of_mass"]),
+            "centre_of_mass_error": math.hypot(float(comparison["dem_heavy_centre_of_mass_stderr"]),
+                                               float(comparison["predicted_heavy_centre_of_mass_stderr"])),
+            "velocity_offset": float(comparison["velocity_offset"]),
+            "weight_above_rms": float(comparison["rms_difference_weight_fraction_above"]),
+            "velocity_base_miss": parts.get("base", math.nan),
+            "velocity_base_miss_stderr": parts.get("base_stderr", math.nan),
+            "velocity_bulk_miss": parts.get("bulk", math.nan),
+            "velocity_bulk_miss_stderr": parts.get("bulk_stderr", math.nan)}
+
+
+def base_flow_layers(dem: xr.Dataset):
     base = ROOT / "reference" / "base" / f"theta{float(dem.attrs['theta_deg']):g}_mu0.5" / "fields.nc"
-    layers = measure_boundary_layers(xr.load_dataset(base), EXCLUSION)
-    row = {"case": str(dem.attrs["case"])}
-    for label, given in (("uniform", None), ("layers", layers)):
-        prediction = predict_with_band(dem, coefficients["b_used"], drag, settings,
-                                       b_replicates=coefficients.get("b_used_replicates") or [],
-                                       drag_replicates=drag_model_replicates(coefficients),
-                                       rheology=rheology, boundary_layers=given)
-        comparison = compare(dem, prediction, settings)
-        normalised = dict(zip(comparison["variable"].values,
-                              comparison["rms_normalised_difference"].values))
-        centre = float(comparison["difference_heavy_centre_of_mass"])
-        error = math.hypot(float(comparison["dem_heavy_centre_of_mass_stderr"]),
-                           float(comparison["predicted_heavy_centre_of_mass_stderr"]))
-        row[label] = {**{k: float(normalised[k]) for k in
-                         ("heavy_fraction", "velocity_x", "shear_rate", "packing_fraction")},
-                      "centre_of_mass_difference": centre, "centre_of_mass_error": error,
-                      "velocity_offset": float(comparison["velocity_offset"]),
-                      "weight_above_rms": float(comparison["rms_difference_weight_fraction_above"])}
+    return measure_boundary_layers(xr.load_dataset(base), EXCLUSION)
+
+
+def effect(dem: xr.Dataset) -> dict:
+    """The calibrated prediction of the mixture ``dem`` without and with the base flow's layers."""
+    return {"case": str(dem.attrs["case"]), "uniform": scored(dem, None),
+            "layers": scored(dem, base_flow_layers(dem))}
+
+
+def mixture_layer_effect(dem: xr.Dataset, mixtures: dict) -> dict:
+    """The calibrated prediction of ``dem`` with the base flow's layers, its own (in sample)
+    and each other mixture's at its θ (out of sample)."""
+    theta = float(dem.attrs["theta_deg"])
+    case = str(dem.attrs["case"])
+    own = measure_boundary_layers(dem, EXCLUSION)
+    row = {"case": case, "base_flow": scored(dem, base_flow_layers(dem)), "own": scored(dem, own),
+           "own_base_inertial": [float(v) for v in own.base_inertial],
+           "own_slip_length": float(own.slip_length), "others": {}}
+    for other, ds in mixtures.items():
+        if other != case and float(ds.attrs["theta_deg"]) == theta:
+            row["others"][other] = scored(dem, measure_boundary_layers(ds, EXCLUSION))
     return row
+
+
+def velocity_cell(r: dict) -> str:
+    return (f"{r['velocity_x']:.2f} | {r['velocity_base_miss']:+.3f} ± {r['velocity_base_miss_stderr']:.3f} | "
+            f"{r['velocity_bulk_miss']:+.3f} ± {r['velocity_bulk_miss_stderr']:.3f} | "
+            f"{r['shear_rate']:.2f} | {r['heavy_fraction']:.2f} | "
+            f"{r['centre_of_mass_difference']:+.3f} ± {r['centre_of_mass_error']:.3f}")
 
 
 def main() -> int:
@@ -129,8 +169,12 @@ def main() -> int:
               f"{r['weight_ratio_at_3d']:.4f} | {r['slip_ratio']:.3f} | "
               f"{r['offset_table2']:.2f} ± {r['offset_table2_stderr']:.2f} | "
               f"{r['offset_fitted']:.2f} ± {r['offset_fitted_stderr']:.2f} |")
-    mixtures = sorted(glob.glob(str(ROOT / "reference_mixtures" / "mixture" / "*" / "fields.nc")))
-    effects = [effect(path) for path in mixtures]
+    paths = sorted(glob.glob(str(ROOT / "reference_mixtures" / "mixture" / "*" / "fields.nc")))
+    mixtures = {}
+    for path in paths:
+        dem, = open_fields([path], SETTINGS)
+        mixtures[str(dem.attrs["case"])] = dem
+    effects = [effect(dem) for dem in mixtures.values()]
     print("\n| mixture | layer | f RMS/σ | v_x RMS/σ | γ̇ RMS/σ | φ RMS/σ | heavy centre of mass, "
           "model − DEM (d) | δ (d) | RMS Δ(M/M0) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -141,9 +185,18 @@ def main() -> int:
                   f"{r['shear_rate']:.2f} | {r['packing_fraction']:.2f} | "
                   f"{r['centre_of_mass_difference']:+.3f} ± {r['centre_of_mass_error']:.3f} | "
                   f"{r['velocity_offset']:+.2f} | {r['weight_above_rms']:.4f} |")
+    mixture_layers = [mixture_layer_effect(dem, mixtures) for dem in mixtures.values()]
+    print("\n| mixture | base layer from | v_x RMS/σ | Δv_x at the bulk's foot, DEM − model "
+          "| its change across the bulk | γ̇ RMS/σ | f RMS/σ | heavy centre of mass, model − DEM (d) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for e in mixture_layers:
+        print(f"| {e['case']} | the base flow at its θ | {velocity_cell(e['base_flow'])} |")
+        print(f"| {e['case']} | itself (in sample) | {velocity_cell(e['own'])} |")
+        for other, r in e["others"].items():
+            print(f"| {e['case']} | {other} | {velocity_cell(r)} |")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "boundary_layers.json").write_text(json.dumps({"flows": rows, "effect": effects},
-                                                         indent=1, default=float))
+    (OUT / "boundary_layers.json").write_text(json.dumps(
+        {"flows": rows, "effect": effects, "mixture_layers": mixture_layers}, indent=1, default=float))
     print(json.dumps({"cases": len(rows), "mixtures": len(effects)}))
     return 0
 

@@ -113,7 +113,7 @@ def test_a_flow_measured_and_predicted_gives_its_own_packing_back():
     assert abs(layers.slip_length) < 0.2
 
 
-def test_measuring_a_synthetic_flow_recovers_its_shapes_and_refuses_a_mixture():
+def test_measuring_a_synthetic_flow_recovers_its_shapes_and_a_mixtures_local_density():
     y = np.arange(20) + 0.5
     phi = np.full(20, 0.56)
     phi[:3] = [0.50, 0.53, 0.55]
@@ -133,10 +133,28 @@ def test_measuring_a_synthetic_flow_recovers_its_shapes_and_refuses_a_mixture():
     np.testing.assert_allclose(layers.surface_packing[:2], [0.05 / 0.56, 0.40 / 0.56])
     assert layers.surface_inertial[0] == layers.surface_inertial[1]  # the sparse bin holds
     assert layers.slip_length == pytest.approx(0.02 / rate[0], abs=1e-9)
-    mixture = ds.assign(heavy_fraction=("y", np.full(20, 0.5)))
+    # a segregated m_H 3 mixture with the same φ, γ̇ and I: heavy below, light above, so its P
+    # carries the local ρ_mix = (1 + 2 f)/V of each bin's weight above (3.32-3.33, 3.42)
+    f = np.clip((12.0 - y) / 6.0, 0.0, 1.0)
+    relative = 1.0 + 2.0 * f
+    pressure_mix = np.cos(np.radians(25.0)) * np.cumsum((relative * phi / PARTICLE_VOLUME)[::-1])[::-1]
+    rate_mix = inertial * np.sqrt(pressure_mix * PARTICLE_VOLUME / relative)
+    mixture = ds.assign(pressure=("y", pressure_mix), shear_rate=("y", rate_mix),
+                        velocity_x=("y", 0.02 + np.cumsum(rate_mix) - 0.5 * rate_mix),
+                        heavy_fraction=("y", f))
     mixture.attrs["mass_ratio"] = 3.0
-    with pytest.raises(BoundaryLayerError, match="single-species"):
-        measure_boundary_layers(mixture, 3.0)
+    mixed = measure_boundary_layers(mixture, 3.0)
+    np.testing.assert_allclose(mixed.base_inertial, layers.base_inertial, rtol=1e-12)
+    np.testing.assert_allclose(mixed.surface_inertial, layers.surface_inertial, rtol=1e-12)
+    np.testing.assert_allclose(mixed.base_packing, layers.base_packing, rtol=1e-12)
+    assert "m_H 3" in mixed.source
+    # read with one species' density the heavy base would seem to creep more than it does
+    # (its I low by √3 against a bulk of lighter bins): the shape is not the flow's
+    as_one = mixture.drop_vars("heavy_fraction")
+    as_one.attrs["mass_ratio"] = 1.0
+    assert measure_boundary_layers(as_one, 3.0).base_inertial[0] < 0.8 * layers.base_inertial[0]
+    with pytest.raises(BoundaryLayerError, match="without its heavy_fraction"):
+        measure_boundary_layers(mixture.drop_vars("heavy_fraction"), 3.0)
 
 
 def test_bad_shapes_are_refused():

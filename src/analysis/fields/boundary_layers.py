@@ -1,9 +1,11 @@
-"""The boundary layers of a measured single-species flow, as the shapes the predictor takes
+"""The boundary layers of a measured flow, as the shapes the predictor takes
 (:mod:`analysis.continuum._boundary`, issue 33 point 2).
 
-From a base flow's fields (bins of width Δy, y = 0 the plane through the highest base-particle
+From a flow's fields (bins of width Δy, y = 0 the plane through the highest base-particle
 centre), with φ_b and I_b the means over its bulk bins (:mod:`analysis.fields.bulk_region`)
-and I = γ̇ / sqrt(P/ρ) (3.36; ρ = 1/V, one species of unit mass):
+and I = γ̇ / sqrt(P/ρ) (3.36; ρ = 1/V for one species of unit mass, and for a mixture of equal
+volumes the local ρ_mix = (1 + (m_H − 1) f)/V with f the bin's heavy number fraction, as the
+predictor's 3.42 takes it):
 
 * the solid coordinates of bin i, z_i = (Σ_{j<i} φ_j + ½ φ_i) Δy / φ_b from the base and
   ζ_i = (Σ_{j>i} φ_j + ½ φ_i) Δy / φ_b below the surface;
@@ -14,6 +16,12 @@ and I = γ̇ / sqrt(P/ρ) (3.36; ρ = 1/V, one species of unit mass):
   (a nearly empty bin's P and γ̇ are noise);
 * the slip length ℓ = v_0/γ̇_0 − y_0 of the lowest bin (centre y_0, velocity v_0, shear rate
   γ̇_0): its velocity extrapolated linearly to y = 0, over γ̇_0.
+
+The predictor takes a single-species base flow's layers at the mixture's θ.  A mixture's own
+layers are measured the same way: under a segregated mixture the base is heavy-rich and its
+layer creeps more than a single-species flow's at the same θ (s_I 0.63 against 0.83 in the
+lowest bin at 25°, m_H 3, f_T 0.5); benchmarks/boundary_layers.py gives the predictor a
+mixture's own layers and those of the other mixtures at its θ, and measures the effect.
 """
 
 from __future__ import annotations
@@ -44,14 +52,19 @@ def _held(values: np.ndarray, valid: np.ndarray, name: str) -> np.ndarray:
 
 
 def measure_boundary_layers(ds: xr.Dataset, exclusion: float, surface_ratio: float = 0.5) -> BoundaryLayers:
-    """The shapes of the base and surface layers of the single-species flow ``ds`` (module
-    docstring).  Refused: a mixture (the shapes are a flow's, not a composition's), a flow
-    without a bulk, or without a bin on either side of it."""
-    if "heavy_fraction" in ds and float(ds.attrs.get("mass_ratio", 1.0)) != 1.0:
-        raise BoundaryLayerError(f"{ds.attrs.get('case', 'the flow')}: a mixture; the boundary "
-                                 "layers are measured on a single-species base flow")
+    """The shapes of the base and surface layers of the flow ``ds`` (module
+    docstring), of one species or a mixture (its local ρ_mix in I).  Refused: a mixture
+    without its heavy fraction, a flow without a bulk, or without a bin on either side of it."""
+    mass_ratio = float(ds.attrs.get("mass_ratio", 1.0))
+    if mass_ratio != 1.0 and "heavy_fraction" not in ds:
+        raise BoundaryLayerError(f"{ds.attrs.get('case', 'the flow')}: a mixture (m_H "
+                                 f"{mass_ratio:g}) without its heavy_fraction: its local density "
+                                 "is unknown")
     width = float(ds.attrs["bin_width"])
     phi = np.nan_to_num(ds["packing_fraction"].values)
+    # mass per particle volume over m_L/V: 1 for one species, 1 + (m_H − 1) f for a mixture
+    relative_density = (1.0 + (mass_ratio - 1.0) * np.nan_to_num(ds["heavy_fraction"].values)
+                        if mass_ratio != 1.0 else 1.0)
     mask = bulk_mask(ds, exclusion, surface_ratio)
     if not mask.any():
         raise BoundaryLayerError(f"{ds.attrs.get('case', 'the flow')}: no bulk bin")
@@ -60,7 +73,7 @@ def measure_boundary_layers(ds: xr.Dataset, exclusion: float, surface_ratio: flo
     rate = ds["shear_rate"].values
     pressure = ds["pressure"].values
     with np.errstate(invalid="ignore", divide="ignore"):
-        inertial = rate / np.sqrt(pressure * PARTICLE_VOLUME)
+        inertial = rate / np.sqrt(pressure * PARTICLE_VOLUME / relative_density)
     bulk_inertial = inertial[mask]
     if not np.all(np.isfinite(bulk_inertial)) or np.any(bulk_inertial <= 0):
         raise BoundaryLayerError(f"{ds.attrs.get('case', 'the flow')}: the bulk inertial number "
@@ -94,4 +107,5 @@ def measure_boundary_layers(ds: xr.Dataset, exclusion: float, surface_ratio: flo
         surface_solid_depth=depth[surface], surface_packing=surface_packing,
         surface_inertial=surface_inertial, slip_length=v0 / rate0 - y0,
         source=(f"{ds.attrs.get('case', 'a base flow')} (theta {float(ds.attrs['theta_deg']):g} deg, "
-                f"H {float(ds.attrs.get('layer_height_nominal', math.nan)):g})"))
+                f"H {float(ds.attrs.get('layer_height_nominal', math.nan)):g}"
+                + (f", m_H {mass_ratio:g}" if mass_ratio != 1.0 else "") + ")"))
