@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 from test_analysis_observables import _dem_like
 
-from analysis.comparison.flow_misses import flow_disagreement_reason, thirds, velocity_parts
+from analysis.comparison.flow_misses import (
+    by_composition,
+    flow_disagreement_reason,
+    thirds,
+    velocity_parts,
+)
 from analysis.comparison.steady import compare
 from analysis.continuum import predict
 from analysis.fields.finished_cases import AnalysisSettings
@@ -94,3 +99,24 @@ def test_a_looser_surface_layer_is_placed_in_the_upper_third(prediction):
     assert row["verdict"] == "disagree"
     assert "looser than the model's" in row["note"] and "the miss lies in the upper third" in row["note"]
     assert "disagree because" not in _row(_compared(prediction), "packing_fraction")["note"]
+
+
+def test_a_faster_mixed_zone_is_told_apart_from_the_pure_layers(prediction):
+    """γ̇ 15 % above the model's only where the DEM's f lies between 0.1 and 0.9: the mixed
+    zone reads back +15 %, the pure heavy and light layers 0, and the γ̇ row names the mixed
+    zone alone."""
+    dem = _dem_like(prediction, Y_BINS)
+    f = dem["heavy_fraction"].values
+    mixed = (f > 0.1) & (f < 0.9)
+    dem["shear_rate"] = ("y", dem["shear_rate"].values * np.where(mixed, 1.15, 1.0))
+    comp = compare(dem, prediction, SETTINGS)
+    groups = by_composition(comp, "shear_rate")
+    assert set(groups) == {"pure heavy layer", "mixed zone", "pure light layer"}
+    assert groups["mixed zone"][0] == pytest.approx(0.15, rel=1e-6)
+    assert groups["mixed zone"][2] == int((mixed & comp["in_bulk"].values.astype(bool)).sum())
+    assert groups["pure heavy layer"][0] == pytest.approx(0.0, abs=1e-9)
+    assert groups["pure light layer"][0] == pytest.approx(0.0, abs=1e-9)
+    row = _row(comp, "shear_rate")
+    assert row["verdict"] == "disagree"
+    assert "beyond 2σ in the mixed zone" in row["note"] and "mixed zone (0.1 < f < 0.9" in row["note"]
+    assert "+15.0 ±" in row["note"]

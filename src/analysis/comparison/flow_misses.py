@@ -19,6 +19,15 @@ the same comparison file, without new fits:
 * **γ̇ and φ**: the mean difference over the bulk with its error (independent bins), and the
   RMS/σ in the lower, middle and upper third of the bulk, which says where the miss lies (the
   base layer, the mixing zone, the surface layer).
+* **γ̇ and φ by composition**: the bulk bins grouped by the DEM's heavy fraction into the pure
+  heavy layer (f ≥ 0.9), the mixed zone (0.1 < f < 0.9, :mod:`analysis.fields.mixed_zone`)
+  and the pure light layer (f ≤ 0.1), and in each the relative miss r = (DEM − model)/model
+  averaged with weights 1/σ_r² (σ_r = σ/model), error (Σ 1/σ_r²)^-½.  A pure layer is locally
+  one species, where the local μ(I) with ρ_mix reduces to the base flows' rheology; a miss
+  that only the mixed zone shows is a property of the mixture, not of the fit.  (On the
+  committed m_H 3 mixtures at 24–26° the mixed zone shears 4–17 % faster than the fitted
+  μ(I) gives, more than the pure layers of the same mixture (−6 … +4 %); at m_H 1.5 and 2 the
+  mixed zone agrees within 2 %; docs/known_discrepancies.md.)
 
 The words are built from the numbers alone, so the same comparison always gives the same
 reason; the thresholds are the headline's (|z| ≥ 2 for a part, χ²/ν ≤ 2 for a shift).
@@ -30,6 +39,8 @@ import math
 
 import numpy as np
 import xarray as xr
+
+from analysis.fields.mixed_zone import MIXED_HIGH, MIXED_LOW
 
 #: |z| from which a part of a miss counts, and the χ²/ν up to which a shift explains v_x
 PART_Z = 2.0
@@ -75,6 +86,50 @@ def thirds(comparison: xr.Dataset, name: str) -> dict:
     return {"mean": float(delta.mean()), "mean_stderr": float(np.sqrt(np.sum(sigma ** 2)) / y.size),
             "thirds": tuple(float(np.sqrt(np.mean(z[i] ** 2))) for i in parts),
             "edges": tuple((float(y[i[0]]), float(y[i[-1]])) for i in parts)}
+
+
+#: the composition groups of :func:`by_composition`, by the DEM's heavy fraction f
+COMPOSITION_GROUPS = (("pure heavy layer", f"f ≥ {MIXED_HIGH:g}"),
+                      ("mixed zone", f"{MIXED_LOW:g} < f < {MIXED_HIGH:g}"),
+                      ("pure light layer", f"f ≤ {MIXED_LOW:g}"))
+
+
+def by_composition(comparison: xr.Dataset, name: str) -> dict:
+    """The relative miss (DEM − model)/model of ``name`` over the bulk bins of each composition
+    group (module docstring): {group: (mean, error, number of bins)}, the groups without a bin
+    left out; empty where the comparison holds no heavy fraction."""
+    if "dem_heavy_fraction" not in comparison:
+        return {}
+    bulk = comparison["in_bulk"].values.astype(bool)
+    f = comparison["dem_heavy_fraction"].values
+    dem = comparison[f"dem_{name}"].values
+    model = comparison[f"predicted_{name}"].values
+    sigma = np.hypot(np.nan_to_num(comparison[f"dem_{name}_stderr"].values),
+                     np.nan_to_num(comparison[f"predicted_{name}_stderr"].values))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        relative, relative_sigma = (dem - model) / model, sigma / np.abs(model)
+    usable = bulk & np.isfinite(f) & np.isfinite(relative) & (relative_sigma > 0)
+    members = (f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW)
+    out = {}
+    for (group, _), member in zip(COMPOSITION_GROUPS, members):
+        pick = usable & member
+        if pick.any():
+            weight = 1.0 / relative_sigma[pick] ** 2
+            out[group] = (float(np.sum(weight * relative[pick]) / np.sum(weight)),
+                          float(1.0 / np.sqrt(np.sum(weight))), int(pick.sum()))
+    return out
+
+
+def _composition(groups: dict) -> str:
+    if not groups:
+        return ""
+    spans = ", ".join(f"{group} ({rule}, {groups[group][2]} bins) {100 * groups[group][0]:+.1f} ± "
+                      f"{100 * groups[group][1]:.1f} %"
+                      for group, rule in COMPOSITION_GROUPS if group in groups)
+    large = [group for group, _ in COMPOSITION_GROUPS
+             if group in groups and abs(groups[group][0]) >= PART_Z * groups[group][1]]
+    return (f"; relative to the model by composition: {spans}; beyond 2σ in "
+            + (" and ".join(f"the {group}" for group in large) if large else "none of them"))
 
 
 def _where(parts: dict) -> str:
@@ -130,7 +185,7 @@ def flow_disagreement_reason(comparison: xr.Dataset, name: str) -> str:
     mean_z = parts["mean"] / parts["mean_stderr"] if parts["mean_stderr"] > 0 else math.nan
     return (f"the DEM's {symbol} is on average {abs(parts['mean']):.3g} ± {parts['mean_stderr']:.2g}{units} "
             f"{_side(parts['mean'], *sense)} than the model's over the bulk (z {mean_z:+.1f}); "
-            + _where(parts))
+            + _where(parts) + _composition(by_composition(comparison, name)))
 
 
 def variable_units(comparison: xr.Dataset, name: str) -> str:
