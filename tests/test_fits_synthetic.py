@@ -567,3 +567,35 @@ def test_the_temperature_file_carries_c_of_each_tracer_replicate():
     assert np.allclose(out["drag_coefficient_stderr"].sel(case="a").values, expected)
     assert np.allclose(out["effective_temperature"].sel(case="a").values, 3.0 * np.pi * 2.0 * 0.01)
     assert out["drag_coefficient_replicate"].attrs["long_name"].startswith("c of the bin")
+
+
+def _mass_ratio_check(ratios, errors, statuses, masses=(1.5, 2.0, 3.0)):
+    cases = [f"theta25_mH{m:g}_fT0.5" for m in masses]
+    n = len(cases)
+    return xr.Dataset({"slope_ratio": ("case", list(ratios)), "slope_ratio_stderr": ("case", list(errors)),
+                       "n_points": ("case", [8] * n), "steady_state_status": ("case", list(statuses)),
+                       "theta_deg": ("case", [25.0] * n), "heavy_fraction_total": ("case", [0.5] * n),
+                       "mass_ratio": ("case", list(masses))},
+                      coords={"case": cases})
+
+
+def test_c_independent_of_the_mass_ratio_is_told_from_a_c_that_depends_on_it():
+    """The m_H row of the segregation check: ratios equal within their errors at m_H 1.5, 2, 3
+    agree (slope ≈ 0); a ratio rising 0.3 per unit of m_H (c falling with m_H) at errors of
+    0.03 disagrees, its slope read back; a not-certified m_H is left out and named; one
+    certified m_H is not a trend."""
+    from analysis.report.headline.mixtures import mass_ratio_rows
+    flat, = mass_ratio_rows(_mass_ratio_check([1.02, 0.97, 1.01], [0.05] * 3, ["steady"] * 3))
+    assert flat["verdict"] == "agree" and flat["key"].startswith("trend/mass_ratio/segregation_slope_ratio")
+    tilted, = mass_ratio_rows(_mass_ratio_check([0.85, 1.0, 1.3], [0.03] * 3, ["steady"] * 3))
+    assert tilted["verdict"] == "disagree"
+    assert tilted["measured"].startswith("slope 0.30")
+    partial, = mass_ratio_rows(_mass_ratio_check([0.6, 1.0, 1.3], [0.03] * 3,
+                                                 ["not_converged", "steady", "steady"]))
+    assert partial["verdict"] == "disagree" and "left out (not certified): theta25_mH1.5_fT0.5" in partial["note"]
+    assert "slope 0.300 ±" in partial["note"]  # through m_H 2 and 3 alone
+    single, = mass_ratio_rows(_mass_ratio_check([1.0, 1.0, 1.0], [0.05] * 3,
+                                                ["not_converged", "not_converged", "steady"]))
+    assert single["verdict"] == "insufficient data"
+    from analysis.report.headline import segregation_rows
+    assert len(segregation_rows(_mass_ratio_check([1.0] * 3, [0.05] * 3, ["steady"] * 3))) == 4

@@ -14,6 +14,7 @@ from analysis.fields.bracket_forecast import dataset_forecast
 from analysis.fields.finished_cases import steady_state_status
 from analysis.fields.steady_state import ONE_SIDED, STEADY
 from analysis.fits.diffusivity_fit import species_ratio_by_inclination
+from analysis.fits.regression import fit_line
 from analysis.report.headline.common import (
     AGREE,
     CERTIFIED,
@@ -208,6 +209,68 @@ def segregation_rows(check: xr.Dataset | None) -> list[dict]:
                              "the tracer fit's: a c that fits this mixture, for the predictor "
                              "and for c's dependence on m_H", section,
                              f"drag_from_segregation/{case}"))
+    return rows + mass_ratio_rows(check)
+
+
+def mass_ratio_rows(check: xr.Dataset) -> list[dict]:
+    """Does c depend on m_H?  (Issue 33 point 3; §4.2, fig 14: the check "in good agreement …
+    for different mass ratios … no fitted parameters", with c from the tracers.)  For each
+    (θ, f_T) with certified mixtures at two or more m_H, the weighted straight line of the
+    segregation slope ratio against m_H (:func:`analysis.fits.regression.fit_line`); a c that
+    depends on m_H tilts it (the ratio is c(φ) over the c the mixture implies).  Errors: the
+    fits' statistical ones, without c(φ)'s, which is common to the sweep (one θ, nearly one φ)
+    and scales every ratio alike.  Verdict: agree (c independent of m_H) where the slope is
+    within 2σ of zero.  A sweep with fewer than two certified m_H gives an insufficient row;
+    a check without m_H none."""
+    names = ("theta_deg", "heavy_fraction_total", "mass_ratio", "steady_state_status")
+    if not all(name in check for name in names):
+        return []
+    groups: dict[tuple[float, float], list[tuple[str, float, bool]]] = {}
+    for case in check["case"].values:
+        r = check.sel(case=case)
+        key = (float(r["theta_deg"]), float(r["heavy_fraction_total"]))
+        groups.setdefault(key, []).append((str(case), float(r["mass_ratio"]),
+                                           str(r["steady_state_status"].values) == STEADY))
+    rows = []
+    for (theta, fraction), members in sorted(groups.items()):
+        if len({m for _, m, _ in members}) < 2:
+            continue
+        quantity = (f"segregation slope ratio along m_H at θ = {theta:g}°, f_T = {fraction:g} "
+                    "(c's dependence on m_H)")
+        paper_text = ("unchanged (fig 14: \"in good agreement ... for different mass ratios ... "
+                      "no fitted parameters\", c from the tracers)")
+        key = f"trend/mass_ratio/segregation_slope_ratio/theta{theta:g}_fT{fraction:g}"
+        certified = [(c, m) for c, m, ok in members if ok]
+        left_out = [c for c, _, ok in members if not ok]
+        tail = f"; left out (not certified): {', '.join(left_out)}" if left_out else ""
+        if len({m for _, m in certified}) < 2:
+            rows.append(_row(quantity, paper_text, f"{len(certified)} certified m_H", INSUFFICIENT,
+                             "a trend needs certified mixtures at two mass ratios" + tail,
+                             "eq. 3.29, fig 14", key))
+            continue
+        ratios = [(m, float(check.sel(case=c)["slope_ratio"]),
+                   float(check.sel(case=c)["slope_ratio_stderr"])) for c, m in certified]
+        line = fit_line([m for m, _, _ in ratios], [r for _, r, _ in ratios],
+                        [e for _, _, e in ratios])
+        slope, err = line.slope, line.slope_stderr
+        v = (AGREE if abs(slope) <= 2 * err else DISAGREE) if is_finite_number(err) else INSUFFICIENT
+        implied = []
+        for c, m in certified:
+            r = check.sel(case=c)
+            if "drag_coefficient_implied" in r and is_finite_number(float(r["drag_coefficient_implied"])):
+                implied.append(f"m_H {m:g}: ratio {plus_minus(float(r['slope_ratio']), float(r['slope_ratio_stderr']))}, "
+                               f"c {plus_minus(float(r['drag_coefficient_implied']), float(r['drag_coefficient_implied_stderr']))}")
+            else:
+                implied.append(f"m_H {m:g}: ratio {plus_minus(float(r['slope_ratio']), float(r['slope_ratio_stderr']))}")
+        masses = [m for m, _, _ in ratios]
+        note = (f"slope {plus_minus(slope, err)} per unit of m_H ({slope / err:+.1f}σ; a change of "
+                f"the ratio smaller than {2 * err * (max(masses) - min(masses)):.2g} over m_H "
+                f"{min(masses):g}–{max(masses):g} would not show at 2σ); "
+                + "; ".join(implied)
+                + "; statistical errors (c(φ)'s is common to the sweep and scales every ratio alike)"
+                + tail)
+        rows.append(_row(quantity, paper_text, f"slope {plus_minus(slope, err)}", v, note,
+                         "eq. 3.29, fig 14", key))
     return rows
 
 
