@@ -23,16 +23,21 @@ POWER = ("targeted_over, targeted_under", "power")
 
 
 def _mixture(folder: Path, case: str, theta: float, time: float, status="steady",
-             starts=POWER[0], rule="power") -> None:
+             starts=POWER[0], rule="power", mass_ratio=None) -> None:
     path = folder / "mixture" / case / "fields.nc"
     path.parent.mkdir(parents=True)
-    xr.Dataset(attrs={"certification": "bracket", "steady_state_status": status,
-                      "bracket_starts": starts, "bracket_rule": rule, "theta_deg": theta,
-                      "equilibration_time": time}).to_netcdf(path)
+    attrs = {"certification": "bracket", "steady_state_status": status,
+             "bracket_starts": starts, "bracket_rule": rule, "theta_deg": theta,
+             "equilibration_time": time, "protocol_max_equilibration_time": 3200.0,
+             "protocol_segment_time": 10.0}
+    if mass_ratio is not None:
+        attrs["mass_ratio"] = mass_ratio
+    xr.Dataset(attrs=attrs).to_netcdf(path)
 
 
-def _config(theta: float) -> dict:
-    return {"certification": "bracket", "case": {"theta_deg": theta},
+def _config(theta: float, mass_ratio=None) -> dict:
+    case = {"theta_deg": theta} if mass_ratio is None else {"theta_deg": theta, "mass_ratio": mass_ratio}
+    return {"certification": "bracket", "case": case,
             "bracket": {"starts": ["targeted_over", "targeted_under"], "rule": "power"}}
 
 
@@ -54,6 +59,28 @@ def test_the_expectation_is_the_certified_strain_over_the_shear_rate(tmp_path):
     assert bracket_cost.expected_equilibration(_config(22.0), [tmp_path / "none"], rates) is None
     assert bracket_cost.expected_equilibration(_config(20.0), [tmp_path], rates) is None
     assert bracket_cost.shear_rate_at(23.5, rates) == pytest.approx(0.25)
+
+
+def test_the_expectation_takes_the_strain_of_its_own_mass_ratio(tmp_path):
+    """m_H 3 certified at strains 320, 400, 360 and m_H 2 at 900: a pending m_H 2 expects 900,
+    a pending m_H 3 the m_H 3 median 360; an m_H 1.5 that ran to its cap (3200 at γ̇ 0.4,
+    strain 1280) without a verdict makes a pending m_H 1.5 expect at least 1280; an m_H
+    with neither takes the median of every certified one (380)."""
+    rates = {22.0: 0.1, 25.0: 0.4, 28.0: 0.8}
+    _mixture(tmp_path, "a", 25.0, 800.0, mass_ratio=3.0)
+    _mixture(tmp_path, "b", 28.0, 500.0, mass_ratio=3.0)
+    _mixture(tmp_path, "c", 26.5, 600.0, mass_ratio=3.0)
+    _mixture(tmp_path, "d", 25.0, 2250.0, mass_ratio=2.0)
+    _mixture(tmp_path, "e", 25.0, 3199.0, status="not_converged", mass_ratio=1.5)
+    _mixture(tmp_path, "f", 25.0, 900.0, status="not_converged", mass_ratio=5.0)  # stopped early
+    at = lambda m: bracket_cost.expected_equilibration(_config(22.0, m), [tmp_path], rates)  # noqa: E731
+    assert at(2.0).time == pytest.approx(900.0 / 0.1)
+    assert "1 certified mixture(s) of its protocol at m_H 2" in at(2.0).source
+    assert at(3.0).time == pytest.approx(360.0 / 0.1)
+    assert at(1.5).time == pytest.approx(3199.0 * 0.4 / 0.1)
+    assert "ran to its cap without a verdict" in at(1.5).source and "at least" in at(1.5).source
+    assert at(5.0).time == pytest.approx(380.0 / 0.1)
+    assert "4 certified mixture(s) of its protocol, median strain 380" in at(5.0).source
 
 
 def test_the_published_base_flows_shear_faster_on_steeper_slopes():

@@ -12,10 +12,17 @@ over the certified mixtures i that ran with the same starts and stopping rule (t
 ``equilibration_time`` to the verdict, from their fields files), with γ̇(θ) the bulk shear
 rate of the published base flows (``reference/base``, H = 20, linear in θ between them;
 a mixture's bulk shear rate at H = 25 is larger by about (25/20)^½ at every θ, which
-cancels in the ratio).  The mass ratio and composition are not scaled (their effect on τ
-is through c and the contrast of f, not modelled here); a θ outside the base flows' range,
-or no certified mixture of the protocol, gives no expectation (the caller then uses the
-upper bound).
+cancels in the ratio).
+
+The strain is not the same at every mass ratio: the m_H 3 brackets certified at strains
+284–332, m_H 2 at 928, and m_H 1.5 ran to its cap (strain 1280) without a verdict (its Δy/ȳ
+wanders slowly; docs/benchmarks.md).  So the median is taken over the certified mixtures of
+the pending one's own m_H where the protocol has any; where it has none at that m_H but one
+that ran to its longest equilibration without a verdict, that one's strain is a lower bound
+and the expectation is the bound (at least); otherwise the median over every m_H.  The
+composition is not scaled (f_T 0.25 and 0.75 certified at m_H 3's strains).  A θ outside
+the base flows' range, or no certified mixture of the protocol, gives no expectation (the
+caller then uses the upper bound).
 """
 
 from __future__ import annotations
@@ -74,10 +81,24 @@ def protocol_key(bracket: dict) -> tuple[str, str]:
     return (", ".join(bracket.get("starts", [])), bracket.get("rule", "sign"))
 
 
-def certified_brackets(folders, key: tuple[str, str]) -> list[tuple[str, float, float]]:
-    """(file, θ, equilibration time to the verdict) of every certified bracketed mixture
-    run with ``key`` (:func:`protocol_key`) whose fields file lies under ``folders``
-    (searched recursively: published mixtures and kept measurements alike), each file once."""
+@dataclass(frozen=True)
+class FinishedBracket:
+    """A finished bracketed mixture of a protocol: its fields file, θ, m_H, equilibration
+    time (to the verdict, or to the cap), whether it certified and whether it ran to its
+    longest equilibration."""
+
+    path: str
+    theta_deg: float
+    mass_ratio: float
+    time: float
+    certified: bool
+    capped: bool
+
+
+def protocol_brackets(folders, key: tuple[str, str]) -> list[FinishedBracket]:
+    """Every finished bracketed mixture run with ``key`` (:func:`protocol_key`) whose fields
+    file lies under ``folders`` (searched recursively: published mixtures and kept
+    measurements alike), each file once."""
     found, seen = [], set()
     for folder in folders:
         root = repository_path(folder)
@@ -90,11 +111,22 @@ def certified_brackets(folders, key: tuple[str, str]) -> list[tuple[str, float, 
             seen.add(real)
             with xr.open_dataset(path) as ds:
                 a = ds.attrs
-                if (a.get("certification") != "bracket" or a.get("steady_state_status") != STEADY
+                if (a.get("certification") != "bracket"
                         or (a.get("bracket_starts"), a.get("bracket_rule", "sign")) != key):
                     continue
-                found.append((str(path), float(a["theta_deg"]), float(a["equilibration_time"])))
+                time = float(a["equilibration_time"])
+                cap = float(a.get("protocol_max_equilibration_time", math.inf))
+                segment = float(a.get("protocol_segment_time", 0.0))
+                found.append(FinishedBracket(
+                    str(path), float(a["theta_deg"]), float(a.get("mass_ratio", math.nan)), time,
+                    a.get("steady_state_status") == STEADY, time >= cap - max(segment, 1e-9)))
     return found
+
+
+def certified_brackets(folders, key: tuple[str, str]) -> list[tuple[str, float, float]]:
+    """(file, θ, equilibration time to the verdict) of every certified bracketed mixture
+    of :func:`protocol_brackets`."""
+    return [(b.path, b.theta_deg, b.time) for b in protocol_brackets(folders, key) if b.certified]
 
 
 def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> Expectation | None:
@@ -103,20 +135,38 @@ def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> 
     without any, or where γ̇ is not known at its θ or theirs."""
     bracket = config.get("bracket") or {}
     theta = float(config["case"]["theta_deg"])
+    mass_ratio = float(config["case"].get("mass_ratio", math.nan))
     own = shear_rate_at(theta, rates)
     if config.get("certification") != "bracket" or own is None:
         return None
-    strains = []
-    for _path, theta_i, time_i in certified_brackets(folders, protocol_key(bracket)):
-        rate_i = shear_rate_at(theta_i, rates)
-        if rate_i is not None:
-            strains.append(time_i * rate_i)
+    strains, same, capped = [], [], []
+    for b in protocol_brackets(folders, protocol_key(bracket)):
+        rate_i = shear_rate_at(b.theta_deg, rates)
+        if rate_i is None:
+            continue
+        at_mass_ratio = math.isclose(b.mass_ratio, mass_ratio)
+        if b.certified:
+            strains.append(b.time * rate_i)
+            if at_mass_ratio:
+                same.append(b.time * rate_i)
+        elif b.capped and at_mass_ratio:
+            capped.append(b.time * rate_i)
     if not strains:
         return None
-    time = statistics.median(strains) / own
-    return Expectation(time, f"{len(strains)} certified mixture(s) of its protocol, median "
-                             f"strain {statistics.median(strains):.0f} over bulk shear rate "
-                             f"{own:.3f} at {theta:g} deg")
+    where = f"over bulk shear rate {own:.3f} at {theta:g} deg"
+    if same:
+        return Expectation(statistics.median(same) / own,
+                           f"{len(same)} certified mixture(s) of its protocol at m_H {mass_ratio:g}, "
+                           f"median strain {statistics.median(same):.0f} {where}")
+    median = statistics.median(strains)
+    if capped and max(capped) > median:
+        return Expectation(max(capped) / own,
+                           f"no certified mixture of its protocol at m_H {mass_ratio:g}; one ran to "
+                           f"its cap without a verdict at strain {max(capped):.0f} (the "
+                           f"{len(strains)} certified mixture(s) of its protocol: median "
+                           f"{median:.0f}): at least that, {where}")
+    return Expectation(median / own, f"{len(strains)} certified mixture(s) of its protocol, median "
+                                     f"strain {median:.0f} {where}")
 
 
 def search_folders(scene: dict, results: Path) -> list:
