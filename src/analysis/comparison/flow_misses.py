@@ -49,15 +49,21 @@ SHIFT_CHI2 = 2.0
 EXPLAINED = {"velocity_x": "v_x", "shear_rate": "γ̇", "packing_fraction": "φ"}
 
 
-def _bulk_profile(comparison: xr.Dataset, name: str):
-    """(y, Δ = DEM − model, σ) over the bulk bins with finite values."""
+def _bulk_bins(comparison: xr.Dataset, name: str):
+    """(kept, DEM, model, σ) of ``name`` on every bin, ``kept`` the bulk bins with finite
+    values and σ > 0 (σ² = σ_DEM² + σ_model²)."""
     bulk = comparison["in_bulk"].values.astype(bool)
-    y = comparison["y"].values
     dem = comparison[f"dem_{name}"].values
     model = comparison[f"predicted_{name}"].values
     sigma = np.hypot(np.nan_to_num(comparison[f"dem_{name}_stderr"].values),
                      np.nan_to_num(comparison[f"predicted_{name}_stderr"].values))
-    keep = bulk & np.isfinite(dem) & np.isfinite(model) & (sigma > 0)
+    return bulk & np.isfinite(dem) & np.isfinite(model) & (sigma > 0), dem, model, sigma
+
+
+def _bulk_profile(comparison: xr.Dataset, name: str):
+    """(y, Δ = DEM − model, σ, model) over the bulk bins with finite values."""
+    keep, dem, model, sigma = _bulk_bins(comparison, name)
+    y = comparison["y"].values
     return y[keep], (dem - model)[keep], sigma[keep], model[keep]
 
 
@@ -100,15 +106,11 @@ def by_composition(comparison: xr.Dataset, name: str) -> dict:
     left out; empty where the comparison holds no heavy fraction."""
     if "dem_heavy_fraction" not in comparison:
         return {}
-    bulk = comparison["in_bulk"].values.astype(bool)
+    keep, dem, model, sigma = _bulk_bins(comparison, name)
     f = comparison["dem_heavy_fraction"].values
-    dem = comparison[f"dem_{name}"].values
-    model = comparison[f"predicted_{name}"].values
-    sigma = np.hypot(np.nan_to_num(comparison[f"dem_{name}_stderr"].values),
-                     np.nan_to_num(comparison[f"predicted_{name}_stderr"].values))
     with np.errstate(invalid="ignore", divide="ignore"):
         relative, relative_sigma = (dem - model) / model, sigma / np.abs(model)
-    usable = bulk & np.isfinite(f) & np.isfinite(relative) & (relative_sigma > 0)
+    usable = keep & np.isfinite(f) & np.isfinite(relative) & (relative_sigma > 0)
     members = (f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW)
     out = {}
     for (group, _), member in zip(COMPOSITION_GROUPS, members):
