@@ -82,6 +82,10 @@ def main(argv: list[str] | None = None) -> int:
                                        "snakemake command there")
     un.add_argument("archive", type=Path)
     un.add_argument("--workdir", type=Path, default=Path("."), help="the campaign's folder")
+    un.add_argument("--merge", action="store_true",
+                    help="into a checkout of the same commit that already runs a campaign: "
+                         "skip the files both hold with the same bytes (the rough base); "
+                         "any other existing file still refuses the unpack")
     fc = sub.add_parser("forecast", help="how far the two starts of each running or packed "
                                          "bracket are from agreeing, and the time they need")
     fc.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
@@ -104,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--cores must be at least 1, got {args.cores}")
     if args.command == "unpack":  # needs no scene: the pack names its own folders
         try:
-            members = unpack(args.archive, args.workdir)
+            members = unpack(args.archive, args.workdir, merge=args.merge)
         except (PackError, OSError) as error:
             parser.exit(2, f"{error}\n")
         print(f"{len(members)} files unpacked into {args.workdir}; run the same snakemake "

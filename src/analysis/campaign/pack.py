@@ -13,7 +13,8 @@ checkpoint in ``results/<scene>/checkpoints/<study>/<case>/`` (:mod:`analysis.de
   finished: ``snakemake -n`` schedules only the stopped cases and the rules below them.
 
 :func:`unpack` extracts it into a checkout's working directory (refusing to overwrite a
-newer campaign there).  The same configuration and code must be on both sides (a clone of
+newer campaign there; ``--merge`` adds it to a campaign of the same commit that is already
+running, skipping the files both hold with the same bytes).  The same configuration and code must be on both sides (a clone of
 the same commit): Snakemake reruns a job whose params or code changed.
 
 A resumed case is statistically, not bitwise, the case run without a stop
@@ -76,9 +77,27 @@ def pack(workdir, scene: str, archive) -> dict:
             "bytes": archive.stat().st_size}
 
 
-def unpack(archive, workdir) -> list[str]:
+def _output_of_record(name: str) -> str | None:
+    """The output path whose Snakemake record the member ``name`` is (None: not a record)."""
+    path = Path(name)
+    if path.parent != METADATA:
+        return None
+    try:
+        return base64.urlsafe_b64decode(path.name.encode()).decode()
+    except (ValueError, UnicodeDecodeError):
+        return None
+
+
+def unpack(archive, workdir, merge: bool = False) -> list[str]:
     """Extract ``archive`` into ``workdir``; refuses a member that would leave the folder or
-    overwrite an existing file.  Returns the members' names.
+    overwrite an existing file.  Returns the names of the members extracted.
+
+    With ``merge`` the pack goes into a checkout that already runs a campaign of the same
+    commit (a session that started its next run before restoring the last one's pack): a
+    member whose file exists there with the same bytes (the rough base, rebuilt from its
+    seed) is skipped, and so is the pack's Snakemake record of such a file (the checkout's
+    own record of the same output stays).  Any other member that exists refuses the whole
+    unpack before anything is written: a pack still never overwrites a campaign.
 
     The members' modification times keep their order (a job's output stays newer than its
     input) but are all set from now on, a millisecond apart per distinct time of the pack:
@@ -87,18 +106,34 @@ def unpack(archive, workdir) -> list[str]:
     archive, workdir = Path(archive), Path(workdir)
     with tarfile.open(archive, "r:gz") as tar:
         members = tar.getmembers()
+        same = set()
         for member in members:
             target = (workdir / member.name).resolve()
             if workdir.resolve() not in target.parents or not member.isfile():
                 raise PackError(f"{archive}: member {member.name!r} is not a file inside the "
                                 "working directory")
-            if target.exists():
+            if not target.exists() or _output_of_record(member.name) is not None:
+                continue
+            if not merge:
                 raise PackError(f"{target} exists: unpack into a fresh checkout (a pack never "
-                                "overwrites a campaign)")
-        tar.extractall(workdir, members=members, filter="data")
+                                "overwrites a campaign), or --merge into one of the same commit")
+            if tar.extractfile(member).read() != target.read_bytes():
+                raise PackError(f"{target} exists and differs from the pack's: a pack never "
+                                "overwrites a campaign (nothing was unpacked)")
+            same.add(member.name)
+        for member in members:
+            output = _output_of_record(member.name)
+            if output is None or not (workdir / member.name).exists() or output in same:
+                continue
+            raise PackError(f"{workdir / member.name} (Snakemake's record of {output}) exists"
+                            + ("" if merge else ": unpack into a fresh checkout")
+                            + " and its output is not the pack's: nothing was unpacked")
+        extract = [m for m in members
+                   if m.name not in same and not (workdir / m.name).exists()]
+        tar.extractall(workdir, members=extract, filter="data")
     now = time.time()
-    rank = {mtime: i for i, mtime in enumerate(sorted({m.mtime for m in members}))}
-    for member in members:
+    rank = {mtime: i for i, mtime in enumerate(sorted({m.mtime for m in extract}))}
+    for member in extract:
         stamp = now + MTIME_STEP * rank[member.mtime]
         os.utime(workdir / member.name, (stamp, stamp))
-    return [m.name for m in members]
+    return [m.name for m in extract]
