@@ -38,6 +38,7 @@ Prints three Markdown tables and writes benchmarks/output/boundary_layers.json.
 
 from __future__ import annotations
 
+import functools
 import glob
 import json
 import math
@@ -48,7 +49,7 @@ import xarray as xr
 
 from analysis.comparison.flow_misses import velocity_parts
 from analysis.comparison.steady import compare, fit_velocity_offset, predict_with_band
-from analysis.continuum import predict, read_rheology_file
+from analysis.continuum import BoundaryLayerError, predict, read_rheology_file
 from analysis.fields.boundary_layers import measure_boundary_layers
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
 from analysis.fields.finished_cases import AnalysisSettings, is_steady, open_fields
@@ -96,13 +97,20 @@ SETTINGS = AnalysisSettings.restricted({"bulk_exclusion": EXCLUSION, "surface_ra
                                         "msd_strain_window": [0.5, 1.5]})
 
 
+@functools.lru_cache(maxsize=1)
+def _inputs():
+    """The committed coefficients, drag model and rheology fit (read once)."""
+    coefficients = read_coefficients(ROOT / "reference_mixtures" / "fits" / "coefficients.json")
+    return coefficients, DragCoefficientModel(coefficients), read_rheology_file(FIT)
+
+
 def scored(dem: xr.Dataset, layers) -> dict:
     """The calibrated prediction of ``dem`` with ``layers`` (None: a uniform layer), scored."""
-    coefficients = read_coefficients(ROOT / "reference_mixtures" / "fits" / "coefficients.json")
-    prediction = predict_with_band(dem, coefficients["b_used"], DragCoefficientModel(coefficients),
+    coefficients, drag, rheology = _inputs()
+    prediction = predict_with_band(dem, coefficients["b_used"], drag,
                                    SETTINGS, b_replicates=coefficients.get("b_used_replicates") or [],
                                    drag_replicates=drag_model_replicates(coefficients),
-                                   rheology=read_rheology_file(FIT), boundary_layers=layers)
+                                   rheology=rheology, boundary_layers=layers)
     comparison = compare(dem, prediction, SETTINGS)
     normalised = dict(zip(comparison["variable"].values,
                           comparison["rms_normalised_difference"].values))
@@ -136,13 +144,20 @@ def mixture_layer_effect(dem: xr.Dataset, mixtures: dict) -> dict:
     and each other mixture's at its θ (out of sample)."""
     theta = float(dem.attrs["theta_deg"])
     case = str(dem.attrs["case"])
-    own = measure_boundary_layers(dem, EXCLUSION)
-    row = {"case": case, "base_flow": scored(dem, base_flow_layers(dem)), "own": scored(dem, own),
-           "own_base_inertial": [float(v) for v in own.base_inertial],
-           "own_slip_length": float(own.slip_length), "others": {}}
+    row = {"case": case, "base_flow": scored(dem, base_flow_layers(dem)), "others": {}}
+    try:
+        own = measure_boundary_layers(dem, EXCLUSION)
+    except BoundaryLayerError as error:  # a layer too thin to show its boundary layers
+        row["own_error"] = str(error)
+        return row
+    row.update(own=scored(dem, own), own_base_inertial=[float(v) for v in own.base_inertial],
+               own_slip_length=float(own.slip_length))
     for other, ds in mixtures.items():
         if other != case and float(ds.attrs["theta_deg"]) == theta:
-            row["others"][other] = scored(dem, measure_boundary_layers(ds, EXCLUSION))
+            try:
+                row["others"][other] = scored(dem, measure_boundary_layers(ds, EXCLUSION))
+            except BoundaryLayerError as error:
+                row["others"][other] = {"error": str(error)}
     return row
 
 
@@ -191,9 +206,11 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|---|")
     for e in mixture_layers:
         print(f"| {e['case']} | the base flow at its θ | {velocity_cell(e['base_flow'])} |")
-        print(f"| {e['case']} | itself (in sample) | {velocity_cell(e['own'])} |")
+        if "own" in e:
+            print(f"| {e['case']} | itself (in sample) | {velocity_cell(e['own'])} |")
         for other, r in e["others"].items():
-            print(f"| {e['case']} | {other} | {velocity_cell(r)} |")
+            if "error" not in r:
+                print(f"| {e['case']} | {other} | {velocity_cell(r)} |")
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "boundary_layers.json").write_text(json.dumps(
         {"flows": rows, "effect": effects, "mixture_layers": mixture_layers}, indent=1, default=float))

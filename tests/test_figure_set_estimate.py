@@ -81,6 +81,13 @@ def test_the_expectation_takes_the_strain_of_its_own_mass_ratio(tmp_path):
     assert "ran to its cap without a verdict" in at(1.5).source and "at least" in at(1.5).source
     assert at(5.0).time == pytest.approx(380.0 / 0.1)
     assert "4 certified mixture(s) of its protocol, median strain 380" in at(5.0).source
+    # a second m_H 2 that ran to its cap counts at its cap's strain (a lower bound)
+    _mixture(tmp_path, "g", 25.0, 3199.0, status="not_converged", mass_ratio=2.0)
+    assert at(2.0).time == pytest.approx((900.0 + 3199.0 * 0.4) / 2 / 0.1)
+    assert "and 1 that ran to the cap without a verdict" in at(2.0).source
+    # a fields file without an equilibration time is no bracket to learn from
+    _mixture(tmp_path, "h", 25.0, float("nan"), mass_ratio=2.0)
+    assert at(2.0).time == pytest.approx((900.0 + 3199.0 * 0.4) / 2 / 0.1)
 
 
 def test_the_published_base_flows_shear_faster_on_steeper_slopes():

@@ -599,3 +599,10 @@ def test_c_independent_of_the_mass_ratio_is_told_from_a_c_that_depends_on_it():
     assert single["verdict"] == "insufficient data"
     from analysis.report.headline import segregation_rows
     assert len(segregation_rows(_mass_ratio_check([1.0] * 3, [0.05] * 3, ["steady"] * 3))) == 4
+
+
+def test_the_mass_ratio_row_needs_a_finite_error():
+    """Ratios without errors (NaN) give no line to judge: insufficient, not a division by zero."""
+    from analysis.report.headline.mixtures import mass_ratio_rows
+    row, = mass_ratio_rows(_mass_ratio_check([0.9, 1.0, 1.1], [np.nan] * 3, ["steady"] * 3))
+    assert row["verdict"] == "insufficient data" and "finite slope ratio and error" in row["note"]

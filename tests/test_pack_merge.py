@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from analysis.campaign import pack as pack_module
 from analysis.campaign.cli import main
 from analysis.campaign.pack import METADATA, PackError, metadata_name, pack, unpack
 
@@ -70,8 +71,10 @@ def test_a_pack_merges_into_a_running_campaign_of_the_same_commit(tmp_path):
     # the merged outputs are newer than the checkout's base (Snakemake must not rerun them),
     # in the pack's order
     fields_time = (new / PACKED_FIELDS).stat().st_mtime
-    assert fields_time >= before > (new / BASE).stat().st_mtime - 1.0
+    assert fields_time >= before
+    assert fields_time > (new / BASE).stat().st_mtime
     assert fields_time > (new / PACKED_CHECKPOINT).stat().st_mtime
+    assert not list(new.glob(".unpack-*"))  # the staging folder is gone
     # once merged, merging again adds nothing (every file is now the pack's)
     assert unpack(archive, new, merge=True) == []
 
@@ -99,3 +102,24 @@ def test_the_command_line_merges_on_request(tmp_path, capsys):
     assert main(["unpack", str(archive), "--workdir", str(new), "--merge"]) == 0
     assert "3 files unpacked" in capsys.readouterr().out
     assert (new / PACKED_FIELDS).exists()
+
+
+def test_a_file_that_appears_while_the_pack_is_placed_undoes_the_unpack(tmp_path, monkeypatch):
+    """A running job writes one of the pack's files after the checks and before it is put in
+    place: the unpack refuses, removes what it had placed and overwrites nothing."""
+    archive = _packed_campaign(tmp_path)
+    new = _running_campaign(tmp_path)
+    link = os.link
+
+    def racing_link(source, target):
+        if Path(target).name == "fields.nc":  # placed after the checkpoint (sorted order)
+            Path(target).write_bytes(b"written by a running job")
+        return link(source, target)
+
+    monkeypatch.setattr(pack_module.os, "link", racing_link)
+    with pytest.raises(PackError, match="nothing was unpacked"):
+        unpack(archive, new, merge=True)
+    assert (new / PACKED_FIELDS).read_bytes() == b"written by a running job"
+    assert not (new / PACKED_CHECKPOINT).exists()  # placed before the race, then removed
+    assert not (new / METADATA / metadata_name(PACKED_FIELDS)).exists()
+    assert not list(new.glob(".unpack-*"))

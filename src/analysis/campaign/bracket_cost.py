@@ -17,9 +17,11 @@ cancels in the ratio).
 The strain is not the same at every mass ratio: the m_H 3 brackets certified at strains
 284–332, m_H 2 at 928, and m_H 1.5 ran to its cap (strain 1280) without a verdict (its Δy/ȳ
 wanders slowly; docs/benchmarks.md).  So the median is taken over the certified mixtures of
-the pending one's own m_H where the protocol has any; where it has none at that m_H but one
-that ran to its longest equilibration without a verdict, that one's strain is a lower bound
-and the expectation is the bound (at least); otherwise the median over every m_H.  The
+the pending one's own m_H where the protocol has any (with those of that m_H that ran to
+their longest equilibration without a verdict, each counted at its strain there, a lower
+bound); where it has none certified at that m_H but one that ran to its cap, that one's
+strain is a lower bound and the expectation is the bound (at least) where it exceeds the
+median over every m_H; otherwise that median.  The
 composition is not scaled (f_T 0.25 and 0.75 certified at m_H 3's strains).  A θ outside
 the base flows' range, or no certified mixture of the protocol, gives no expectation (the
 caller then uses the upper bound).
@@ -114,9 +116,11 @@ def protocol_brackets(folders, key: tuple[str, str]) -> list[FinishedBracket]:
                 if (a.get("certification") != "bracket"
                         or (a.get("bracket_starts"), a.get("bracket_rule", "sign")) != key):
                     continue
-                time = float(a["equilibration_time"])
+                time = float(a.get("equilibration_time", math.nan))
+                if not math.isfinite(time):
+                    continue
                 cap = float(a.get("protocol_max_equilibration_time", math.inf))
-                segment = float(a.get("protocol_segment_time", 0.0))
+                segment = float(a.get("protocol_segment_time", a.get("equilibration_segment_time", 0.0)))
                 found.append(FinishedBracket(
                     str(path), float(a["theta_deg"]), float(a.get("mass_ratio", math.nan)), time,
                     a.get("steady_state_status") == STEADY, time >= cap - max(segment, 1e-9)))
@@ -154,10 +158,13 @@ def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> 
     if not strains:
         return None
     where = f"over bulk shear rate {own:.3f} at {theta:g} deg"
-    if same:
-        return Expectation(statistics.median(same) / own,
-                           f"{len(same)} certified mixture(s) of its protocol at m_H {mass_ratio:g}, "
-                           f"median strain {statistics.median(same):.0f} {where}")
+    if same:  # a capped one counts at its cap's strain, a lower bound of its own
+        median = statistics.median(same + capped)
+        bound = (f" and {len(capped)} that ran to the cap without a verdict (counted at its "
+                 "strain there: at least)" if capped else "")
+        return Expectation(median / own,
+                           f"{len(same)} certified mixture(s) of its protocol at m_H {mass_ratio:g}"
+                           f"{bound}, median strain {median:.0f} {where}")
     median = statistics.median(strains)
     if capped and max(capped) > median:
         return Expectation(max(capped) / own,

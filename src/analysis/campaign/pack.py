@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import base64
 import os
+import shutil
 import tarfile
+import tempfile
 import time
 from pathlib import Path
 
@@ -97,7 +99,9 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
     member whose file exists there with the same bytes (the rough base, rebuilt from its
     seed) is skipped, and so is the pack's Snakemake record of such a file (the checkout's
     own record of the same output stays).  Any other member that exists refuses the whole
-    unpack before anything is written: a pack still never overwrites a campaign.
+    unpack before anything is written: a pack still never overwrites a campaign.  The
+    packed cases must not be among the running Snakemake's targets (it would rerun an
+    output it had scheduled); a file that appears while the pack is put in place undoes it.
 
     The members' modification times keep their order (a job's output stays newer than its
     input) but are all set from now on, a millisecond apart per distinct time of the pack:
@@ -117,7 +121,7 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
             if not merge:
                 raise PackError(f"{target} exists: unpack into a fresh checkout (a pack never "
                                 "overwrites a campaign), or --merge into one of the same commit")
-            if tar.extractfile(member).read() != target.read_bytes():
+            if not _same_bytes(tar.extractfile(member), target):
                 raise PackError(f"{target} exists and differs from the pack's: a pack never "
                                 "overwrites a campaign (nothing was unpacked)")
             same.add(member.name)
@@ -130,10 +134,54 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
                             + " and its output is not the pack's: nothing was unpacked")
         extract = [m for m in members
                    if m.name not in same and not (workdir / m.name).exists()]
-        tar.extractall(workdir, members=extract, filter="data")
-    now = time.time()
-    rank = {mtime: i for i, mtime in enumerate(sorted({m.mtime for m in extract}))}
-    for member in extract:
-        stamp = now + MTIME_STEP * rank[member.mtime]
-        os.utime(workdir / member.name, (stamp, stamp))
+        # extracted beside the campaign first, then each file put in place by a link that
+        # refuses an existing target: a file that appeared meanwhile (a running job's) or a
+        # failure undoes what was placed, so nothing is overwritten or left half-written
+        staging = Path(tempfile.mkdtemp(prefix=".unpack-", dir=workdir))
+        try:
+            tar.extractall(staging, members=extract, filter="data")
+            now = time.time()
+            rank = {mtime: i for i, mtime in enumerate(sorted({m.mtime for m in extract}))}
+            for member in extract:
+                stamp = now + MTIME_STEP * rank[member.mtime]
+                os.utime(staging / member.name, (stamp, stamp))
+            _place(staging, workdir, sorted(extract, key=lambda m: _output_of_record(m.name) is not None))
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     return [m.name for m in extract]
+
+
+def _same_bytes(packed, target: Path, chunk: int = 1 << 20) -> bool:
+    """Whether the file object ``packed`` holds the bytes of ``target`` (read in chunks)."""
+    with open(target, "rb") as here:
+        while True:
+            a, b = packed.read(chunk), here.read(chunk)
+            if a != b:
+                return False
+            if not a:
+                return True
+
+
+def _place(staging: Path, workdir: Path, members) -> None:
+    """Move the extracted ``members`` (data files first, Snakemake's records last) from
+    ``staging`` into ``workdir``, each only where no file exists; on any failure the files
+    already placed are removed again and :class:`PackError` is raised."""
+    placed = []
+    try:
+        for member in members:
+            source, target = staging / member.name, workdir / member.name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                os.link(source, target)  # FileExistsError where a file appeared meanwhile
+            except FileExistsError:
+                raise
+            except OSError:  # no hard links here: an exclusive copy
+                with open(source, "rb") as src, open(target, "xb") as dst:
+                    shutil.copyfileobj(src, dst)
+                shutil.copystat(source, target)
+            placed.append(target)
+    except OSError as error:
+        for path in placed:
+            path.unlink(missing_ok=True)
+        raise PackError(f"could not put {error.filename or 'a file'} in place ({error}): "
+                        "nothing was unpacked") from error

@@ -26,8 +26,9 @@ the same comparison file, without new fits:
   one species, where the local μ(I) with ρ_mix reduces to the base flows' rheology; a miss
   that only the mixed zone shows is a property of the mixture, not of the fit.  (On the
   committed m_H 3 mixtures at 24–26° the mixed zone shears 4–17 % faster than the fitted
-  μ(I) gives, more than the pure layers of the same mixture (−6 … +4 %); at m_H 1.5 and 2 the
-  mixed zone agrees within 2 %; docs/known_discrepancies.md.)
+  μ(I) gives, faster than either pure layer of the same mixture (−5.8 … +9.6 %); at m_H 2
+  the mixed zone agrees, −0.3 ± 0.9 %, and at m_H 1.5 it is 2.0 ± 0.6 % slower;
+  docs/known_discrepancies.md.)
 
 The words are built from the numbers alone, so the same comparison always gives the same
 reason; the thresholds are the headline's (|z| ≥ 2 for a part, χ²/ν ≤ 2 for a shift).

@@ -19,7 +19,7 @@ predictor's 3.42 takes it):
 
 The predictor takes a single-species base flow's layers at the mixture's θ.  A mixture's own
 layers are measured the same way: under a segregated mixture the base is heavy-rich and its
-layer creeps more than a single-species flow's at the same θ (s_I 0.63 against 0.83 in the
+layer creeps more than a single-species flow's at the same θ (s_I 0.63 against 0.80 in the
 lowest bin at 25°, m_H 3, f_T 0.5); benchmarks/boundary_layers.py gives the predictor a
 mixture's own layers and those of the other mixtures at its θ, and measures the effect.
 """

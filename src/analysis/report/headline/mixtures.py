@@ -219,9 +219,10 @@ def mass_ratio_rows(check: xr.Dataset) -> list[dict]:
     segregation slope ratio against m_H (:func:`analysis.fits.regression.fit_line`); a c that
     depends on m_H tilts it (the ratio is c(φ) over the c the mixture implies).  Errors: the
     fits' statistical ones, without c(φ)'s, which is common to the sweep (one θ, nearly one φ)
-    and scales every ratio alike.  Verdict: agree (c independent of m_H) where the slope is
-    within 2σ of zero.  A sweep with fewer than two certified m_H gives an insufficient row;
-    a check without m_H none."""
+    and scales every ratio alike (it cannot tilt a flat line).  Verdict: agree (no dependence
+    on m_H found; the note gives the smallest change that would show) where the slope is
+    within 2σ of zero.  A sweep with fewer than two certified m_H with a finite ratio and
+    error gives an insufficient row; a check without m_H none."""
     names = ("theta_deg", "heavy_fraction_total", "mass_ratio", "steady_state_status")
     if not all(name in check for name in names):
         return []
@@ -250,10 +251,16 @@ def mass_ratio_rows(check: xr.Dataset) -> list[dict]:
             continue
         ratios = [(m, float(check.sel(case=c)["slope_ratio"]),
                    float(check.sel(case=c)["slope_ratio_stderr"])) for c, m in certified]
-        line = fit_line([m for m, _, _ in ratios], [r for _, r, _ in ratios],
-                        [e for _, _, e in ratios])
+        ratios = [(m, r, e) for m, r, e in ratios if is_finite_number(r) and is_finite_number(e) and e > 0]
+        masses = [m for m, _, _ in ratios]
+        line = fit_line(masses, [r for _, r, _ in ratios], [e for _, _, e in ratios])
         slope, err = line.slope, line.slope_stderr
-        v = (AGREE if abs(slope) <= 2 * err else DISAGREE) if is_finite_number(err) else INSUFFICIENT
+        if len(set(masses)) < 2 or not (is_finite_number(slope) and is_finite_number(err) and err > 0):
+            rows.append(_row(quantity, paper_text, f"{len(set(masses))} m_H with a ratio and its error",
+                             INSUFFICIENT, "a trend needs certified mixtures at two mass ratios, "
+                             "each with a finite slope ratio and error" + tail, "eq. 3.29, fig 14", key))
+            continue
+        v = AGREE if abs(slope) <= 2 * err else DISAGREE
         implied = []
         for c, m in certified:
             r = check.sel(case=c)
@@ -262,12 +269,12 @@ def mass_ratio_rows(check: xr.Dataset) -> list[dict]:
                                f"c {plus_minus(float(r['drag_coefficient_implied']), float(r['drag_coefficient_implied_stderr']))}")
             else:
                 implied.append(f"m_H {m:g}: ratio {plus_minus(float(r['slope_ratio']), float(r['slope_ratio_stderr']))}")
-        masses = [m for m, _, _ in ratios]
         note = (f"slope {plus_minus(slope, err)} per unit of m_H ({slope / err:+.1f}σ; a change of "
                 f"the ratio smaller than {2 * err * (max(masses) - min(masses)):.2g} over m_H "
                 f"{min(masses):g}–{max(masses):g} would not show at 2σ); "
                 + "; ".join(implied)
-                + "; statistical errors (c(φ)'s is common to the sweep and scales every ratio alike)"
+                + "; the line's errors are the ratios' statistical ones (c(φ)'s is common to the "
+                "sweep and scales every ratio alike), the c's carry c(φ)'s too"
                 + tail)
         rows.append(_row(quantity, paper_text, f"slope {plus_minus(slope, err)}", v, note,
                          "eq. 3.29, fig 14", key))
