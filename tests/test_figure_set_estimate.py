@@ -73,7 +73,9 @@ def test_the_expectation_takes_the_strain_of_its_own_mass_ratio(tmp_path):
     _mixture(tmp_path, "d", 25.0, 2250.0, mass_ratio=2.0)
     _mixture(tmp_path, "e", 25.0, 3199.0, status="not_converged", mass_ratio=1.5)
     _mixture(tmp_path, "f", 25.0, 900.0, status="not_converged", mass_ratio=5.0)  # stopped early
-    at = lambda m: bracket_cost.expected_equilibration(_config(22.0, m), [tmp_path], rates)  # noqa: E731
+    def at(mass_ratio):
+        return bracket_cost.expected_equilibration(_config(22.0, mass_ratio), [tmp_path], rates)
+
     assert at(2.0).time == pytest.approx(900.0 / 0.1)
     assert "1 certified mixture(s) of its protocol at m_H 2" in at(2.0).source
     assert at(3.0).time == pytest.approx(360.0 / 0.1)
