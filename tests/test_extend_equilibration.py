@@ -222,7 +222,7 @@ def test_a_checkpoint_of_the_old_fingerprint_resumes_at_its_own_cap(stopped, tmp
     refused = copy_of(old, tmp_path, "b")
     assert Checkpointer(refused, case_fingerprint(other),
                         accepted=(legacy_case_fingerprint(other),)).load() is None
-    assert not refused.exists()  # discarded: the case starts over
+    assert not refused.exists()  # set aside (kept beside it): the case starts over
     # the driver accepts it and writes the new fingerprint from then on
     directory = copy_of(old, tmp_path, "driver")
     sim = ChuteSimulation(case, base_positions=np.zeros((0, 3)), checkpoint_dir=directory,

@@ -22,6 +22,18 @@ file and the reason, and discarded: the case starts over from its beginning, whi
 the same result, so a damaged checkpoint costs time but never a wrong output or a case
 that fails for good.
 
+The case a checkpoint belongs to is its case's attributes (:func:`case_fingerprint`, their
+hash, and since 2026-12-25 the attributes themselves in ``state.json``).  Some attributes
+are computed (a targeted start's Δy/ȳ comes out of the continuum predictor and a
+least-squares line), and another numpy or scipy build moves them by an ULP: the hash then
+differs for the very same case.  So a checkpoint resumes when its stored attributes equal
+the case's, floats within :data:`ATTRIBUTE_RTOL` (:func:`differing_attributes`); one that
+holds only the hash resumes when the hash is that of the case's attributes with one float
+moved by at most :data:`LEGACY_ULPS` ULP (:func:`round_off_match`; on 2026-12-25 a new
+virtual environment moved θ 22°'s target Δy/ȳ by one ULP and the 105 segments of its pack
+were discarded).  A checkpoint of other case parameters is never deleted: it is set aside
+beside its folder (:func:`set_aside_directory`), named in the log, and the case starts over.
+
 A bracket that ends at its equilibration cap without a verdict keeps the checkpoint of its
 cap (:meth:`Checkpointer.keep_continuation`: a copy of the committed generation in the
 sibling folder ``<directory>.at_cap``, written before the production): once the outputs are
@@ -41,7 +53,9 @@ import hashlib
 import io
 import json
 import logging
+import math
 import shutil
+import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,11 +84,12 @@ STATE_FILE = "state.json"
 
 
 class CheckpointError(ValueError):
-    """A checkpoint file that cannot be used, with the file and the reason."""
+    """A checkpoint file that cannot be used, with the file and the reason; ``other_case``:
+    it is sound but written for other case parameters (it is set aside, not deleted)."""
 
-    def __init__(self, path, reason: str):
+    def __init__(self, path, reason: str, other_case: bool = False):
         super().__init__(f"{path}: {reason}")
-        self.path, self.reason = Path(path), reason
+        self.path, self.reason, self.other_case = Path(path), reason, other_case
 
 
 #: case attributes a checkpoint may resume across: the equilibration's cap decides only
@@ -84,9 +99,84 @@ class CheckpointError(ValueError):
 RESUMABLE_ACROSS = ("protocol_max_equilibration_time",)
 
 
+#: relative difference below which a float attribute of a checkpoint's case and of the case
+#: now are the same parameter: round-off of a computed attribute (1 ULP is 1.1e-16
+#: relative), far below any parameter a researcher sets or a start's target (±2 %)
+ATTRIBUTE_RTOL = 1e-9
+#: ULPs by which one float attribute may have moved for a checkpoint holding only the hash
+#: of its case's attributes (written before 2026-12-25) to resume (:func:`round_off_match`)
+LEGACY_ULPS = 4
+#: suffix of the folder beside a checkpoint folder where a checkpoint of other case
+#: parameters is set aside (followed by the UTC time it was set aside)
+SET_ASIDE_SUFFIX = ".other_parameters-"
+
+
 def _attributes_sha256(attributes: dict) -> str:
     text = json.dumps(attributes, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def json_attributes(attributes: dict) -> dict:
+    """``attributes`` as ``state.json`` stores them (what the fingerprint hashes: JSON, with
+    any other type as its ``str``)."""
+    return json.loads(json.dumps(attributes, sort_keys=True, default=str))
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def differing_attributes(stored: dict, current: dict, rtol: float = ATTRIBUTE_RTOL) -> list[str]:
+    """Names of the attributes (but :data:`RESUMABLE_ACROSS`) in which the case a checkpoint
+    was written for (``stored``) and ``current`` differ: absent from one, unequal, or
+    numbers further apart than ``rtol`` relative (NaN equals NaN)."""
+    stored, current = json_attributes(stored), json_attributes(current)
+    names = []
+    for key in sorted(set(stored) | set(current)):
+        if key in RESUMABLE_ACROSS:
+            continue
+        if key not in stored or key not in current:
+            names.append(key)
+            continue
+        a, b = stored[key], current[key]
+        if _is_number(a) and _is_number(b):
+            same = (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=rtol,
+                                                                     abs_tol=0.0)
+        else:
+            same = type(a) is type(b) and a == b  # True is not 1
+        if not same:
+            names.append(key)
+    return names
+
+
+def round_off_match(fingerprint: str, attributes: dict, ulps: int = LEGACY_ULPS):
+    """(name, ULPs) of the float attribute which, moved by at most ``ulps`` ULP, makes
+    ``attributes`` hash to ``fingerprint`` (with or without :data:`RESUMABLE_ACROSS`: the
+    two fingerprints checkpoints have carried); (None, 0) when they hash to it unmoved;
+    None when no such move exists.  For checkpoints that hold only the hash."""
+    forms = ({k: v for k, v in attributes.items() if k not in RESUMABLE_ACROSS},
+             dict(attributes))
+    for form in forms:
+        if _attributes_sha256(form) == fingerprint:
+            return None, 0
+    for form in forms:
+        for key, value in form.items():
+            if not isinstance(value, float) or not math.isfinite(value):
+                continue
+            for direction in (math.inf, -math.inf):
+                moved = float(value)
+                for step in range(1, ulps + 1):
+                    moved = math.nextafter(moved, direction)
+                    if _attributes_sha256({**form, key: moved}) == fingerprint:
+                        return key, step if direction > 0 else -step
+    return None
+
+
+def set_aside_directory(directory) -> Path:
+    """The folder beside ``directory`` where its checkpoint of other case parameters goes."""
+    directory = Path(directory)
+    stamp = time.strftime("%Y-%m-%dT%H-%M-%SZ", time.gmtime())
+    return directory.with_name(f"{directory.name}{SET_ASIDE_SUFFIX}{stamp}")
 
 
 def case_fingerprint(case) -> str:
@@ -224,12 +314,16 @@ class StagedCheckpoint:
 class Checkpointer:
     """Writes and reads the checkpoints of one case in ``directory`` (see the module)."""
 
-    def __init__(self, directory, fingerprint: str, comm=None, accepted=()):
+    def __init__(self, directory, fingerprint: str, comm=None, accepted=(), attributes=None):
         self.directory = Path(directory)
         self.fingerprint = fingerprint
         #: older fingerprints of the same case that a checkpoint may carry (it is loaded;
         #: what is written carries ``fingerprint``)
         self.accepted = {fingerprint, *accepted}
+        #: the case's attributes (``case.attributes()``), written into state.json and
+        #: compared with a checkpoint's whose fingerprint differs (None: the fingerprint
+        #: alone decides)
+        self.attributes = None if attributes is None else json_attributes(attributes)
         self.comm = comm
         self.rank = 0 if comm is None else comm.Get_rank()
 
@@ -253,15 +347,32 @@ class Checkpointer:
             try:
                 state = self._read()
             except CheckpointError as error:
-                problem = str(error)
+                problem = (str(error), error.other_case)
         if self.comm is not None:
             state, problem = self.comm.bcast((state, problem), root=0)
         if problem is not None:
-            if self.rank == 0:
-                LOG.warning("checkpoint discarded, the case starts over: %s (the whole folder "
-                            "%s is removed)", problem, self.directory)
-            self.clear()
+            reason, other_case = problem
+            if other_case:
+                self.set_aside(reason)
+            else:
+                if self.rank == 0:
+                    LOG.warning("checkpoint discarded, the case starts over: %s (the whole "
+                                "folder %s is removed)", reason, self.directory)
+                self.clear()
         return state
+
+    def set_aside(self, reason: str) -> Path:
+        """Move the checkpoint folder to :func:`set_aside_directory` (rank 0; the others
+        wait): a sound checkpoint of other case parameters is kept, never deleted."""
+        target = set_aside_directory(self.directory)
+        if self.rank == 0:
+            self.directory.rename(target)
+            LOG.warning("checkpoint set aside, the case starts over: %s; the checkpoint is "
+                        "kept in %s (move it back to %s to resume it under the case it was "
+                        "written for)", reason, target, self.directory)
+        if self.comm is not None:
+            self.comm.Barrier()
+        return target
 
     def _read(self) -> dict | None:
         path = self.state_file
@@ -282,7 +393,7 @@ class Checkpointer:
             raise CheckpointError(path, f"format version {document.get('version')!r}, this "
                                         f"driver reads version {FORMAT_VERSION}")
         if document.get("fingerprint") not in self.accepted:
-            raise CheckpointError(path, "written for other case parameters")
+            self._check_same_case(path, document)
         tree = document.get("state")
         if document.get("state_sha256") != _tree_sha256(tree):
             raise CheckpointError(path, "checksum of the state does not match: damaged")
@@ -306,6 +417,33 @@ class Checkpointer:
         for stale in self._generation_files(exclude={generation}):
             stale.unlink()  # staged after this checkpoint and never committed
         return state
+
+    def _check_same_case(self, path: Path, document: dict) -> None:
+        """Accept a checkpoint whose fingerprint is not the case's when its case is this one
+        up to round-off (see the module); else raise :class:`CheckpointError` naming what
+        differs."""
+        if self.attributes is None:
+            raise CheckpointError(path, "written for other case parameters", other_case=True)
+        stored = document.get("attributes")
+        if isinstance(stored, dict):
+            differing = differing_attributes(stored, self.attributes)
+            if differing:
+                shown = "; ".join(f"{k} {stored.get(k, '(absent)')!r} -> "
+                                  f"{self.attributes.get(k, '(absent)')!r}"
+                                  for k in differing[:6])
+                more = f" and {len(differing) - 6} more" if len(differing) > 6 else ""
+                raise CheckpointError(path, f"written for other case parameters: {shown}{more}",
+                                      other_case=True)
+            LOG.info("%s: the case's attributes equal the checkpoint's within %g relative "
+                     "(the fingerprint differs by round-off); resuming", path, ATTRIBUTE_RTOL)
+            return
+        match = round_off_match(str(document.get("fingerprint")), self.attributes)
+        if match is None:
+            raise CheckpointError(path, "written for other case parameters (it holds only "
+                                        "their hash, which is not this case's with any float "
+                                        f"moved by up to {LEGACY_ULPS} ULP)", other_case=True)
+        LOG.info("%s: the fingerprint is this case's with %s moved by %+d ULP (round-off of "
+                 "another numerical build); resuming", path, *match)
 
     # ----------------------------------------------------------------- writing
     def stage(self, lmp, state: dict) -> StagedCheckpoint:
@@ -334,6 +472,8 @@ class Checkpointer:
             "arrays_sha256": hashlib.sha256(buffer.getvalue()).hexdigest(),
             "state_sha256": _tree_sha256(tree), "state": tree,
         }
+        if self.attributes is not None:
+            document["attributes"] = self.attributes
         return StagedCheckpoint(generation, document)
 
     def commit(self, staged: StagedCheckpoint, state: dict | None = None) -> None:

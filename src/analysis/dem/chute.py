@@ -84,7 +84,8 @@ class ChuteSimulation(EquilibrationPhase, ProductionPhase, ResumableRun):
         self.timestep = case.timestep
         super().__init__(case.name, lmp, comm, rng, checkpoint_dir, case_fingerprint(case),
                          checkpoint_seconds, start=case.initial_arrangement or None,
-                         accepted_fingerprints=(legacy_case_fingerprint(case),))
+                         accepted_fingerprints=(legacy_case_fingerprint(case),),
+                         attributes=case.attributes())
         self.progress_seconds = progress_seconds
         saved = self.load_checkpoint()
         if saved is not None:

@@ -45,7 +45,7 @@ class ResumableRun:
 
     def __init__(self, name: str, lmp, comm, rng, checkpoint_dir: str | None, fingerprint: str,
                  checkpoint_seconds: float = math.inf, start: str | None = None,
-                 accepted_fingerprints=()):
+                 accepted_fingerprints=(), attributes=None):
         self.name = name
         #: the start of a bracket this run is (its initial arrangement), for the faults
         self.start = start
@@ -53,7 +53,8 @@ class ResumableRun:
         self.steps_done = 0
         self.wall_start = time.perf_counter()
         self.checkpoints = (Checkpointer(checkpoint_dir, fingerprint, comm,
-                                         accepted=accepted_fingerprints)
+                                         accepted=accepted_fingerprints,
+                                         attributes=attributes)
                             if checkpoint_dir else None)
         self.checkpoint_seconds = checkpoint_seconds
         self._last_checkpoint = time.perf_counter()
