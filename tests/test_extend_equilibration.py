@@ -278,6 +278,49 @@ def test_a_wrong_extension_is_refused_before_any_run(scene):
     assert extension_problems("s", published) == []
 
 
+def test_an_ended_case_gets_the_lowered_cap_and_nothing_else(scene):
+    """end_equilibration (θ 22°, whose forecast did not fit its budget): the named case's
+    cap is lowered, every other case and every other setting of it stay as they were, so
+    its checkpoint resumes (the fingerprint leaves the cap out) and ends there."""
+    case = "theta22_mH3_fT0.5"
+    ended = copy.deepcopy(scene)
+    ended["end_equilibration"] = {case: 1250.0}
+    assert extension_problems("s", ended) == []
+    before, after = case_configs(scene)["mixture"], case_configs(ended)["mixture"]
+    assert after[case]["protocol"]["max_equilibration_time"] == 1250.0
+    for name in before:
+        if name != case:
+            assert after[name] == before[name]
+    after[case]["protocol"]["max_equilibration_time"] = before[case]["protocol"][
+        "max_equilibration_time"]
+    assert after[case] == before[case]
+
+
+def test_a_wrong_end_is_refused_before_any_run(scene):
+    cap = float(scene["protocol"]["max_equilibration_time"])
+    least = float(scene["protocol"]["min_equilibration_time"])
+    case = "theta22_mH3_fT0.5"
+    for value, message in ((cap, "is not between"), (cap + 10.0, "is not between"),
+                           (least, "is not between")):
+        bad = copy.deepcopy(scene)
+        bad["end_equilibration"] = {case: value}
+        (problem,) = extension_problems("s", bad)
+        assert message in problem and "end_equilibration" in problem
+    both = copy.deepcopy(scene)
+    both["end_equilibration"] = {case: 1200.0}
+    both["extend_equilibration"] = {case: cap + 100.0}
+    assert any("in both" in p for p in extension_problems("s", both))
+    unknown = copy.deepcopy(scene)
+    unknown["end_equilibration"] = {"theta25_mH9_fT0.5": 1200.0}
+    assert any("not among the scene's cases" in p for p in extension_problems("s", unknown))
+    # a published, adopted case is not run again by an end alone
+    published = copy.deepcopy(scene)
+    published["end_equilibration"] = {"theta25_mH3_fT0.5": 1200.0}
+    published.pop("rerun_published", None)
+    (problem,) = extension_problems("s", published)
+    assert "rerun_published" in problem
+
+
 def forecast_ending_at(total: float) -> BracketForecast:
     """A closing bracket at t = 1000 whose relaxation agrees at t = ``total``."""
     return BracketForecast(time=1000.0, segments=100, upper=0, gap=0.3, gap_error=0.03,

@@ -85,6 +85,10 @@ $defs:
         type: object
         additionalProperties: {type: number, exclusiveMinimum: 0}
         description: "cases whose equilibration cap (protocol.max_equilibration_time) is raised to this time, (d/g)^0.5, to continue a run stopped before its cap (a pack): the checkpoint's fingerprint leaves the cap out, so the run resumes and goes on past the old cap; a published case must also be in rerun_published; nothing else of the case changes"
+      end_equilibration:
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0}
+        description: "cases whose equilibration ends at this time, (d/g)^0.5, below the scene's cap: a mixture whose forecast does not fit its budget is ended there without a verdict (it runs its production, is published not certified, and keeps its checkpoint at that time); removing the entry continues it, for the checkpoint's fingerprint leaves the cap out; a published case must also be in rerun_published; nothing else of the case changes"
       adopt_from: {type: string, description: "a folder this scene was published to (e.g. reference_mixtures): every mixture published there, with its configuration recorded in its cases.json, is a finished output (copied by rule adopt_mixture, never rerun; analysis.campaign.adopt), so that adding a mixture runs only it; a path from the repository root"}
       mpi_ranks: {type: integer, minimum: 1, default: 1, description: "MPI ranks of every DEM case (Snakemake resources `tasks` and `mpi`; 1 runs without mpiexec); changing it reruns nothing"}
       base_thickness: {type: number, exclusiveMinimum: 0, maximum: 3, default: 1.2, description: "thickness of the rough base slice, d (paper 1.2)"}

@@ -175,6 +175,9 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
     extended = (scene.get("extend_equilibration") or {}).get(spec.name)
     if extended is not None:  # a continued run (checkpoints resume across the cap)
         config["protocol"]["max_equilibration_time"] = float(extended)
+    ended = (scene.get("end_equilibration") or {}).get(spec.name)
+    if ended is not None:  # a run ended before the scene's cap (its budget), continuable
+        config["protocol"]["max_equilibration_time"] = float(ended)
     if spec.study == "tracer":
         config["height"] = studies["base"]["height"]
         tracer = {k: v for k, v in studies["tracer"].items() if k != "sweeps"}
@@ -222,31 +225,42 @@ def published_fields(folder: Path, study: str, case: str) -> Path:
 
 
 def extension_problems(where: str, scene: dict) -> list[str]:
-    """What is wrong with ``extend_equilibration`` ({case: cap}): a case the scene does not
-    have, a cap not above the scene's own (nothing to continue), or a published case that
-    is adopted, not rerun (its run would never start)."""
-    extended = scene.get("extend_equilibration") or {}
-    if not extended:
-        return []
-    key = f"{where}.extend_equilibration"
+    """What is wrong with ``extend_equilibration`` or ``end_equilibration`` ({case: cap}): a
+    case the scene does not have, an extension not above the scene's cap (nothing to
+    continue), an end not below it or not past ``protocol.min_equilibration_time``, a case
+    in both, or a published case that is adopted, not rerun (its run would never start)."""
     study_of = {c.name: study for study, cases in scene_cases(scene).items() for c in cases}
     names = set(study_of)
-    cap = float(scene["protocol"].get("max_equilibration_time", math.inf))
+    protocol = scene["protocol"]
+    cap = float(protocol.get("max_equilibration_time", math.inf))
+    least = float(protocol.get("min_equilibration_time", 0.0))
     rerun = set(scene.get("rerun_published") or [])
     problems = []
-    for case, value in sorted(extended.items()):
-        if case not in names:
-            problems.append(f"{key}: {case} is not among the scene's cases "
-                            f"({', '.join(sorted(names))})")
-            continue
-        if float(value) <= cap:
-            problems.append(f"{key}.{case}: {value:g} (d/g)^0.5 does not raise the scene's "
-                            f"cap protocol.max_equilibration_time = {cap:g}; a continued run "
-                            "needs a longer one")
-        if scene.get("adopt_from") and case not in rerun and (
-                published_fields(PROJECT / scene["adopt_from"], study_of[case], case).is_file()):
-            problems.append(f"{key}.{case}: published in {scene['adopt_from']} and adopted; "
-                            f"name it in rerun_published too, or it never runs again")
+    extended = scene.get("extend_equilibration") or {}
+    ended = scene.get("end_equilibration") or {}
+    for both in sorted(set(extended) & set(ended)):
+        problems.append(f"{where}: {both} is in both extend_equilibration and "
+                        "end_equilibration; give it one cap")
+    for setting, caps in (("extend_equilibration", extended), ("end_equilibration", ended)):
+        key = f"{where}.{setting}"
+        for case, value in sorted(caps.items()):
+            if case not in names:
+                problems.append(f"{key}: {case} is not among the scene's cases "
+                                f"({', '.join(sorted(names))})")
+                continue
+            if setting == "extend_equilibration" and float(value) <= cap:
+                problems.append(f"{key}.{case}: {value:g} (d/g)^0.5 does not raise the scene's "
+                                f"cap protocol.max_equilibration_time = {cap:g}; a continued "
+                                "run needs a longer one")
+            if setting == "end_equilibration" and not least < float(value) < cap:
+                problems.append(f"{key}.{case}: {value:g} (d/g)^0.5 is not between the "
+                                f"scene's min_equilibration_time {least:g} and its cap "
+                                f"{cap:g}; an ended run stops before the cap (to run longer: "
+                                "extend_equilibration)")
+            if scene.get("adopt_from") and case not in rerun and published_fields(
+                    PROJECT / scene["adopt_from"], study_of[case], case).is_file():
+                problems.append(f"{key}.{case}: published in {scene['adopt_from']} and "
+                                "adopted; name it in rerun_published too, or it never runs again")
     return problems
 
 
