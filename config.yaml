@@ -364,10 +364,10 @@ scenes:
     adopt_from: reference_mixtures
     # theta 22 deg (issue 35): its targeted pair could not straddle (the start below sat at
     # the steady state from t ~ 600) and a new pair would need ~1800 (d/g)^0.5 more per
-    # start, past the 5 h budget; ended at its pack's t = 1220 without a verdict, its
+    # start, past the 5 h budget; ended at its pack's t = 1050 without a verdict, its
     # checkpoint there kept in the pack (remove the entry and name it in rerun_published
     # to continue it; packs/README.md)
-    end_equilibration: {theta22_mH3_fT0.5: 1220.0}
+    end_equilibration: {theta22_mH3_fT0.5: 1050.0}
     # the predictor a second time with this DEM's rheology (reference/fits/rheology.json) and
     # the boundary layers of the reference's H = 20 base flow at each mixture's theta
     rheology_from: reference/fits/rheology.json

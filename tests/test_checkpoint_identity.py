@@ -6,7 +6,8 @@ attributes then differed and the 105 segments of its checkpoints were deleted.  
 
 * a checkpoint that stores its case's attributes resumes under the same case with a
   computed float moved by round-off, and is set aside (kept, named in the log, never
-  deleted) under a case that differs by a real parameter, the parameter named;
+  deleted; in a campaign under abandoned/, with its copy at the cap) under a case that
+  differs by a real parameter, the parameter named;
 * a checkpoint of before, holding only the hash, resumes when one float moved by at most
   ``LEGACY_ULPS`` ULP gives the hash, and is set aside otherwise;
 * the cap stays outside the comparison (a run continues past a raised cap).
@@ -15,6 +16,7 @@ attributes then differed and the 105 segments of its checkpoints were deleted.  
 import dataclasses
 import logging
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -25,6 +27,7 @@ from analysis.dem.checkpoint import (
     SET_ASIDE_SUFFIX,
     Checkpointer,
     case_fingerprint,
+    continuation_directory,
     differing_attributes,
     round_off_match,
 )
@@ -70,7 +73,7 @@ def load(directory, case):
 
 
 def set_aside(directory):
-    return sorted(directory.parent.glob(f"{directory.name}{SET_ASIDE_SUFFIX}*"))
+    return sorted(directory.parent.glob(f"{directory.name}.*{SET_ASIDE_SUFFIX}*"))
 
 
 def test_round_off_of_a_computed_attribute_resumes(tmp_path, caplog):
@@ -126,7 +129,7 @@ def test_the_resumed_run_writes_the_attributes_it_compares(tmp_path):
     checkpointer = Checkpointer(directory, case_fingerprint(moved), attributes=moved.attributes())
     state = checkpointer.load()
     checkpointer.save(StandInLammps(), state)
-    assert load(directory, targeted_case(ulps_from(TARGET, 2000))) is not None  # 4e-13 relative
+    assert load(directory, targeted_case(ulps_from(TARGET, 2000))) is not None  # 2.3e-13 relative
     assert load(directory, targeted_case(TARGET * 1.01)) is None
 
 
@@ -147,3 +150,26 @@ def test_differing_attributes_ignores_the_cap_and_counts_nan_as_equal():
     assert differing_attributes(dict(base, x=math.nan), dict(base, x=math.nan)) == []
     assert differing_attributes(dict(base, x=True), dict(base, x=1)) == ["x"]
     assert differing_attributes(base, {k: v for k, v in base.items() if k != "seed"}) == ["seed"]
+    # integers exactly: two seeds 1e-9 apart relative are two cases
+    assert differing_attributes(dict(base, seed=2_000_000_000),
+                                dict(base, seed=2_000_000_001)) == ["seed"]
+
+
+def test_in_a_campaign_it_goes_to_abandoned_with_its_copy_at_the_cap(tmp_path):
+    """Under results/<scene>/checkpoints/ the set-aside checkpoint leaves checkpoints/ (a
+    folder there is a run in progress, for pack and forecast) for abandoned/, beside what
+    retarget moves, and takes its copy at the cap along (else the new run, finishing
+    uncertified, would restore the other case's state into its folder); two set aside in
+    one second do not collide."""
+    case_folder = tmp_path / "results" / "s" / "checkpoints" / "mixture" / "tiny"
+    for _ in range(2):
+        directory = write(case_folder / "targeted_under", targeted_case())
+        kept = continuation_directory(directory)
+        shutil.copytree(directory, kept)
+        assert load(directory, targeted_case(seed=4)) is None
+        assert not directory.exists() and not kept.exists()
+    aside = sorted((tmp_path / "results" / "s" / "abandoned" / "mixture" / "tiny").iterdir())
+    assert len(aside) == 2 and all(SET_ASIDE_SUFFIX in a.name for a in aside)
+    for folder in aside:
+        assert (folder / "targeted_under" / "state.json").is_file()
+        assert (folder / "targeted_under.at_cap" / "state.json").is_file()

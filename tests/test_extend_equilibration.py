@@ -19,6 +19,7 @@ from analysis.dem import signals
 from analysis.dem.base import generate_base
 from analysis.dem.case import ChuteCase, Protocol
 from analysis.dem.checkpoint import (
+    SET_ASIDE_SUFFIX,
     STATE_FILE,
     Checkpointer,
     case_fingerprint,
@@ -205,6 +206,27 @@ def test_an_uncertified_bracket_start_keeps_its_checkpoint_at_the_cap(base, tmp_
 
 
 @pytest.mark.slow
+def test_a_run_resumed_past_a_lowered_cap_ends_at_once_and_keeps_its_checkpoint(base, tmp_path):
+    """end_equilibration lowers a packed run's cap below the segments it has (θ 22°: packed
+    at 105 segments, ended at 105): resumed, it asks for the verdict at once, runs no
+    segment, and keeps the checkpoint it resumed from at the cap, so that removing the end
+    continues it.  (Before the fix the early verdict returned without keeping it, and the
+    production's checkpoints replaced the only state of the equilibration.)"""
+    directory = tmp_path / "packed"
+    eq, _, _ = run_to_the_end(tiny_case(RAISED), base, directory, steady_state.NOT_CONVERGED)
+    assert len(eq[ENERGY]) == RAISED
+    lowered = tiny_case(CAP)
+    ended, fields, _ = run_to_the_end(lowered, base, copy_of(directory, tmp_path, "ended"),
+                                      steady_state.NOT_CONVERGED)
+    np.testing.assert_array_equal(ended[ENERGY], eq[ENERGY])  # no segment run, none dropped
+    assert ended["status"] == steady_state.NOT_CONVERGED
+    assert fields.attrs["resumed_from_checkpoint"] == 1
+    kept = Checkpointer(tmp_path / "ended", case_fingerprint(lowered)).load()
+    assert kept["phase"] == "equilibration" and "status" not in kept["equilibration"]
+    assert len(kept["equilibration"]["energies"]) == RAISED
+
+
+@pytest.mark.slow
 def test_a_checkpoint_of_the_old_fingerprint_resumes_at_its_own_cap(stopped, tmp_path):
     """A pack written before the cap left the fingerprint (its state.json carries the hash
     of every parameter, the cap included) loads for the case it was written for, is refused
@@ -223,6 +245,8 @@ def test_a_checkpoint_of_the_old_fingerprint_resumes_at_its_own_cap(stopped, tmp
     assert Checkpointer(refused, case_fingerprint(other),
                         accepted=(legacy_case_fingerprint(other),)).load() is None
     assert not refused.exists()  # set aside (kept beside it): the case starts over
+    (aside,) = refused.parent.glob(f"{refused.name}.*{SET_ASIDE_SUFFIX}")
+    assert (aside / STATE_FILE).is_file()
     # the driver accepts it and writes the new fingerprint from then on
     directory = copy_of(old, tmp_path, "driver")
     sim = ChuteSimulation(case, base_positions=np.zeros((0, 3)), checkpoint_dir=directory,

@@ -25,7 +25,7 @@ from pathlib import Path
 from analysis.campaign.adopt import effective_case_configs
 from analysis.campaign.config import PROJECT, case_configs
 from analysis.dem.bracket import straddle_segments
-from analysis.dem.checkpoint import read_committed_state
+from analysis.dem.checkpoint import UTC_STAMP, read_committed_state
 from analysis.dem.targeted import TargetError, published_retarget_record, retarget_record
 
 
@@ -66,7 +66,7 @@ def retarget_case(scene_name: str, scene: dict, case: str, results: Path,
         record = retarget_record(config, states, straddle_segments(config["bracket"]))
     except TargetError as error:
         raise RetargetError(str(error)) from error
-    stamp = time.strftime("%Y-%m-%dT%H-%M-%SZ", clock())
+    stamp = time.strftime(UTC_STAMP, clock())
     target = Path(root) / folder / f"{case}.json"
     record["written"] = stamp
     record["equilibration_time"] = (max(s["segments"] for s in record["starts"].values())

@@ -18,9 +18,9 @@ written under temporary names and renamed into place, the restart and npz files 
 ``state.json`` last, so a crash at any moment leaves either the previous checkpoint or the
 new one.  On load every check (JSON syntax, format, version, fingerprint, checksums, npz
 readability) must pass; a checkpoint that fails one is reported in the log, naming the
-file and the reason, and discarded: the case starts over from its beginning, which gives
-the same result, so a damaged checkpoint costs time but never a wrong output or a case
-that fails for good.
+file and the reason, and the case starts over from its beginning, which gives the same
+result, so a bad checkpoint costs time but never a wrong output or a case that fails for
+good.  A damaged one is deleted; a sound one of other case parameters is set aside.
 
 The case a checkpoint belongs to is its case's attributes (:func:`case_fingerprint`, their
 hash, and since 2026-12-25 the attributes themselves in ``state.json``).  Some attributes
@@ -31,8 +31,10 @@ the case's, floats within :data:`ATTRIBUTE_RTOL` (:func:`differing_attributes`);
 holds only the hash resumes when the hash is that of the case's attributes with one float
 moved by at most :data:`LEGACY_ULPS` ULP (:func:`round_off_match`; on 2026-12-25 a new
 virtual environment moved θ 22°'s target Δy/ȳ by one ULP and the 105 segments of its pack
-were discarded).  A checkpoint of other case parameters is never deleted: it is set aside
-beside its folder (:func:`set_aside_directory`), named in the log, and the case starts over.
+were discarded).  Only one float is moved at a time: were a build to move two (the time
+step follows from the collision time), the checkpoint would be set aside, never wrongly
+resumed.  A checkpoint of other case parameters is never deleted: it is set aside under
+``abandoned/`` (:func:`set_aside_directory`), named in the log, and the case starts over.
 
 A bracket that ends at its equilibration cap without a verdict keeps the checkpoint of its
 cap (:meth:`Checkpointer.keep_continuation`: a copy of the committed generation in the
@@ -106,9 +108,11 @@ ATTRIBUTE_RTOL = 1e-9
 #: ULPs by which one float attribute may have moved for a checkpoint holding only the hash
 #: of its case's attributes (written before 2026-12-25) to resume (:func:`round_off_match`)
 LEGACY_ULPS = 4
-#: suffix of the folder beside a checkpoint folder where a checkpoint of other case
-#: parameters is set aside (followed by the UTC time it was set aside)
-SET_ASIDE_SUFFIX = ".other_parameters-"
+#: suffix of the time stamp of the folder a checkpoint of other case parameters is set
+#: aside in (:func:`set_aside_directory`)
+SET_ASIDE_SUFFIX = "-other_parameters"
+#: the UTC time stamp of a folder moved aside (here and by ``retarget``)
+UTC_STAMP = "%Y-%m-%dT%H-%M-%SZ"
 
 
 def _attributes_sha256(attributes: dict) -> str:
@@ -122,14 +126,14 @@ def json_attributes(attributes: dict) -> dict:
     return json.loads(json.dumps(attributes, sort_keys=True, default=str))
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+def _is_float(value) -> bool:
+    return isinstance(value, float)
 
 
 def differing_attributes(stored: dict, current: dict, rtol: float = ATTRIBUTE_RTOL) -> list[str]:
     """Names of the attributes (but :data:`RESUMABLE_ACROSS`) in which the case a checkpoint
-    was written for (``stored``) and ``current`` differ: absent from one, unequal, or
-    numbers further apart than ``rtol`` relative (NaN equals NaN)."""
+    was written for (``stored``) and ``current`` differ: absent from one, unequal (integers,
+    a seed, exactly), or floats further apart than ``rtol`` relative (NaN equals NaN)."""
     stored, current = json_attributes(stored), json_attributes(current)
     names = []
     for key in sorted(set(stored) | set(current)):
@@ -139,7 +143,7 @@ def differing_attributes(stored: dict, current: dict, rtol: float = ATTRIBUTE_RT
             names.append(key)
             continue
         a, b = stored[key], current[key]
-        if _is_number(a) and _is_number(b):
+        if _is_float(a) and _is_float(b):
             same = (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=rtol,
                                                                      abs_tol=0.0)
         else:
@@ -172,11 +176,30 @@ def round_off_match(fingerprint: str, attributes: dict, ulps: int = LEGACY_ULPS)
     return None
 
 
-def set_aside_directory(directory) -> Path:
-    """The folder beside ``directory`` where its checkpoint of other case parameters goes."""
+def set_aside_directory(directory, clock=time.gmtime) -> Path:
+    """Where the checkpoint folder ``directory`` goes when it holds a checkpoint of other case
+    parameters: ``results/<scene>/abandoned/<study>/<case>/<UTC time>-other_parameters/<start>``
+    for ``results/<scene>/checkpoints/<study>/<case>/<start>`` (beside what ``retarget`` moves
+    aside, out of ``checkpoints/``, where a folder means a run in progress), else a sibling
+    ``<name>.<UTC time>-other_parameters``; a number is appended if that exists."""
     directory = Path(directory)
-    stamp = time.strftime("%Y-%m-%dT%H-%M-%SZ", time.gmtime())
-    return directory.with_name(f"{directory.name}{SET_ASIDE_SUFFIX}{stamp}")
+    stamp = time.strftime(UTC_STAMP, clock()) + SET_ASIDE_SUFFIX
+    parents = list(directory.parents)
+    anchor = next((p for p in parents if p.name == "checkpoints"), None)
+    if anchor is not None:
+        relative = directory.relative_to(anchor)
+        folder = anchor.parent / "abandoned" / relative.parent
+
+        def candidate(tag):
+            return folder / tag / relative.name
+    else:
+        def candidate(tag):
+            return directory.with_name(f"{directory.name}.{tag}")
+    target, number = candidate(stamp), 1
+    while target.exists() or continuation_directory(target).exists():
+        number += 1
+        target = candidate(f"{stamp}-{number}")
+    return target
 
 
 def case_fingerprint(case) -> str:
@@ -340,7 +363,8 @@ class Checkpointer:
     # ----------------------------------------------------------------- reading
     def load(self) -> dict | None:
         """The saved state (with ``generation``), or None: no checkpoint, or one that failed
-        a check and was discarded (logged with the file and the reason).  Rank 0 reads and
+        a check and was discarded, or set aside when it is of other case parameters (logged
+        with the file and the reason).  Rank 0 reads and
         checks; every rank gets the same answer."""
         state, problem = None, None
         if self.rank == 0:
@@ -361,12 +385,19 @@ class Checkpointer:
                 self.clear()
         return state
 
-    def set_aside(self, reason: str) -> Path:
-        """Move the checkpoint folder to :func:`set_aside_directory` (rank 0; the others
-        wait): a sound checkpoint of other case parameters is kept, never deleted."""
-        target = set_aside_directory(self.directory)
+    def set_aside(self, reason: str) -> Path | None:
+        """Move the checkpoint folder, and the one it kept at its cap, to
+        :func:`set_aside_directory` (rank 0; the others wait): a sound checkpoint of other
+        case parameters is kept, never deleted; its copy at the cap must not be restored
+        into the new run's folder either."""
+        target = None
         if self.rank == 0:
+            target = set_aside_directory(self.directory)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            kept = continuation_directory(self.directory)
             self.directory.rename(target)
+            if kept.exists():
+                kept.rename(continuation_directory(target))
             LOG.warning("checkpoint set aside, the case starts over: %s; the checkpoint is "
                         "kept in %s (move it back to %s to resume it under the case it was "
                         "written for)", reason, target, self.directory)

@@ -70,7 +70,7 @@ class EquilibrationPhase:
             verdict = self._judged_verdict(eq, judge, done - 1, min_segments, max_segments,
                                            edges, np.asarray(eq["last_total_density"]))
             if verdict.status != steady_state.EVOLVING:
-                return self._end_equilibration(eq, verdict, seg_steps)
+                return self._end_at(eq, verdict, seg_steps, max_segments)
         for segment in range(done, max_segments):
             self._safe_point()
             total = self._run_segment(eq, edges, seg_steps, reporter)
@@ -86,6 +86,12 @@ class EquilibrationPhase:
                 verdict = self._own_verdict(eq, final)
             if verdict.status in (steady_state.STEADY, steady_state.JAMMED):
                 break
+        return self._end_at(eq, verdict, seg_steps, max_segments)
+
+    def _end_at(self, eq: dict, verdict, seg_steps: int, max_segments: int):
+        """End the equilibration with ``verdict``; at (or past) the cap without a verdict
+        first keep the checkpoint there — also when the run resumed past its cap (a cap
+        lowered by ``end_equilibration``), which asks for the verdict before any segment."""
         if (self.keep_at_cap and len(eq["energies"]) >= max_segments
                 and verdict.status not in (steady_state.STEADY, steady_state.JAMMED)):
             self._keep_continuation()
