@@ -123,3 +123,44 @@ def test_a_file_that_appears_while_the_pack_is_placed_undoes_the_unpack(tmp_path
     assert not (new / PACKED_CHECKPOINT).exists()  # placed before the race, then removed
     assert not (new / METADATA / metadata_name(PACKED_FIELDS)).exists()
     assert not list(new.glob(".unpack-*"))
+
+
+def test_a_start_the_checkout_already_checkpoints_refuses_the_merge(tmp_path):
+    """The pack holds a checkpoint of a start whose folder here holds a file of its own (a
+    running start's staged generation): the next commit of either would unlink the other's
+    files, so the merge refuses before anything is written."""
+    archive = _packed_campaign(tmp_path)
+    new = _running_campaign(tmp_path)
+    staged = PACKED_CHECKPOINT.parent / "state-4.npz"
+    _write(new, staged, b"a running start's staged arrays")
+    with pytest.raises(PackError, match="state-4.npz, not the pack's"):
+        unpack(archive, new, merge=True)
+    assert not (new / PACKED_FIELDS).exists() and not (new / PACKED_CHECKPOINT).exists()
+
+
+def test_a_file_that_appears_after_the_checks_is_refused_not_skipped(tmp_path, monkeypatch):
+    """A file of the pack that appears between the checks and the extraction (while the
+    merge compares bytes) is not silently left out: the placement refuses it and undoes the
+    unpack, the pack's record of it included."""
+    archive = _packed_campaign(tmp_path)
+    new = _running_campaign(tmp_path)
+    output_of_record, record = pack_module._output_of_record, str(METADATA / metadata_name(PACKED_FIELDS))
+
+    def late_writer(name):  # first asked of the fields' record after the fields were checked
+        if name == record and not (new / PACKED_FIELDS).exists():
+            _write(new, PACKED_FIELDS, b"written by a running job meanwhile")
+        return output_of_record(name)
+
+    monkeypatch.setattr(pack_module, "_output_of_record", late_writer)
+    with pytest.raises(PackError, match="nothing was unpacked"):
+        unpack(archive, new, merge=True)
+    assert (new / PACKED_FIELDS).read_bytes() == b"written by a running job meanwhile"
+    assert not (new / METADATA / metadata_name(PACKED_FIELDS)).exists()
+    assert not (new / PACKED_CHECKPOINT).exists()
+
+
+def test_unpack_creates_a_missing_working_directory(tmp_path):
+    archive = _packed_campaign(tmp_path)
+    fresh = tmp_path / "not" / "yet"
+    assert len(unpack(archive, fresh)) == 5
+    assert (fresh / PACKED_FIELDS).read_bytes() == b"fields at the cap"

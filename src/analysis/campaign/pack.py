@@ -108,6 +108,7 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
     Snakemake reruns a job whose output is older than its script, and in a fresh clone every
     script was written at checkout time, after the packed outputs."""
     archive, workdir = Path(archive), Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
     with tarfile.open(archive, "r:gz") as tar:
         members = tar.getmembers()
         same = set()
@@ -125,6 +126,13 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
                 raise PackError(f"{target} exists and differs from the pack's: a pack never "
                                 "overwrites a campaign (nothing was unpacked)")
             same.add(member.name)
+        for folder in sorted(_checkpoint_folders(members)):
+            own = [p for p in (workdir / folder).rglob("*") if p.is_file()
+                   and str(p.relative_to(workdir)) not in same] if (workdir / folder).is_dir() else []
+            if own:
+                raise PackError(f"{workdir / folder} holds {own[0].name}, not the pack's: a run "
+                                "here has its own checkpoint of that start (the next commit of "
+                                "either would remove the other's files); nothing was unpacked")
         for member in members:
             output = _output_of_record(member.name)
             if output is None or not (workdir / member.name).exists() or output in same:
@@ -132,8 +140,11 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
             raise PackError(f"{workdir / member.name} (Snakemake's record of {output}) exists"
                             + ("" if merge else ": unpack into a fresh checkout")
                             + " and its output is not the pack's: nothing was unpacked")
-        extract = [m for m in members
-                   if m.name not in same and not (workdir / m.name).exists()]
+        # decided once, here: a file that appears from now on is not skipped but refused by
+        # the exclusive link of _place, which undoes the unpack
+        skip = same | {m.name for m in members if _output_of_record(m.name) in same
+                       and (workdir / m.name).exists()}
+        extract = [m for m in members if m.name not in skip]
         # extracted beside the campaign first, then each file put in place by a link that
         # refuses an existing target: a file that appeared meanwhile (a running job's) or a
         # failure undoes what was placed, so nothing is overwritten or left half-written
@@ -149,6 +160,17 @@ def unpack(archive, workdir, merge: bool = False) -> list[str]:
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     return [m.name for m in extract]
+
+
+def _checkpoint_folders(members) -> set[Path]:
+    """The start folders (``results/<scene>/checkpoints/<study>/<case>/<start>``) that the
+    members ``members`` hold files of."""
+    folders = set()
+    for member in members:
+        parts = Path(member.name).parts
+        if len(parts) > 6 and parts[0] == "results" and parts[2] == "checkpoints":
+            folders.add(Path(*parts[:6]))
+    return folders
 
 
 def _same_bytes(packed, target: Path, chunk: int = 1 << 20) -> bool:

@@ -108,7 +108,7 @@ def retarget_published(scene_name: str, scene: dict, case: str, root: Path = PRO
         record = published_retarget_record(configs[case], fields)
     except TargetError as error:
         raise RetargetError(str(error)) from error
-    record["written"] = time.strftime("%Y-%m-%dT%H-%M-%SZ", clock())
+    record["written"] = time.strftime(UTC_STAMP, clock())
     target = Path(root) / folder / f"{case}.json"
     return _write_record(target, record, target), record
 
