@@ -23,12 +23,12 @@ POWER = ("targeted_over, targeted_under", "power")
 
 
 def _mixture(folder: Path, case: str, theta: float, time: float, status="steady",
-             starts=POWER[0], rule="power", mass_ratio=None) -> None:
+             starts=POWER[0], rule="power", mass_ratio=None, cap=3200.0) -> None:
     path = folder / "mixture" / case / "fields.nc"
     path.parent.mkdir(parents=True)
     attrs = {"certification": "bracket", "steady_state_status": status,
              "bracket_starts": starts, "bracket_rule": rule, "theta_deg": theta,
-             "equilibration_time": time, "protocol_max_equilibration_time": 3200.0,
+             "equilibration_time": time, "protocol_max_equilibration_time": cap,
              "protocol_segment_time": 10.0}
     if mass_ratio is not None:
         attrs["mass_ratio"] = mass_ratio
@@ -83,13 +83,52 @@ def test_the_expectation_takes_the_strain_of_its_own_mass_ratio(tmp_path):
     assert "ran to its cap without a verdict" in at(1.5).source and "at least" in at(1.5).source
     assert at(5.0).time == pytest.approx(380.0 / 0.1)
     assert "4 certified mixture(s) of its protocol, median strain 380" in at(5.0).source
-    # a second m_H 2 that ran to its cap counts at its cap's strain (a lower bound)
+    # a second m_H 2 that ran to its cap is a lower bound on its strain (right-censored):
+    # half the runs are past 900, so the median is at least 900
     _mixture(tmp_path, "g", 25.0, 3199.0, status="not_converged", mass_ratio=2.0)
-    assert at(2.0).time == pytest.approx((900.0 + 3199.0 * 0.4) / 2 / 0.1)
+    assert at(2.0).time == pytest.approx(900.0 / 0.1)
     assert "and 1 that ran to the cap without a verdict" in at(2.0).source
+    assert "median strain at least 900" in at(2.0).source
     # a fields file without an equilibration time is no bracket to learn from
     _mixture(tmp_path, "h", 25.0, float("nan"), mass_ratio=2.0)
-    assert at(2.0).time == pytest.approx((900.0 + 3199.0 * 0.4) / 2 / 0.1)
+    assert at(2.0).time == pytest.approx(900.0 / 0.1)
+    # a run ended at a low cap (θ 22° at 1050, end_equilibration: here strain 120) is a
+    # bound below the certified ones and does not pull m_H 3's median down (the plain
+    # median of 120, 320, 360, 400 would be 340)
+    _mixture(tmp_path, "i", 25.0, 300.0, status="steady_one_sided", mass_ratio=3.0, cap=300.0)
+    assert at(3.0).time == pytest.approx(360.0 / 0.1)
+    assert "3 certified mixture(s) of its protocol at m_H 3 and 1 that ran to the cap" in at(3.0).source
+
+
+def test_the_censored_median_is_kaplan_meier():
+    """Without bounds it is the ordinary median; a bound below the exact values leaves it;
+    bounds above the exact values move it up; only bounds give a lower bound."""
+    import statistics
+    for exact in ([320.0], [320.0, 400.0], [320.0, 400.0, 360.0], [1.0, 2.0, 3.0, 10.0]):
+        assert bracket_cost.censored_median(exact, []) == (statistics.median(exact), False)
+    assert bracket_cost.censored_median([927.0], [320.0]) == (927.0, False)  # not 623.5
+    assert bracket_cost.censored_median([300.0, 320.0, 340.0], [1000.0, 1000.0]) == (340.0, False)
+    assert bracket_cost.censored_median([300.0], [1000.0, 1000.0]) == (1000.0, True)
+    assert bracket_cost.censored_median([], [1280.0]) == (1280.0, True)
+    # the KM estimate by hand: exact 1, 3; bounds 2, 4, 5 -> S(1) = 4/5, S(3) = 4/5 * 2/3 = 0.53
+    assert bracket_cost.censored_median([1.0, 3.0], [2.0, 4.0, 5.0]) == (5.0, True)
+    # exact 1, 3, 6; bounds 2, 4 -> S(1) = 0.8, S(3) = 0.8 * 2/3 = 0.533, S(6) = 0 -> 6
+    assert bracket_cost.censored_median([1.0, 3.0, 6.0], [2.0, 4.0]) == (6.0, False)
+
+
+def test_an_adopted_copy_counts_once(tmp_path):
+    """results/<scene>/mixture/<case>/fields.nc is the adopted copy of the published file: the
+    same run, counted once (else every published mixture weighs twice against a new one)."""
+    rates = {22.0: 0.1, 25.0: 0.4, 28.0: 0.8}
+    published, results = tmp_path / "published", tmp_path / "results"
+    _mixture(published, "a", 25.0, 800.0, mass_ratio=3.0)
+    _mixture(published, "b", 28.0, 500.0, mass_ratio=3.0)
+    _mixture(results, "a", 25.0, 800.0, mass_ratio=3.0)  # the copy
+    _mixture(results, "c", 26.5, 600.0, mass_ratio=3.0)  # a new run
+    found = bracket_cost.protocol_brackets([results, published], POWER)
+    assert sorted(Path(b.path).parent.name for b in found) == ["a", "b", "c"]
+    expected = bracket_cost.expected_equilibration(_config(22.0, 3.0), [results, published], rates)
+    assert expected.time == pytest.approx(360.0 / 0.1)
 
 
 def test_the_published_base_flows_shear_faster_on_steeper_slopes():

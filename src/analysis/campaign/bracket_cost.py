@@ -18,8 +18,9 @@ The strain is not the same at every mass ratio: the m_H 3 brackets certified at 
 284–332, m_H 2 at 928, and m_H 1.5 ran to its cap (strain 1280) without a verdict (its Δy/ȳ
 wanders slowly; docs/benchmarks.md).  So the median is taken over the certified mixtures of
 the pending one's own m_H where the protocol has any (with those of that m_H that ran to
-their longest equilibration without a verdict, each counted at its strain there, a lower
-bound); where it has none certified at that m_H but one that ran to its cap, that one's
+their longest equilibration without a verdict, each a lower bound on its strain to a
+verdict: right-censored, so the median is Kaplan–Meier's, :func:`censored_median`, which a
+bound below it cannot pull down); where it has none certified at that m_H but one that ran to its cap, that one's
 strain is a lower bound and the expectation is the bound (at least) where it exceeds the
 median over every m_H; otherwise that median.  The
 composition is not scaled (f_T 0.25 and 0.75 certified at m_H 3's strains).  A θ outside
@@ -101,7 +102,7 @@ def protocol_brackets(folders, key: tuple[str, str]) -> list[FinishedBracket]:
     """Every finished bracketed mixture run with ``key`` (:func:`protocol_key`) whose fields
     file lies under ``folders`` (searched recursively: published mixtures and kept
     measurements alike), each file once."""
-    found, seen = [], set()
+    found, seen, runs = [], set(), set()
     for folder in folders:
         root = repository_path(folder)
         if not root.is_dir():
@@ -112,6 +113,12 @@ def protocol_brackets(folders, key: tuple[str, str]) -> list[FinishedBracket]:
                 continue
             seen.add(real)
             with xr.open_dataset(path) as ds:
+                # an adopted mixture is a copy of its published file: one run, counted once
+                run = (path.parent.name, ds.attrs.get("equilibration_time"),
+                       ds.attrs.get("steady_state_status"))
+                if run in runs:
+                    continue
+                runs.add(run)
                 a = ds.attrs
                 if (a.get("certification") != "bracket"
                         or (a.get("bracket_starts"), a.get("bracket_rule", "sign")) != key):
@@ -158,13 +165,14 @@ def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> 
     if not strains:
         return None
     where = f"over bulk shear rate {own:.3f} at {theta:g} deg"
-    if same:  # a capped one counts at its cap's strain, a lower bound of its own
-        median = statistics.median(same + capped)
-        bound = (f" and {len(capped)} that ran to the cap without a verdict (counted at its "
-                 "strain there: at least)" if capped else "")
+    if same:  # a capped one is a lower bound on its strain (right-censored)
+        median, at_least = censored_median(same, capped)
+        bound = (f" and {len(capped)} that ran to the cap without a verdict (a lower bound "
+                 "each; Kaplan-Meier median)" if capped else "")
         return Expectation(median / own,
                            f"{len(same)} certified mixture(s) of its protocol at m_H {mass_ratio:g}"
-                           f"{bound}, median strain {median:.0f} {where}")
+                           f"{bound}, median strain {'at least ' if at_least else ''}"
+                           f"{median:.0f} {where}")
     median = statistics.median(strains)
     if capped and max(capped) > median:
         return Expectation(max(capped) / own,
@@ -174,6 +182,33 @@ def expected_equilibration(config: dict, folders, rates: dict[float, float]) -> 
                            f"{median:.0f}): at least that, {where}")
     return Expectation(median / own, f"{len(strains)} certified mixture(s) of its protocol, median "
                                      f"strain {median:.0f} {where}")
+
+
+def censored_median(exact, censored) -> tuple[float, bool]:
+    """(median, whether it is only a lower bound) of the strains ``exact`` (to a verdict) and
+    ``censored`` (lower bounds: runs ended without one), by Kaplan–Meier: the survival
+    S(t) = Π_{t_j ≤ t} (1 − d_j / n_j) over the exact values t_j (d_j of them at t_j, n_j
+    values ≥ t_j at risk, a bound at t_j counted at risk), the median the first t_j where
+    S ≤ ½ (midway to the next exact value where S is ½ exactly, so that without bounds it is
+    :func:`statistics.median`; at the last exact value, with bounds beyond it, that value as
+    a lower bound).  Where S stays above ½ the median lies beyond every exact value: the
+    largest value given, as a lower bound."""
+    exact, censored = sorted(float(v) for v in exact), [float(v) for v in censored]
+    if not exact and not censored:
+        return math.nan, False
+    values = sorted(set(exact))
+    survival = 1.0
+    for j, t in enumerate(values):
+        at_risk = sum(v >= t for v in exact) + sum(c >= t for c in censored)
+        survival *= 1.0 - exact.count(t) / at_risk
+        if math.isclose(survival, 0.5, rel_tol=0.0, abs_tol=1e-12):
+            if j + 1 < len(values):
+                return 0.5 * (t + values[j + 1]), False
+            # ½ at the last exact value: the median lies at or beyond it
+            return t, any(c > t for c in censored)
+        if survival < 0.5:
+            return t, False
+    return max(exact + censored), True
 
 
 def search_folders(scene: dict, results: Path) -> list:
