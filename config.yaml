@@ -369,8 +369,10 @@ scenes:
     # to continue it; packs/README.md)
     end_equilibration: {theta22_mH3_fT0.5: 1050.0}
     # issue 33: the mixtures published before the flow series (v_x, gamma-dot, phi per
-    # segment) rerun one at a time under the current protocol, for correlated errors
-    rerun_published: [theta28_mH3_fT0.5, theta26_mH3_fT0.5]
+    # segment) rerun one at a time under the current protocol, for correlated errors:
+    # name the one running in rerun_published (packs/README.md: 26 and 28 deg are packed
+    # part-way); publish only once every case named there has finished, for a publish
+    # leaves out a named case that has not (its published record is not adopted)
     # the predictor a second time with this DEM's rheology (reference/fits/rheology.json) and
     # the boundary layers of the reference's H = 20 base flow at each mixture's theta
     rheology_from: reference/fits/rheology.json
