@@ -168,3 +168,15 @@ def test_paths_in_outputs_are_from_the_repository_root():
 
     assert repository_relative(PROJECT / "reference" / "fits" / "rheology.json") == "reference/fits/rheology.json"
     assert repository_relative("/elsewhere/fit.json") == "/elsewhere/fit.json"
+
+
+def test_workflow_paths_are_relative_inside_the_working_directory(tmp_path):
+    """A job's inputs are named relative to the working directory where they lie inside it
+    (Snakemake's record of them then holds in any checkout: a pack unpacked into a clone at
+    another path reruns nothing), absolute outside it (a test's working directory)."""
+    from analysis.campaign.config import PROJECT, workflow_path
+    assert workflow_path("reference/fits/rheology.json", PROJECT) == "reference/fits/rheology.json"
+    assert workflow_path(PROJECT / "reference/fits/rheology.json", PROJECT) == \
+        "reference/fits/rheology.json"
+    outside = workflow_path("reference/fits/rheology.json", tmp_path)
+    assert outside == str((PROJECT / "reference/fits/rheology.json").resolve())

@@ -2,7 +2,6 @@
 # each scene needs.  A scene without mixtures has no b fit, effective temperature, segregation
 # check or comparison; a scene without tracers has no drag fit (c comes from continuum.c).
 import glob as _glob
-import os as _os
 
 from analysis.campaign import config as _config
 from analysis.comparison import steady as _comparison
@@ -41,7 +40,7 @@ FIGURES = f"{RESULTS}/figures"
 HAS = {study: bool(CASES.get(study)) for study in ("base", "mixture", "tracer")}
 #: the committed results of the reference scene (beside every other scene's headline), if any
 #: the committed reference scenes' headlines other than this scene's own (a list, maybe empty)
-REFERENCE = [path for path in (_os.path.join(workflow.basedir, name) for name in REFERENCE_HEADLINES)
+REFERENCE = [path for path in (_config.workflow_path(name) for name in REFERENCE_HEADLINES)
              if (read_reference(path) or {}).get("scene") not in (None, SCENE_NAME)]
 
 
@@ -64,7 +63,7 @@ def rheology_file():
                              "own rheology (four or more base flows); drop rheology_from")
         return f"{FITS}/rheology.json"
     if SCENE.get("rheology_from") and CASES.get("mixture"):
-        return _os.path.join(workflow.basedir, SCENE["rheology_from"])
+        return _config.workflow_path(SCENE["rheology_from"])
     return None
 
 
@@ -77,7 +76,7 @@ def boundary_flow_file(case_name):
         if base.theta_deg == case.theta_deg and base.friction == case.friction:
             return f"{RESULTS}/base/{name}/fields.nc"
     if SCENE.get("boundary_layers_from"):
-        return _os.path.join(workflow.basedir, _config.boundary_flow_path(SCENE["boundary_layers_from"], case))
+        return _config.workflow_path(_config.boundary_flow_path(SCENE["boundary_layers_from"], case))
     return None
 
 
@@ -104,7 +103,7 @@ def fit_files():
     if HAS["tracer"]:
         files["drag"] = f"{FITS}/drag.nc"
     elif SCENE.get("drag_from"):  # c(phi) of another scene's tracer study (a committed file)
-        files["drag"] = _os.path.join(workflow.basedir, SCENE["drag_from"])
+        files["drag"] = _config.workflow_path(SCENE["drag_from"])
     return files
 
 

@@ -7,7 +7,13 @@ import yaml
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
 from analysis.campaign.adopt import effective_case_configs, finished_cases
-from analysis.campaign.config import PROJECT, checked_config, fmt, get_scene, scene_cases
+from analysis.campaign.config import (
+    checked_config,
+    fmt,
+    get_scene,
+    scene_cases,
+    workflow_path,
+)
 from analysis.dem.launch import mpi_launcher, mpiexec_beside
 
 # every problem at once (schema and semantics) before any job is scheduled; then the
@@ -90,7 +96,7 @@ def mixture_start_files(wildcards):
     bracket = config.get("bracket") or {}
     files += list(bracket.get("target_from") or [])
     files += [bracket["retarget"]] if bracket.get("retarget") else []  # its own earlier pair
-    return [str(PROJECT / path) for path in files]  # scene paths are from the repository root
+    return [workflow_path(path) for path in files]  # scene paths are from the repository root
 
 
 def dem_processes(study, case):

@@ -46,7 +46,7 @@ ruleorder: adopt_mixture > simulate_mixture
 
 rule adopt_mixture:
     input:
-        published=lambda w: ADOPTED["mixture"][w.case][0],
+        published=lambda w: workflow_path(ADOPTED["mixture"][w.case][0]),
     output:
         fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
     wildcard_constraints:

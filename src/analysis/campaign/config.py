@@ -219,6 +219,21 @@ def case_config(scene: dict, spec: "CaseSpec") -> dict:
     return copy.deepcopy(config)
 
 
+def workflow_path(path, workdir=None) -> str:
+    """A repository file (``path`` from :data:`PROJECT`, or absolute) as the workflow names a
+    job's input: relative to the working directory ``workdir`` (the current one) where it lies
+    inside it, so that Snakemake's record of the job's inputs holds in every checkout (a pack
+    unpacked into a clone at another path reruns no finished case: with absolute names its
+    "set of input files" had changed); absolute where it lies outside (a test's working
+    directory)."""
+    full = (PROJECT / path).resolve()
+    base = Path(workdir if workdir is not None else Path.cwd()).resolve()
+    try:
+        return str(full.relative_to(base))
+    except ValueError:
+        return str(full)
+
+
 def published_fields(folder: Path, study: str, case: str) -> Path:
     """The fields file of ``case`` of ``study`` in a folder a scene was published to."""
     return Path(folder) / study / case / "fields.nc"
