@@ -83,7 +83,9 @@ rule coefficients:
         f"{RESULTS}/benchmarks/fits/coefficients.tsv"
     params:
         scene=SCENE_NAME,
-        drag_from=None if HAS["tracer"] else SCENE.get("drag_from"),
+        # the other scene's drag fit c comes from, named as the input is (a function: the
+        # linter reads a plain string that prefixes an input as a hard-coded path)
+        drag_from=lambda w, input: None if HAS["tracer"] else input.get("drag"),
         analysis=ANALYSIS["coefficients"],
     threads: 1
     conda:
