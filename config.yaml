@@ -363,11 +363,10 @@ scenes:
     # the published mixtures are finished outputs, in a fresh clone too (cases.json)
     adopt_from: reference_mixtures
     # theta 22 deg (issue 35): its targeted pair could not straddle (the start below sat at
-    # the steady state from t ~ 600) and a new pair would need ~1800 (d/g)^0.5 more per
-    # start, past the 5 h budget; ended at its pack's t = 1050 without a verdict, its
-    # checkpoint there kept in the pack (remove the entry and name it in rerun_published
-    # to continue it; packs/README.md)
-    end_equilibration: {theta22_mH3_fT0.5: 1050.0}
+    # the steady state from t ~ 600) and a new pair would need ~1900 (d/g)^0.5 more per
+    # start, past the 5 h budget: it ran with end_equilibration: {theta22_mH3_fT0.5: 1050.0}
+    # and is published not certified (its record keeps that cap); its checkpoint at t = 1050
+    # is in the pack: rerun_published: [theta22_mH3_fT0.5] continues it under the scene's cap
     # issue 33: the mixtures published before the flow series (v_x, gamma-dot, phi per
     # segment) rerun one at a time under the current protocol, for correlated errors:
     # name the one running in rerun_published (packs/README.md: 26 and 28 deg are packed

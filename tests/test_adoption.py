@@ -101,9 +101,13 @@ def test_a_record_that_does_not_describe_its_fields_file_is_refused(tmp_path):
 @pytest.mark.slow
 def test_finished_only_analyses_the_published_mixtures_and_runs_no_new_one(tmp_path):
     """`--config finished_only=true`: the scene's analysis over its finished cases (here the
-    published ones, adopted), no chute case, whatever the sweeps list besides."""
-    configured = _dry_run(tmp_path / "all")
-    jobs = _dry_run(tmp_path / "finished", None, "finished_only=true")
+    published ones, adopted), no chute case, whatever the sweeps list besides (a point
+    added to the θ sweep: every configured point is published since 2026-12-25)."""
+    def added_point(scene):
+        scene["studies"]["mixture"]["sweeps"][0]["theta_deg"].append(27.0)
+
+    configured = _dry_run(tmp_path / "all", added_point)
+    jobs = _dry_run(tmp_path / "finished", added_point, "finished_only=true")
     assert configured.get("simulate_mixture", 0) > 0
     assert jobs.get("simulate_mixture", 0) == 0
     n = published_mixtures()

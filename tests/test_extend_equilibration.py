@@ -307,6 +307,8 @@ def test_an_ended_case_gets_the_lowered_cap_and_nothing_else(scene):
     cap is lowered, every other case and every other setting of it stay as they were, so
     its checkpoint resumes (the fingerprint leaves the cap out) and ends there."""
     case = "theta22_mH3_fT0.5"
+    scene = copy.deepcopy(scene)
+    scene["rerun_published"] = [case]  # published since (not certified): run again
     ended = copy.deepcopy(scene)
     ended["end_equilibration"] = {case: 1250.0}
     assert extension_problems("s", ended) == []
@@ -324,6 +326,8 @@ def test_a_wrong_end_is_refused_before_any_run(scene):
     cap = float(scene["protocol"]["max_equilibration_time"])
     least = float(scene["protocol"]["min_equilibration_time"])
     case = "theta22_mH3_fT0.5"
+    scene = copy.deepcopy(scene)
+    scene["rerun_published"] = [case]
     for value, message in ((cap, "is not between"), (cap + 10.0, "is not between"),
                            (least, "is not between")):
         bad = copy.deepcopy(scene)
