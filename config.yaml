@@ -372,7 +372,6 @@ scenes:
     # name the one running in rerun_published (packs/README.md: 26 and 28 deg are packed
     # part-way); publish only once every case named there has finished, for a publish
     # leaves out a named case that has not (its published record is not adopted)
-    rerun_published: [theta26_mH3_fT0.5]
     # the predictor a second time with this DEM's rheology (reference/fits/rheology.json) and
     # the boundary layers of the reference's H = 20 base flow at each mixture's theta
     rheology_from: reference/fits/rheology.json

@@ -211,3 +211,22 @@ def test_republishing_keeps_the_job_benchmarks_of_adopted_cases(tmp_path):
     (results / "benchmarks/base/theta25_mu0.5.tsv").write_text("s\n2\n")  # run again here
     publish(results, out, with_fields=True)
     assert (out / "benchmarks/base/theta25_mu0.5.tsv").read_text() == "s\n2\n"
+
+
+def test_publish_refuses_to_drop_a_published_case_the_results_lack(tmp_path):
+    """A rerun started in the publishing checkout deletes the adopted copy of the case's
+    fields (Snakemake removes a job's output before it runs): publishing then would remove
+    the published fields.  It is refused, naming the file, and the folder is left as it was;
+    a case the scene no longer has goes."""
+    results = _finished_scene(tmp_path)
+    out = tmp_path / "reference"
+    configs = {"base": {"theta25_mu0.5": {"name": "theta25_mu0.5"}}}
+    publish(results, out, with_fields=True, case_configs=configs)
+    before = {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    (results / "base/theta25_mu0.5/fields.nc").unlink()
+    with pytest.raises(PublishError, match="base/theta25_mu0.5/fields.nc"):
+        publish(results, out, with_fields=True, case_configs=configs)
+    assert {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert not list(tmp_path.glob(".reference.partial"))
+    publish(results, out, with_fields=True, case_configs={"base": {}})  # no longer a case
+    assert not (out / "base/theta25_mu0.5/fields.nc").exists()

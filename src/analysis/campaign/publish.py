@@ -124,6 +124,22 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
         if (destination / CASES_FILE).is_file():
             shutil.copy2(destination / CASES_FILE, staging / CASES_FILE)
         write_record(staging, case_configs, replace=replace)
+    if with_fields and destination.is_dir():
+        # a published case whose fields the results lack would leave the folder: refuse
+        # (a rerun started in this checkout deletes its adopted copy, as Snakemake removes a
+        # job's output before it runs; a case the scene no longer has may go)
+        cases = {c for study in (case_configs or {}).values() for c in study}
+        lost = [path.relative_to(destination) for pattern in FIELDS
+                for path in sorted(destination.glob(pattern))
+                if not (staging / path.relative_to(destination)).exists()
+                and (case_configs is None or path.parent.name in cases)]
+        if lost:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise PublishError(f"{results} lacks {', '.join(map(str, lost))}, published in "
+                               f"{destination}: publishing would remove it (a rerun of the case "
+                               "running in this checkout deletes its adopted copy); publish once "
+                               "it has finished, or from a checkout that adopted it; nothing "
+                               "was changed")
     # a case adopted from the destination (copied, not run here) has no job benchmark under
     # results: its published one, the wall time of the run that made it, stays
     for kept_benchmark in sorted(destination.glob("benchmarks/*/*.tsv")):
