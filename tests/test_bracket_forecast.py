@@ -237,7 +237,8 @@ def test_the_forecast_command_reads_a_scene_s_checkpoints(tmp_path, capsys):
     _, scene = get_scene(load_config(config_file), "reference_mixtures")
     # a published (adopted) mixture: its checkpoints are those of the starts it ran with
     configs, adopted = effective_case_configs(scene)
-    name = sorted(adopted["mixture"])[0]
+    name = "theta25_mH3_fT0.5"
+    assert name in adopted["mixture"]
     case = configs["mixture"][name]
     args = ["--config", str(config_file), "forecast", "--scene", "reference_mixtures",
             "--results", str(tmp_path)]

@@ -18,7 +18,9 @@ from analysis.dem.targeted import TargetError, estimate, read_retarget, retarget
 from analysis.fields.steady_state import straddle
 
 SCENE = "reference_mixtures"
-CASE = "theta22_mH3_fT0.5"  # pending in the scene: neither published nor adopted
+#: a mixture of the scene run again (rerun_published in the fixture): not adopted, so its
+#: checkpoints are a pending pair's (every sweep point is published since 2026-12-25)
+CASE = "theta22_mH3_fT0.5"
 STEADY = 0.965  # Δy/ȳ of the synthetic steady state
 WINDOW = 6
 
@@ -54,6 +56,7 @@ def scene():
     """The scene without its own retarget records (the tests write their own)."""
     scene = copy.deepcopy(load_config(PROJECT / "config.yaml")["scenes"][SCENE])
     scene["studies"]["mixture"]["bracket"].pop("retarget_from", None)
+    scene["rerun_published"] = [CASE]
     return scene
 
 
