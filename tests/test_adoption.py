@@ -150,3 +150,24 @@ def test_a_rerun_replaces_its_record_and_the_others_keep_theirs(tmp_path):
     write_record(tmp_path, {"mixture": {"a": {"v": 2}, "b": {"v": 2}}}, replace={"b"})
     record = json.loads((tmp_path / CASES_FILE).read_text())
     assert record["mixture"] == {"a": {"v": 1}, "b": {"v": 2}}
+
+
+def test_a_rerun_case_runs_again_until_its_fields_are_not_the_adopted_copy(tmp_path):
+    """`estimate` prices a case named in rerun_published while its results hold the adopted
+    copy (Snakemake replaces it), and stops once the rerun wrote fields of its own."""
+    from analysis.campaign.adopt import runs_again
+
+    published = tmp_path / "pub" / "mixture" / "c1" / "fields.nc"
+    published.parent.mkdir(parents=True)
+    published.write_bytes(b"published fields")
+    results = tmp_path / "results"
+    scene = {"adopt_from": "pub", "rerun_published": ["c1"]}
+    assert runs_again(scene, "mixture", "c1", results, root=tmp_path)  # not run yet
+    copy_ = results / "mixture" / "c1" / "fields.nc"
+    copy_.parent.mkdir(parents=True)
+    copy_.write_bytes(b"published fields")
+    assert runs_again(scene, "mixture", "c1", results, root=tmp_path)  # the adopted copy
+    copy_.write_bytes(b"the rerun's own fields")
+    assert not runs_again(scene, "mixture", "c1", results, root=tmp_path)
+    assert not runs_again({**scene, "rerun_published": []}, "mixture", "c1", results,
+                          root=tmp_path)

@@ -250,3 +250,50 @@ def test_the_flow_s_acceleration_after_the_spin_up_is_not_counted_as_noise():
     line = np.array([window_mean_error(accelerating[:, j], 10)[0] for j in range(y.size)])[top]
     assert np.median(line / relaxed["velocity_x_stderr"].values[top]) > 3
     assert np.allclose(relaxed["heavy_fraction_stderr"], reference["heavy_fraction_stderr"])
+
+
+@pytest.mark.parametrize("a", [0.5, 0.8])
+def test_the_shortest_series_used_still_covers_and_a_shorter_one_would_not(a):
+    """At MINIMUM_SEGMENTS segments the error of a 10-segment window's mean still covers it
+    in about 2/3 of the draws (≥ 0.55; 100 segments: 0.63-0.73); at half as many, an AR(1)
+    of a = 0.8 is covered far less often: the minimum is needed and is not too low."""
+    rng = np.random.default_rng(19)
+
+    def coverage(n):
+        covered = estimated = 0
+        for _ in range(1000):
+            x = ar1(rng, a, n + 10)
+            error, _ = window_mean_error(x[:n], window=10, minimum=1)
+            if math.isfinite(error):
+                estimated += 1
+                covered += abs(x[n:].mean()) <= error
+        return covered / estimated, estimated
+
+    at_minimum, estimated = coverage(MINIMUM_SEGMENTS)
+    assert 0.55 <= at_minimum <= 0.75 and estimated >= 950
+    if a == 0.8:
+        assert coverage(MINIMUM_SEGMENTS // 2)[0] < 0.47
+
+
+def test_the_comparison_says_why_a_run_keeps_its_block_flow_errors():
+    """A run with too few recorded segments is named as such (not as one without a series),
+    one with enough gets the segment errors' words, one recorded before the series the
+    blocks' words."""
+    from analysis.comparison.steady import DEM_FLOW_ERRORS, dem_flow_errors
+
+    rng = np.random.default_rng(3)
+    for n, expected in ((MINIMUM_SEGMENTS - 2, "short"), (MINIMUM_SEGMENTS + 20, "segments")):
+        ds, _, _ = mixture_fields(rng, n)
+        y = ds["y"].values
+        ds = ds.assign(
+            velocity_x=("y", 0.3 * y), velocity_x_stderr=("y", np.full(y.size, 1e-3)),
+            equilibration_velocity_x=(("segment", "y"),
+                                      (0.3 * y)[None, :] + 0.01 * rng.normal(size=(n, y.size))),
+            equilibration_number_density=(("segment", "y"), np.full((n, y.size), 1.07)))
+        words = dem_flow_errors(with_correlated_composition_errors(ds))
+        if expected == "short":
+            assert words == DEM_FLOW_ERRORS["short"].format(n=n, minimum=MINIMUM_SEGMENTS)
+        else:
+            assert words == DEM_FLOW_ERRORS["segments"]
+    assert dem_flow_errors(ds.drop_vars(["equilibration_velocity_x", "equilibration_number_density"])) \
+        == DEM_FLOW_ERRORS["blocks"]

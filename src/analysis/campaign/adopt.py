@@ -14,6 +14,7 @@ the file it sits beside is refused before any job is scheduled.
 
 from __future__ import annotations
 
+import filecmp
 import json
 import math
 from pathlib import Path
@@ -109,6 +110,18 @@ def adopted_cases(scene: dict, configs: dict[str, dict[str, dict]], root=PROJECT
                                     + "; ".join(problems))
             adopted.setdefault(study, {})[case] = (str(fields), config)
     return adopted
+
+
+def runs_again(scene: dict, study: str, case: str, results, root=PROJECT) -> bool:
+    """Whether a case named in the scene's ``rerun_published`` still has to run: its fields
+    file under ``results`` (``results/<scene>``) is missing or is the adopted copy of the
+    published one (byte for byte), which Snakemake replaces once the case is named."""
+    if case not in set(scene.get("rerun_published") or []):
+        return False
+    fields = Path(results) / study / case / "fields.nc"
+    published = published_fields(Path(root) / scene.get("adopt_from", ""), study, case)
+    return (not fields.exists()
+            or (published.exists() and filecmp.cmp(fields, published, shallow=False)))
 
 
 def effective_case_configs(scene: dict, root=PROJECT) -> tuple[dict, dict]:

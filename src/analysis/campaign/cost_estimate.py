@@ -60,7 +60,7 @@ import numpy as np
 import xarray as xr
 
 from analysis.campaign import bracket_cost
-from analysis.campaign.adopt import effective_case_configs
+from analysis.campaign.adopt import effective_case_configs, runs_again
 from analysis.campaign.config import CaseSpec, case_configs, fmt, get_scene, scene_cases
 from analysis.core.files import write_text_atomic
 from analysis.dem.base import expected_slab_particles, generate_base, load_base, pile_work
@@ -351,7 +351,9 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
     """The estimate of a scene: a row per pending DEM job and the campaign totals.
 
     ``pending``: names ``study/case`` of the DEM jobs that will run (from Snakemake's
-    DAG); by default the cases without a ``fields.nc`` (all of them with ``everything``).
+    DAG); by default the cases without a ``fields.nc``, and those named in
+    ``rerun_published`` whose fields are still the adopted copy (all of them with
+    ``everything``).
     ``published``: the folder the scene was published to (its finished cases' times count
     as measured); ``as_configured``: every case as the scene configures it now, the
     adopted ones too (the price of running the whole scene afresh with today's protocol).
@@ -388,8 +390,9 @@ def estimate(config: dict, scene_name: str, cores: int, results_root: Path = Pat
             if pending is not None:
                 if key not in pending:
                     continue
-            elif not everything and ((results / study / case_name / "fields.nc").exists()
-                                     or case_name in adopted.get(study, {})):
+            elif not everything and (case_name in adopted.get(study, {}) or (
+                    (results / study / case_name / "fields.nc").exists()
+                    and not runs_again(scene, study, case_name, results))):
                 continue
             expectation = None
             if case.get("certification") == "bracket":

@@ -90,6 +90,7 @@ from analysis.continuum import PARTICLE_VOLUME, BoundaryLayers, predict, with_bo
 from analysis.core.variables import describe, reduced_units
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
 from analysis.fields.finished_cases import AnalysisSettings, steady_state_status
+from analysis.fields.steady_errors import MINIMUM_SEGMENTS
 from analysis.fits.regression import fit_proportional
 from analysis.fits.resampling import jackknife_stderr
 
@@ -487,16 +488,32 @@ def compare(dem: xr.Dataset, prediction: xr.Dataset, settings: AnalysisSettings)
         "prediction_height": float(prediction.attrs["height"]),
         "boundary_layers": prediction.attrs.get("boundary_layers", "none: a uniform layer"),
         "bulk_exclusion": settings.bulk_exclusion,
-        "dem_flow_errors": DEM_FLOW_ERRORS["segments" if "flow_error_note" in dem.attrs else "blocks"],
+        "dem_flow_errors": dem_flow_errors(dem),
     })
     return describe(out)
 
 
 #: how the DEM's v_x, γ̇ and φ errors were made (:mod:`analysis.fields.steady_errors`), for
 #: the comparison's verdicts: the segment series with their correlation where the fields
-#: hold them, else the spread of the production blocks, which understates them
+#: hold enough of them, else the spread of the production blocks, which understates them
 DEM_FLOW_ERRORS = {
     "segments": "DEM v_x, shear rate and phi errors from their segment series with their correlation",
     "blocks": ("DEM v_x, shear rate and phi errors from the production blocks (no segment series "
                "recorded: they understate, the RMS/sigma is an upper bound)"),
+    "short": ("DEM v_x, shear rate and phi errors from the production blocks ({n} segments "
+              "recorded, fewer than the {minimum} their correlation needs: they understate, "
+              "the RMS/sigma is an upper bound)"),
 }
+
+
+def dem_flow_errors(dem: xr.Dataset) -> str:
+    """Which of :data:`DEM_FLOW_ERRORS` describes the v_x, γ̇ and φ errors of ``dem`` (fields
+    after :func:`analysis.fields.steady_errors.with_correlated_composition_errors`)."""
+    if "flow_error_note" in dem.attrs:
+        return DEM_FLOW_ERRORS["segments"]
+    if "equilibration_velocity_x" in dem:
+        n = int(np.isfinite(dem["equilibration_velocity_x"].values).any(
+            axis=tuple(range(1, dem["equilibration_velocity_x"].ndim))).sum())
+        if n < MINIMUM_SEGMENTS:
+            return DEM_FLOW_ERRORS["short"].format(n=n, minimum=MINIMUM_SEGMENTS)
+    return DEM_FLOW_ERRORS["blocks"]
