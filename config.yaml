@@ -376,6 +376,10 @@ scenes:
     # the boundary layers of the reference's H = 20 base flow at each mixture's theta
     rheology_from: reference/fits/rheology.json
     boundary_layers_from: reference/base
+    # the mixtures published before the flow series were recorded (24, 25/3/0.5, 25/3/0.25,
+    # 28 deg) take their v_x, gamma-dot and phi errors from the segment series of a rerun of
+    # the same case, where one has been written out (python -m analysis.campaign flow-series)
+    flow_series_from: reference_mixtures/flow_series
     continuum: {b: 0.041, c: 3.0}
     analysis: {bulk_exclusion: 3.0, target_relative_error: 0.02, msd_strain_window: [0.5, 1.5]}
 

@@ -80,6 +80,16 @@ def boundary_flow_file(case_name):
     return None
 
 
+def flow_series_file(case_name):
+    """The flow series of another run of the mixture ``case_name`` in the scene's
+    ``flow_series_from`` folder (analysis.campaign.flow_series), where one is there: its
+    comparison takes the v_x, γ̇ and φ errors from it when the fields hold no series."""
+    folder = SCENE.get("flow_series_from")
+    if folder and (_config.PROJECT / folder / f"{case_name}.nc").is_file():
+        return _config.workflow_path(f"{folder}/{case_name}.nc")
+    return None
+
+
 def fields_files(*studies):
     return [f"{RESULTS}/{study}/{name}/fields.nc" for study in studies
             for name in CASES.get(study, {})]

@@ -8,6 +8,7 @@ rule predict_continuum:
     input:
         fields=f"{RESULTS}/mixture/{{case}}/fields.nc",
         coefficients=f"{RESULTS}/fits/coefficients.json",
+        flow_series=lambda wildcards: flow_series_file(wildcards.case) or [],
     output:
         prediction=f"{RESULTS}/continuum/{{case}}/prediction.nc",
         comparison=f"{RESULTS}/continuum/{{case}}/comparison.nc",
@@ -36,6 +37,7 @@ rule predict_continuum_calibrated:
         coefficients=f"{RESULTS}/fits/coefficients.json",
         rheology=rheology_file() or [],
         boundary_flow=lambda wildcards: boundary_flow_file(wildcards.case) or [],
+        flow_series=lambda wildcards: flow_series_file(wildcards.case) or [],
     output:
         prediction=f"{RESULTS}/continuum/{{case}}/prediction_calibrated.nc",
         comparison=f"{RESULTS}/continuum/{{case}}/comparison_calibrated.nc",

@@ -77,6 +77,7 @@ $defs:
       drag_from: {type: string, description: "a scene without a tracer study takes c and c(phi) from this drag fit of another scene (e.g. reference/fits/drag.nc, the committed reference's tracer study) instead of the configured continuum.c; a path from the repository root"}
       rheology_from: {type: string, description: "a scene without its own rheology fit (fewer than four base flows of its friction) runs the continuum predictor a second time, beside the paper's table 2, with the mu(I), phi(I) and a of this fit file of another scene (e.g. reference/fits/rheology.json, this DEM's rheology); a path from the repository root"}
       boundary_layers_from: {type: string, description: "the calibrated predictor takes the boundary layers near the base and the free surface (phi/phi_bulk, I/I_bulk, the slip length) from a base flow at each mixture's inclination and friction: the scene's own, else the one in this folder of a published scene (e.g. reference/base); without either the calibrated predictor has a uniform layer; a path from the repository root"}
+      flow_series_from: {type: string, description: "a folder of flow series (analysis.campaign flow-series: the v_x, n and kinetic-energy segments of a rerun's bracket, <case>.nc); a mixture whose fields hold no flow series of their own (run before they were recorded) takes its v_x, shear-rate and phi errors in the comparison from its file there, with their correlation; a path from the repository root"}
       rerun_published:
         type: array
         items: {type: string}

@@ -13,6 +13,7 @@ from analysis.continuum import BoundaryLayerError, read_rheology_file
 from analysis.core.netcdf import write_netcdf_atomic
 from analysis.fields.boundary_layers import measure_boundary_layers
 from analysis.fields.finished_cases import AnalysisSettings, open_fields
+from analysis.fields.steady_errors import with_flow_errors_from
 from analysis.fits.coefficients import read_coefficients
 from analysis.fits.drag import DragCoefficientModel, drag_model_replicates
 
@@ -23,6 +24,8 @@ coefficients = read_coefficients(inp.coefficients)
 drag_model = DragCoefficientModel(coefficients)
 settings = AnalysisSettings.restricted(p.analysis)
 dem, = open_fields([inp.fields], settings)
+if inp.get("flow_series"):  # fields without series of their own: another run's (flow_series_from)
+    dem = with_flow_errors_from(dem, xr.load_dataset(inp.flow_series))
 fit_file = inp.get("rheology") or None  # the calibrated rule's fit file; else table 2
 rheology = read_rheology_file(fit_file) if fit_file else None  # read once, not per replicate
 boundary_flow = inp.get("boundary_flow") or None  # the calibrated rule's base flow at the case's θ

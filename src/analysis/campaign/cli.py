@@ -1,4 +1,4 @@
-"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack|forecast|retarget``.
+"""Command line of the campaign: ``python -m analysis.campaign estimate|case|publish|pack|unpack|forecast|retarget|flow-series``.
 
 The cost of a scene before launch (:mod:`analysis.campaign.cost_estimate`), the
 configuration of one case as its simulate job receives it (:mod:`analysis.campaign.config`),
@@ -29,6 +29,7 @@ from analysis.campaign.cost_estimate import (
     format_estimate,
     format_figure_set,
 )
+from analysis.campaign.flow_series import FlowSeriesError, write_flow_series
 from analysis.campaign.pack import PackError, pack, unpack
 from analysis.campaign.progress import format_forecasts, scene_forecasts
 from analysis.campaign.publish import PublishError, publish
@@ -99,6 +100,15 @@ def main(argv: list[str] | None = None) -> int:
     rt.add_argument("--published", action="store_true",
                     help="from the case's published, uncertified fields file (adopt_from) "
                          "instead of its checkpoints")
+    fs = sub.add_parser("flow-series", help="write the v_x, n and kinetic-energy segment series "
+                                            "of a running or packed bracket from its checkpoints, "
+                                            "for a published case without series of its own "
+                                            "(analysis.campaign.flow_series)")
+    fs.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
+    fs.add_argument("--case", required=True, help="mixture case name, e.g. theta25_mH3_fT0.5")
+    fs.add_argument("--results", default="results", help="results folder (default results)")
+    fs.add_argument("--to", required=True, type=Path,
+                    help="folder the file <case>.nc goes to (the scene's flow_series_from)")
     one = sub.add_parser("case", help="print the configuration of one case as JSON")
     one.add_argument("--scene", help="scene of config.yaml (default: its `scene`)")
     one.add_argument("--study", required=True, choices=STUDIES)
@@ -156,6 +166,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"record written to {path} (commit it)"
               + (f"; the old checkpoints are in {moved}" if moved else
                  f"; it takes effect with rerun_published: [{args.case}]"))
+        return 0
+    if args.command == "flow-series":
+        cases = case_configs(scene).get("mixture", {})
+        if args.case not in cases:
+            parser.exit(2, f"scene {name} has no mixture case {args.case!r}\n")
+        try:
+            path = write_flow_series(cases[args.case], Path(args.results) / name / "checkpoints"
+                                     / "mixture" / args.case, args.to)
+        except (FlowSeriesError, OSError) as error:
+            parser.exit(2, f"{error}\n")
+        print(f"flow series written to {path} (commit it; the scene's flow_series_from names "
+              "its folder)")
         return 0
     if args.command == "case":
         cases = case_configs(scene).get(args.study, {})

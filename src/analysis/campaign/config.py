@@ -564,6 +564,10 @@ def validate_scene(name: str, scene: dict) -> list[str]:
             problems.append(f"{where}.boundary_layers_from: no base flow at a mixture's inclination and "
                             f"friction: {', '.join(missing)} missing (publish a base flow there, or drop "
                             "the mixture)")
+    if scene.get("flow_series_from") is not None \
+            and not (PROJECT / scene["flow_series_from"]).is_dir():
+        problems.append(f"{where}.flow_series_from: {scene['flow_series_from']} is not a folder "
+                        "(the flow series of reruns, python -m analysis.campaign flow-series)")
     rerun = scene.get("rerun_published") or []
     if rerun:
         names = {c.name for cases in scene_cases(scene).values() for c in cases}

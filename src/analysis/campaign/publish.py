@@ -48,8 +48,11 @@ MEASUREMENTS = "measurements"
 #: the folder of retarget records (``bracket.retarget_from``, written by ``campaign
 #: retarget``): inputs of the cases they name, no rule's output, kept like the measurements
 RETARGET = "retarget"
+#: the folder of flow series of reruns (``flow_series_from``, written by ``campaign
+#: flow-series``): inputs of the comparisons of the cases they name, kept like the records
+FLOW_SERIES = "flow_series"
 #: every folder a publication keeps as it is
-KEPT_FOLDERS = (MEASUREMENTS, RETARGET)
+KEPT_FOLDERS = (MEASUREMENTS, RETARGET, FLOW_SERIES)
 
 
 def snakemake_wall_time(log: Path) -> dict:
@@ -95,7 +98,7 @@ def publish(results: Path, destination: Path, snakemake_log: Path | None = None,
             replace=()) -> dict:
     """Copy the small outputs of the finished scene in ``results`` (``results/<scene>``) to
     ``destination``, replacing it but for its :data:`KEPT_FOLDERS` (measurements made beside
-    the scene, by hand or by benchmark scripts, and retarget records: no rule produces them); return
+    the scene, by hand or by benchmark scripts, retarget records and flow series: no rule produces them); return
     the provenance written into its headline.json.  With the fields and ``case_configs``
     (the scene's {study: {case: case_config}}), the published cases' configurations are
     recorded in ``cases.json`` (cases published earlier keep theirs), so that a scene

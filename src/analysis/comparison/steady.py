@@ -500,6 +500,9 @@ DEM_FLOW_ERRORS = {
     "segments": "DEM v_x, shear rate and phi errors from their segment series with their correlation",
     "blocks": ("DEM v_x, shear rate and phi errors from the production blocks (no segment series "
                "recorded: they understate, the RMS/sigma is an upper bound)"),
+    "borrowed": ("DEM v_x, shear rate and phi errors from the segment series of another run of "
+                 "the case ({source}), with their correlation: the error of this run's production "
+                 "mean if the two runs sample the same steady flow"),
     "short": ("DEM v_x, shear rate and phi errors from the production blocks ({n} segments "
               "recorded, fewer than the {minimum} their correlation needs: they understate, "
               "the RMS/sigma is an upper bound)"),
@@ -509,6 +512,8 @@ DEM_FLOW_ERRORS = {
 def dem_flow_errors(dem: xr.Dataset) -> str:
     """Which of :data:`DEM_FLOW_ERRORS` describes the v_x, γ̇ and φ errors of ``dem`` (fields
     after :func:`analysis.fields.steady_errors.with_correlated_composition_errors`)."""
+    if "flow_errors_borrowed_from" in dem.attrs:
+        return DEM_FLOW_ERRORS["borrowed"].format(source=dem.attrs["flow_errors_borrowed_from"])
     if "flow_error_note" in dem.attrs:
         return DEM_FLOW_ERRORS["segments"]
     if "equilibration_velocity_x" in dem:

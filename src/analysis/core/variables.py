@@ -179,6 +179,7 @@ CATALOGUE: dict[str, Variable] = {
     "bracket_separation": _reduced(LENGTH, "segregation order parameter (light minus heavy centre-of-mass height), segment mean during equilibration, of each start of the bracket"),
     "bracket_mean_height": _reduced(LENGTH, "mean height of the flowing particles, segment mean during equilibration, of each start of the bracket"),
     "bracket_heavy_fraction": _number("heavy number fraction f(y), segment mean during equilibration, of each start of the bracket"),
+    "segments_recorded": _number("equilibration segments of the start with a recorded flow series (analysis.campaign.flow_series)"),
     # the final configuration of each start of a mixture (analysis.fields.snapshot)
     "snapshot": _label("start of the mixture whose final configuration this is"),
     "particle": _number("LAMMPS atom ID"),

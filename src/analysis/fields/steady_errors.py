@@ -234,27 +234,46 @@ def _flow_series(ds: xr.Dataset) -> dict[str, np.ndarray]:
             "packing_fraction": density * PARTICLE_VOLUME}
 
 
+def _flow_window_errors(series_ds: xr.Dataset, window: float, span: int,
+                        minimum: int) -> tuple[dict[str, np.ndarray], float]:
+    """({name: error per bin} of v_x, γ̇ and φ production means over ``window`` segments from
+    the segment series that ``series_ds`` holds, the kinetic energy's relaxation τ in
+    segments); empty with fewer than ``minimum`` recorded segments."""
+    series = _flow_series(series_ds)
+    if not series or len(next(iter(series.values()))) < minimum:
+        return {}, math.nan
+    relaxation = _summary_relaxation(series_ds, "equilibration_kinetic_energy", span)
+    return {name: np.array([window_mean_error(values[:, j], window, span, minimum, relaxation)[0]
+                            for j in range(values.shape[1])])
+            for name, values in series.items()}, relaxation
+
+
+def _apply_flow_errors(ds: xr.Dataset, errors: dict[str, np.ndarray], comment: str) -> list[str]:
+    """Set each ``<name>_stderr`` of ``ds`` (in place) to ``errors[name]`` where finite, the
+    block error kept as ``<name>_block_stderr``; "<name> k of n" for the bins kept at their
+    block errors."""
+    kept = []
+    for name, values in errors.items():
+        if f"{name}_stderr" not in ds:
+            continue
+        block = ds[f"{name}_stderr"]
+        fallen_back = ~np.isfinite(values) & np.isfinite(block.values)
+        kept.append(f"{name} {int(fallen_back.sum())} of {values.size}")
+        ds[f"{name}_block_stderr"] = block.copy()
+        ds[f"{name}_stderr"] = block.copy(data=np.where(np.isfinite(values), values, block.values))
+        ds[f"{name}_stderr"].attrs["comment"] = comment
+    return kept
+
+
 def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minimum: int) -> xr.Dataset:
     """v_x, γ̇ and φ errors of the production means from their own equilibration segments,
     as f's (module docstring); the block errors kept as ``<name>_block_stderr``."""
-    series = _flow_series(ds)
-    if not series or len(next(iter(series.values()))) < minimum:
+    errors, relaxation = _flow_window_errors(ds, window, span, minimum)
+    if not errors:
         return ds
-    relaxation = _summary_relaxation(ds, "equilibration_kinetic_energy", span)
-    kept = []
-    for name, values in series.items():
-        if f"{name}_stderr" not in ds:
-            continue
-        errors = np.array([window_mean_error(values[:, j], window, span, minimum, relaxation)[0]
-                           for j in range(values.shape[1])])
-        fallen_back = ~np.isfinite(errors) & np.isfinite(ds[f"{name}_stderr"].values)
-        kept.append(f"{name} {int(fallen_back.sum())} of {errors.size}")
-        block = ds[f"{name}_stderr"]
-        ds[f"{name}_block_stderr"] = block.copy()
-        ds[f"{name}_stderr"] = block.copy(data=np.where(np.isfinite(errors), errors, block.values))
-        ds[f"{name}_stderr"].attrs["comment"] = (
-            f"error of the production mean from the last {span} equilibration segments "
-            "(statistical inefficiency per bin; analysis.fields.steady_errors)")
+    kept = _apply_flow_errors(ds, errors, (
+        f"error of the production mean from the last {span} equilibration segments "
+        "(statistical inefficiency per bin; analysis.fields.steady_errors)"))
     ds.attrs["flow_error_note"] = (
         f"v_x, shear rate and phi errors from the last {span} equilibration segments with their "
         f"correlation ({_trend_words(relaxation, 'the kinetic energy')}; bins kept at their "
@@ -262,3 +281,67 @@ def _with_correlated_flow_errors(ds: xr.Dataset, window: float, span: int, minim
         "<name>_block_stderr")
     ds.attrs["flow_relaxation_segments"] = relaxation
     return ds
+
+
+#: the case attributes a borrowed flow series must share with the fields it serves
+FLOW_SERIES_CASE_KEYS = ("theta_deg", "mass_ratio", "heavy_fraction_total", "layer_height_nominal",
+                         "length_x", "length_z", "friction", "bin_width")
+
+
+def with_flow_errors_from(ds: xr.Dataset, flow_series: xr.Dataset, span: int = INEFFICIENCY_SPAN,
+                          minimum: int = MINIMUM_SEGMENTS) -> xr.Dataset:
+    """A mixture's fields without flow series of their own (run before they were recorded)
+    with v_x, γ̇ and φ errors from the segment series of another run of the same case
+    (``flow_series``, :func:`analysis.campaign.flow_series.flow_series_dataset`: each start
+    of a rerun's bracket, dims start × segment × y, bins from the base as the fields'):
+
+        σ²(bin) = mean over the starts of s² g_w / w (module docstring),
+
+    the error of a ``w``-segment production mean of the same process, measured on a run that
+    did not make these means.  ``ValueError`` for a series of another case or with fewer bins
+    than the fields; unchanged (the same object) for fields with their own flow errors, or a
+    series whose starts all have fewer than ``minimum`` segments."""
+    if "flow_error_note" in ds.attrs:
+        return ds
+    differ = [k for k in FLOW_SERIES_CASE_KEYS
+              if k in ds.attrs and k in flow_series.attrs
+              and not math.isclose(float(ds.attrs[k]), float(flow_series.attrs[k]), rel_tol=1e-9)]
+    missing = [k for k in FLOW_SERIES_CASE_KEYS if k not in flow_series.attrs]
+    if differ or missing:
+        raise ValueError(
+            f"flow series {flow_series.attrs.get('flow_series_source', '')} is not of case "
+            f"{ds.attrs.get('case', '?')}: " + "; ".join(
+                [f"{k} {flow_series.attrs[k]} against {ds.attrs[k]}" for k in differ]
+                + [f"{k} not recorded" for k in missing]))
+    n_bins = ds.sizes["y"]
+    if flow_series.sizes["y"] < n_bins:
+        raise ValueError(f"flow series {flow_series.attrs.get('flow_series_source', '')} has "
+                         f"{flow_series.sizes['y']} bins, the fields {n_bins}")
+    window = production_window_segments(ds)
+    if not math.isfinite(window) or window <= 0:
+        return ds
+    variances, used, relaxations = [], [], []
+    for start in flow_series["start"].values:
+        one = flow_series.sel(start=start).isel(y=slice(0, n_bins)).assign_coords(y=ds["y"].values)
+        errors, relaxation = _flow_window_errors(one, window, span, minimum)
+        if errors:
+            variances.append({name: values ** 2 for name, values in errors.items()})
+            used.append(str(start))
+            relaxations.append(relaxation)
+    if not variances:
+        return ds
+    pooled = {name: np.sqrt(np.mean([v[name] for v in variances], axis=0)) for name in variances[0]}
+    out = ds.copy()
+    source = flow_series.attrs.get("flow_series_source", "another run of the case")
+    kept = _apply_flow_errors(out, pooled, (
+        f"error of a production mean of this case from the segment series of {source} "
+        "(statistical inefficiency per bin; analysis.fields.steady_errors.with_flow_errors_from)"))
+    trend = "; ".join(f"{start}: {_trend_words(r, 'its kinetic energy')}"
+                      for start, r in zip(used, relaxations))
+    out.attrs["flow_error_note"] = (
+        f"v_x, shear rate and phi errors borrowed: the error of a {window:.3g}-segment mean of "
+        f"this case from the segment series of {source}, not of the run that made these means "
+        f"(the last {span} segments of each start, {trend}; the mean of their variances); bins "
+        f"kept at their block errors: {', '.join(kept)}; block errors in <name>_block_stderr")
+    out.attrs["flow_errors_borrowed_from"] = source
+    return out
