@@ -295,7 +295,7 @@ def with_flow_errors_from(ds: xr.Dataset, flow_series: xr.Dataset, span: int = I
     (``flow_series``, :func:`analysis.campaign.flow_series.flow_series_dataset`: each start
     of a rerun's bracket, dims start × segment × y, bins from the base as the fields'):
 
-        σ²(bin) = mean over the starts of s² g_w / w (module docstring),
+        σ²(bin) = mean over the starts that measure it of s² g_w / w (module docstring),
 
     the error of a ``w``-segment production mean of the same process, measured on a run that
     did not make these means.  ``ValueError`` for a series of another case or with fewer bins
@@ -330,7 +330,10 @@ def with_flow_errors_from(ds: xr.Dataset, flow_series: xr.Dataset, span: int = I
             relaxations.append(relaxation)
     if not variances:
         return ds
-    pooled = {name: np.sqrt(np.mean([v[name] for v in variances], axis=0)) for name in variances[0]}
+    with warnings.catch_warnings():  # a bin no start measures stays NaN (its block error)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        pooled = {name: np.sqrt(np.nanmean([v[name] for v in variances], axis=0))
+                  for name in variances[0]}
     out = ds.copy()
     source = flow_series.attrs.get("flow_series_source", "another run of the case")
     kept = _apply_flow_errors(out, pooled, (
