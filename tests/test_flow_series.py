@@ -6,12 +6,12 @@ recorded, from the segment series of a rerun of the same case (issue 33, point 4
 restart file."""
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from test_steady_errors import ar1
 
 from analysis.campaign.flow_series import FlowSeriesError, flow_series_dataset
 from analysis.dem.case import ChuteCase, Protocol, profile_bin_edges
@@ -22,16 +22,6 @@ from analysis.fields.steady_errors import (
     with_correlated_composition_errors,
     with_flow_errors_from,
 )
-
-
-def ar1(rng, a, n):
-    x = np.empty(n)
-    x[0] = rng.normal() / math.sqrt(1 - a * a)
-    noise = rng.normal(size=n)
-    for i in range(1, n):
-        x[i] = a * x[i - 1] + noise[i]
-    return x
-
 
 PROTOCOL = Protocol(spinup_time=1.0, segment_time=10.0, steady_window=6,
                     min_equilibration_time=100.0, max_equilibration_time=3200.0,
