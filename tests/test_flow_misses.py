@@ -120,3 +120,35 @@ def test_a_faster_mixed_zone_is_told_apart_from_the_pure_layers(prediction):
     assert row["verdict"] == "disagree"
     assert "beyond 2σ in the mixed zone" in row["note"] and "mixed zone (0.1 < f < 0.9" in row["note"]
     assert "+15.0 ±" in row["note"]
+
+
+def test_an_f_miss_in_the_pure_light_layer_is_placed_there_and_adds_up_to_the_row(prediction):
+    """The DEM's f raised by 0.03 only where it is below 0.05 (a heavier tail in the light
+    layer, which stays below 0.1), with f errors of 0.005: the f row disagrees, its reason puts
+    the miss in the pure light layer alone (the mixed zone and the heavy layer 0), and the
+    groups' squared RMS/σ, weighted by their bins, add up to the row's."""
+    from analysis.comparison.flow_misses import normalised_by_composition
+
+    dem = _dem_like(prediction, Y_BINS)
+    f = dem["heavy_fraction"].values.copy()
+    raised = np.where(f < 0.05, 0.03, 0.0)
+    dem["heavy_fraction"] = ("y", f + raised)
+    dem["heavy_fraction_stderr"] = ("y", np.full(f.size, 0.005))
+    comp = compare(dem, prediction, SETTINGS)
+    groups = normalised_by_composition(comp, "heavy_fraction")
+    bulk = comp["in_bulk"].values.astype(bool)
+    light = (f + raised <= 0.1) & bulk
+    assert groups["pure light layer"][1] == int(light.sum()) and (raised[light] > 0).sum() >= 2
+    assert groups["mixed zone"][0] == pytest.approx(0.0, abs=1e-9)
+    assert groups["pure heavy layer"][0] == pytest.approx(0.0, abs=1e-9)
+    band = np.nan_to_num(comp["predicted_heavy_fraction_stderr"].values)[light]
+    expected = np.sqrt(np.mean(raised[light] ** 2 / (0.005 ** 2 + band ** 2)))
+    assert groups["pure light layer"][0] == pytest.approx(expected, rel=1e-9)
+    assert expected > 2
+    total = sum(g[0] ** 2 * g[1] for g in groups.values()) / sum(g[1] for g in groups.values())
+    row_value = float(comp["rms_normalised_difference"].sel(variable="heavy_fraction"))
+    assert np.sqrt(total) == pytest.approx(row_value, rel=1e-9)
+    row = [r for r in comparison_rows([comp]) if r["key"] == "prediction/theta25_mH3_fT0.5"][0]
+    assert row["verdict"] == "disagree"
+    assert "the miss lies in the pure light layer" in row["note"]
+    assert "mixed zone (0.1 < f < 0.9" in row["note"]

@@ -19,6 +19,11 @@ the same comparison file, without new fits:
 * **γ̇ and φ**: the mean difference over the bulk with its error (independent bins), and the
   RMS/σ in the lower, middle and upper third of the bulk, which says where the miss lies (the
   base layer, the mixing zone, the surface layer).
+* **f by composition** (the f(y) and heavy centre-of-mass rows,
+  :func:`analysis.comparison.steady.disagreement_reason`): the RMS/σ of the f miss in the
+  same three groups, which says whether the profiles differ in the mixed zone or in the
+  nearly pure layers' tails.  (On the committed mixtures the calibrated f agrees in the
+  mixed zone, RMS/σ 0.7–1.8, in every certified one; its misses lie in the pure layers.)
 * **γ̇ and φ by composition**: the bulk bins grouped by the DEM's heavy fraction into the pure
   heavy layer (f ≥ 0.9), the mixed zone (0.1 < f < 0.9, :mod:`analysis.fields.mixed_zone`)
   and the pure light layer (f ≤ 0.1), and in each the relative miss r = (DEM − model)/model
@@ -121,6 +126,41 @@ def by_composition(comparison: xr.Dataset, name: str) -> dict:
             out[group] = (float(np.sum(weight * relative[pick]) / np.sum(weight)),
                           float(1.0 / np.sqrt(np.sum(weight))), int(pick.sum()))
     return out
+
+
+def normalised_by_composition(comparison: xr.Dataset, name: str) -> dict:
+    """The RMS/σ of the predictor's miss in ``name`` over the bulk bins of each composition
+    group (σ² = σ_DEM² + σ_model² per bin, as the row's own RMS/σ): {group: (RMS/σ, number
+    of bins)}, the groups without a bin left out; empty without a heavy fraction.  Used for
+    f(y) itself, whose misses are absolute: the nearly pure layers' f is bounded by 0 and 1,
+    and the DEM's error there is the least tested (docs/known_discrepancies.md)."""
+    if "dem_heavy_fraction" not in comparison or f"dem_{name}" not in comparison:
+        return {}
+    keep, dem, model, sigma = _bulk_bins(comparison, name)
+    keep &= np.nan_to_num(comparison[f"dem_{name}_stderr"].values) > 0  # as the row's RMS/σ
+    f = comparison["dem_heavy_fraction"].values
+    z = (dem - model) / np.where(keep, sigma, np.inf)
+    members = (f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW)
+    out = {}
+    for (group, _), member in zip(COMPOSITION_GROUPS, members):
+        pick = keep & np.isfinite(f) & member
+        if pick.any():
+            out[group] = (float(np.sqrt(np.mean(z[pick] ** 2))), int(pick.sum()))
+    return out
+
+
+def composition_spread(comparison: xr.Dataset, name: str, symbol: str) -> str:
+    """Words for :func:`normalised_by_composition`: each group's RMS/σ and the groups above
+    2 ("" without groups)."""
+    groups = normalised_by_composition(comparison, name)
+    if not groups:
+        return ""
+    spans = ", ".join(f"{group} ({rule}, {groups[group][1]} bins) {groups[group][0]:.2g}"
+                      for group, rule in COMPOSITION_GROUPS if group in groups)
+    large = [group for group, _ in COMPOSITION_GROUPS if group in groups and groups[group][0] > PART_Z]
+    return (f"{symbol} RMS/σ by composition: {spans}; the miss lies "
+            + (" and ".join(f"in the {group}" for group in large) if large
+               else "in no group alone (none above RMS/σ 2)"))
 
 
 def _composition(groups: dict) -> str:

@@ -86,6 +86,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import minimize_scalar
 
+from analysis.comparison.flow_misses import composition_spread
 from analysis.continuum import PARTICLE_VOLUME, BoundaryLayers, predict, with_boundary_layers
 from analysis.core.variables import describe, reduced_units
 from analysis.fields.bulk_region import bulk_mask, bulk_mean_packing_fraction
@@ -369,7 +370,8 @@ def case_diffusivity_slope(dem: xr.Dataset, mask: np.ndarray) -> tuple[float, fl
 def disagreement_reason(comparison: xr.Dataset) -> str:
     """The numbers that explain a predictor-against-DEM disagreement: which side the
     predictor errs on (heavy centre of mass), the b it used against the case's own D/γ̇,
-    c at the DEM's φ, and the no-slip offset."""
+    c at the DEM's φ, the no-slip offset, and where f's miss lies by composition
+    (:func:`analysis.comparison.flow_misses.composition_spread`)."""
     a = comparison.attrs
     parts = []
     dem_y, model_y = (float(comparison[k]) for k in ("dem_heavy_centre_of_mass", "predicted_heavy_centre_of_mass"))
@@ -393,6 +395,9 @@ def disagreement_reason(comparison: xr.Dataset) -> str:
             f"φ(y) out): RMS {float(comparison['rms_difference_on_dem_weight']):.3g}, RMS/σ = "
             f"{float(comparison['rms_normalised_difference_on_dem_weight']):.3g}, heavy centre of mass "
             f"{on_weight_y:.3g} against {dem_y:.3g} d")
+    spread = composition_spread(comparison, "heavy_fraction", "f")
+    if spread:
+        parts.append(spread)
     return "; ".join(parts)
 
 
