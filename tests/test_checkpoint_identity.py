@@ -173,3 +173,42 @@ def test_in_a_campaign_it_goes_to_abandoned_with_its_copy_at_the_cap(tmp_path):
     for folder in aside:
         assert (folder / "targeted_under" / "state.json").is_file()
         assert (folder / "targeted_under.at_cap" / "state.json").is_file()
+
+
+# ------------------------------------------- a targeted start keeps the target it was built with
+def test_a_started_pair_keeps_its_targets_when_the_estimate_moves(tmp_path, caplog):
+    """A mixture of target_from published again moves today's estimate (on 2026-12-25 the
+    f_T 0.25 rerun moved 24°'s targets by 0.16 %, and its packed pair at t = 1290 (d/g)^½
+    was set aside): the start resumes with the target stored in its checkpoint, which is
+    then the case's, and says so; a start without a checkpoint takes today's."""
+    from analysis.dem.bracket import kept_target
+
+    directory = write(tmp_path / "targeted_under", targeted_case())
+    today = targeted_case(TARGET * 1.0016)
+    with caplog.at_level(logging.WARNING, logger="analysis.dem.bracket"):
+        kept = kept_target(today, tmp_path)
+    assert kept.target_ratio == TARGET and kept.theta_deg == today.theta_deg
+    assert "keeps the target" in caplog.text and f"{TARGET * 1.0016:.6g}" in caplog.text
+    state = load(directory, kept)
+    assert state is not None and state["segments"] == [1.0, 2.0] and not set_aside(directory)
+    assert kept_target(today, tmp_path / "elsewhere") is today  # no checkpoint: today's target
+
+
+@pytest.mark.parametrize("changes", [{"seed": 4}, {"theta_deg": 22.5}])
+def test_a_checkpoint_of_another_case_gives_no_target(tmp_path, changes):
+    """Another real parameter besides the target: the target is not taken over, and the
+    checkpoint is set aside as before."""
+    from analysis.dem.bracket import kept_target
+
+    directory = write(tmp_path / "targeted_under", targeted_case())
+    other = targeted_case(TARGET * 1.0016, **changes)
+    assert kept_target(other, tmp_path) is other
+    assert load(directory, other) is None and len(set_aside(directory)) == 1
+
+
+def test_an_untargeted_start_is_left_alone(tmp_path):
+    from analysis.dem.bracket import kept_target
+
+    write(tmp_path / "targeted_under", targeted_case())
+    untargeted = targeted_case(None)
+    assert kept_target(untargeted, tmp_path) is untargeted

@@ -68,8 +68,8 @@ from analysis.core.contact import PARTICLE_VOLUME
 from analysis.core.variables import describe
 from analysis.dem import faults, inventory, signals, targeted
 from analysis.dem.base import load_base
-from analysis.dem.case import chute_case, start_shift
-from analysis.dem.checkpoint import restore_continuation
+from analysis.dem.case import ChuteCase, chute_case, start_shift
+from analysis.dem.checkpoint import STATE_FILE, differing_attributes, restore_continuation
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
@@ -96,6 +96,34 @@ def side_cases(config: dict, start_estimate: targeted.Estimate | None = None):
                 start, target_offset(bracket)))
         cases.append(case)
     return cases
+
+
+def kept_target(case: ChuteCase, checkpoint_dir) -> ChuteCase:
+    """A targeted start with a committed checkpoint keeps the target Δy/ȳ it was built with.
+
+    The target comes from today's estimate (:func:`estimate_of`), which moves when a
+    mixture of ``bracket.target_from`` is published again; a start already built and run
+    toward its steady state is the same start whatever the estimate says now, so where the
+    checkpoint's stored case attributes differ from ``case``'s in ``target_ratio_start``
+    alone, ``case`` takes the stored target (and the checkpoint resumes: logged).  Any other
+    difference, no checkpoint, or a start that is not targeted: ``case`` unchanged (a
+    checkpoint of other parameters is then set aside as before)."""
+    if case.target_ratio is None or not checkpoint_dir:
+        return case
+    state_file = Path(checkpoint_dir) / case.initial_arrangement / STATE_FILE
+    try:
+        stored = json.loads(state_file.read_text()).get("attributes")
+    except (OSError, ValueError, AttributeError):
+        return case
+    if not isinstance(stored, dict) or "target_ratio_start" not in stored:
+        return case
+    if differing_attributes(stored, case.attributes()) != ["target_ratio_start"]:
+        return case
+    kept = float(stored["target_ratio_start"])
+    LOG.warning("%s %s: keeps the target Δy/ȳ %.6g it was built with (its checkpoint); "
+                "today's estimate gives %.6g (a mixture of target_from changed)",
+                case.name, case.initial_arrangement, kept, case.target_ratio)
+    return dataclasses.replace(case, target_ratio=kept)
 
 
 def target_offset(bracket: dict) -> float:
@@ -343,6 +371,7 @@ def _side(index: int, config: dict, base_file: str, lammps_log, checkpoint_dir,
     case = side_cases(config)[index]
     logging.basicConfig(level=logging.INFO,
                         format=f"%(asctime)s %(levelname)s [{case.initial_arrangement}] %(message)s")
+    case = kept_target(case, checkpoint_dir)
     signals.install()
     link = _StartLink(conn, case.initial_arrangement, stall)
     sim = None
