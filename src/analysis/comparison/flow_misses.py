@@ -106,6 +106,13 @@ COMPOSITION_GROUPS = (("pure heavy layer", f"f ≥ {MIXED_HIGH:g}"),
                       ("pure light layer", f"f ≤ {MIXED_LOW:g}"))
 
 
+def composition_members(f) -> tuple[np.ndarray, ...]:
+    """Masks of the heavy fractions ``f`` in each group of :data:`COMPOSITION_GROUPS`, in
+    its order (NaN in none)."""
+    f = np.asarray(f, dtype=float)
+    return f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW
+
+
 def by_composition(comparison: xr.Dataset, name: str) -> dict:
     """The relative miss (DEM − model)/model of ``name`` over the bulk bins of each composition
     group (module docstring): {group: (mean, error, number of bins)}, the groups without a bin
@@ -117,9 +124,8 @@ def by_composition(comparison: xr.Dataset, name: str) -> dict:
     with np.errstate(invalid="ignore", divide="ignore"):
         relative, relative_sigma = (dem - model) / model, sigma / np.abs(model)
     usable = keep & np.isfinite(f) & np.isfinite(relative) & (relative_sigma > 0)
-    members = (f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW)
     out = {}
-    for (group, _), member in zip(COMPOSITION_GROUPS, members):
+    for (group, _), member in zip(COMPOSITION_GROUPS, composition_members(f)):
         pick = usable & member
         if pick.any():
             weight = 1.0 / relative_sigma[pick] ** 2
@@ -140,10 +146,9 @@ def normalised_by_composition(comparison: xr.Dataset, name: str) -> dict:
     keep &= np.nan_to_num(comparison[f"dem_{name}_stderr"].values) > 0  # as the row's RMS/σ
     f = comparison["dem_heavy_fraction"].values
     z = (dem - model) / np.where(keep, sigma, np.inf)
-    members = (f >= MIXED_HIGH, (f > MIXED_LOW) & (f < MIXED_HIGH), f <= MIXED_LOW)
     out = {}
-    for (group, _), member in zip(COMPOSITION_GROUPS, members):
-        pick = keep & np.isfinite(f) & member
+    for (group, _), member in zip(COMPOSITION_GROUPS, composition_members(f)):
+        pick = keep & member
         if pick.any():
             out[group] = (float(np.sqrt(np.mean(z[pick] ** 2))), int(pick.sum()))
     return out

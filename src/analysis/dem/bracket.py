@@ -69,7 +69,7 @@ from analysis.core.variables import describe
 from analysis.dem import faults, inventory, signals, targeted
 from analysis.dem.base import load_base
 from analysis.dem.case import ChuteCase, chute_case, start_shift
-from analysis.dem.checkpoint import STATE_FILE, differing_attributes, restore_continuation
+from analysis.dem.checkpoint import committed_attributes, differing_attributes, restore_continuation
 from analysis.dem.chute import ChuteSimulation
 from analysis.fields import steady_state
 from analysis.fields.bulk_region import RUN_CONTROL_EXCLUSION
@@ -110,12 +110,8 @@ def kept_target(case: ChuteCase, checkpoint_dir) -> ChuteCase:
     checkpoint of other parameters is then set aside as before)."""
     if case.target_ratio is None or not checkpoint_dir:
         return case
-    state_file = Path(checkpoint_dir) / case.initial_arrangement / STATE_FILE
-    try:
-        stored = json.loads(state_file.read_text()).get("attributes")
-    except (OSError, ValueError, AttributeError):
-        return case
-    if not isinstance(stored, dict) or "target_ratio_start" not in stored:
+    stored = committed_attributes(Path(checkpoint_dir) / case.initial_arrangement)
+    if stored is None or "target_ratio_start" not in stored:
         return case
     if differing_attributes(stored, case.attributes()) != ["target_ratio_start"]:
         return case

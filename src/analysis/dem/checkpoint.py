@@ -259,6 +259,17 @@ def read_committed_state(directory) -> dict | None:
         return decode_state(document["state"], {name: npz[name] for name in npz.files})
 
 
+def committed_attributes(directory) -> dict | None:
+    """The case attributes a checkpoint folder's committed state was written for (its
+    ``state.json``), read only; None without a readable ``state.json`` or without stored
+    attributes (a checkpoint of before 2026-12-25 holds only their hash)."""
+    try:
+        stored = json.loads((Path(directory) / STATE_FILE).read_text()).get("attributes")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
 def file_sha256(path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
