@@ -25,7 +25,8 @@ comparison is the README's "two runs compared" paragraphs.
 
 (a folder holds ``<case>/fields.nc``; a superseded run can be read from git, e.g.
 ``git show 0af02ab:reference_mixtures/mixture/theta26_mH3_fT0.5/fields.nc``, the first 26°
-run, or ``8dbf4c5:…/theta25_mH3_fT0.25/fields.nc``, the first f_T 0.25 run.)
+run, or ``8dbf4c5:…/theta25_mH3_fT0.25/fields.nc`` and ``8dbf4c5:…/theta25_mH3_fT0.5/fields.nc``,
+the first f_T 0.25 and canonical runs.)
 
 Results: docs/known_discrepancies.md ("Where the f misses lie").
 """
@@ -38,8 +39,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.comparison.flow_misses import COMPOSITION_GROUPS
-from analysis.fields.mixed_zone import MIXED_HIGH, MIXED_LOW
+from analysis.comparison.flow_misses import COMPOSITION_GROUPS, composition_members
 from analysis.fields.steady_errors import INEFFICIENCY_SPAN, MINIMUM_SEGMENTS, window_mean_error
 
 WINDOW = 10
@@ -71,8 +71,9 @@ def start_differences(ds: xr.Dataset):
 
 
 def group_of(f: float) -> str:
-    heavy, mixed, light = (name for name, _ in COMPOSITION_GROUPS)
-    return heavy if f >= MIXED_HIGH else light if f <= MIXED_LOW else mixed
+    (name,) = [name for (name, _), member in zip(COMPOSITION_GROUPS, composition_members(f))
+               if member]
+    return name
 
 
 def main(folders: list[Path]) -> None:
